@@ -1,0 +1,49 @@
+# The two commands of the README:
+#   make book   build the HTML book (default scale: book) into _build/<scale>/_build/html
+#   make test   run the whole test suite (unit, notebooks at smoke scale, book build + browser)
+# Each creates or updates .venv from environment.txt first, so nothing else is needed.
+
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+SCALE  ?= $(if $(THESISLIB_SCALE),$(THESISLIB_SCALE),book)
+OUT    := _build/$(SCALE)
+
+.PHONY: book test check-scale venv browser lab clean clean-cache
+
+book: check-scale $(STAMP)
+	THESISLIB_SCALE=$(SCALE) $(VENV)/bin/jupyter-book build . --path-output $(OUT) -W --keep-going
+	@echo "The book is at $(OUT)/_build/html/index.html"
+
+test: $(STAMP) browser
+	THESISLIB_SCALE=smoke $(PY) -m pytest
+
+# Fails in a second, before anything is installed, on an unknown scale.
+check-scale:
+	@THESISLIB_SCALE=$(SCALE) $(PYTHON) -m thesislib.scale >/dev/null
+
+venv: $(STAMP)
+
+$(STAMP): environment.txt pyproject.toml
+	@$(PYTHON) -c 'import sys; v = sys.version_info[:2]; sys.exit(0 if v == (3, 11) else "thesislib needs Python 3.11 (pybullet has wheels only for 3.11); found %d.%d at $(PYTHON). Set PYTHON=/path/to/python3.11" % v)'
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r environment.txt
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $@
+
+# The browser test drives Debian's chromium through playwright (no browser download).
+browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  echo "installing Debian's chromium for the browser test"; \
+	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium; }
+
+# Open the chapters interactively (jupytext lets JupyterLab open the MyST notebooks).
+lab: $(STAMP)
+	$(VENV)/bin/jupyter lab notebooks/
+
+clean-cache:
+	rm -rf $(OUT)/_build/.jupyter_cache
+
+clean:
+	rm -rf _build

@@ -1,0 +1,61 @@
+# Jupyter Book 1.x configuration (jupyter-book<2: version 2 needs the internet to build).
+title: "Diversity-based policy search, executable"
+author: "the thesislib authors"
+copyright: "2026"
+only_build_toc_files: true
+exclude_patterns:
+  - ".*"
+  - ".*/**"
+  - "**/.*"
+  - ".venv/**"
+  - "README.md"
+  - "tests/**"
+  - "benchmarks/**"
+  - ".ci/**"
+
+execute:
+  # Notebooks run during the build and are cached by content. The cache does not
+  # notice THESISLIB_SCALE, so `make book` builds each scale into its own folder
+  # (_build/<scale>/), and an empty `cache` puts the cache inside that folder.
+  execute_notebooks: cache
+  cache: ""
+  timeout: 1200          # seconds per cell; the longest book-scale cell fits well inside
+  allow_errors: false
+  raise_on_error: true   # a failing cell fails the build
+  show_tb: true
+  run_in_temp: false
+
+parse:
+  myst_enable_extensions:
+    - amsmath
+    - dollarmath
+    - colon_fence
+    - deflist
+    - substitution
+
+bibtex_bibfiles:
+  - book/references.bib
+
+html:
+  use_repository_button: false
+  use_issues_button: false
+  use_edit_page_button: false
+  home_page_in_navbar: true
+
+launch_buttons:
+  notebook_interface: jupyterlab
+
+sphinx:
+  # MathJax is served from the book itself (sphinx-mathjax-offline), so the
+  # equations render without internet access, like everything else here.
+  extra_extensions:
+    - sphinx-mathjax-offline
+  config:
+    bibtex_reference_style: author_year
+    bibtex_default_style: plain
+    html_show_copyright: false
+    nb_merge_streams: true
+    html_static_path: ["book/_static"]
+    html_css_files: ["book.css"]
+    math_numfig: true
+    numfig: true

@@ -1,0 +1,12 @@
+format: jb-book
+root: book/intro
+parts:
+  - caption: Reading this book
+    chapters:
+      - file: book/notation
+  - caption: Background (thesis chapter 2)
+    chapters:
+      - file: notebooks/01_background_kernels
+  - caption: Back matter
+    chapters:
+      - file: book/references

@@ -1,0 +1,25 @@
+"""Shared fixtures: the repository root and a clean smoke-scale environment."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture
+def repo() -> Path:
+    return REPO
+
+
+@pytest.fixture
+def smoke_env(tmp_path) -> dict:
+    """Environment for subprocesses: smoke scale, results into a temporary folder."""
+    env = dict(os.environ)
+    env["THESISLIB_SCALE"] = "smoke"
+    env["THESISLIB_RESULTS"] = str(tmp_path / "results")
+    env.setdefault("MPLBACKEND", "Agg")
+    return env

@@ -1,0 +1,30 @@
+"""thesislib: the library behind the executable companion book.
+
+The package is organised one concept per module:
+
+* :mod:`thesislib.scale`     smoke / book / full presets (``THESISLIB_SCALE``)
+* :mod:`thesislib.seeding`   one random generator per object, derived from a run seed
+* :mod:`thesislib.gp`        kernels and the exact Gaussian-process posterior (thesis ch. 2)
+* :mod:`thesislib.plotting`  the one visual style of every figure in the book
+* :mod:`thesislib.claims`    the closing "thesis claim vs. measured" table of each chapter
+
+Importing :mod:`thesislib` itself is cheap and needs only the standard library, so
+``python -m thesislib.scale`` can validate the scale before any heavy dependency
+is installed. Submodules are loaded on first attribute access.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+__version__ = "0.1.0"
+
+_SUBMODULES = ("scale", "seeding", "gp", "plotting", "claims", "paths")
+
+__all__ = ["__version__", *_SUBMODULES]
+
+
+def __getattr__(name: str):
+    if name in _SUBMODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module 'thesislib' has no attribute {name!r}")
