@@ -36,8 +36,8 @@ Kernels compose with ``+`` and ``*`` (with each other and with positive scalars)
 
 from __future__ import annotations
 
+import inspect
 import math
-from typing import Callable
 
 import numpy as np
 
@@ -353,22 +353,14 @@ class ScaledKernel(Kernel):
         return f"({self.factor!r} * {self.kernel!r})"
 
 
-KERNELS: dict[str, Callable[..., Kernel]] = {
-    "se": SquaredExponential,
-    "matern12": lambda **kw: Matern(nu=0.5, **kw),
-    "matern32": lambda **kw: Matern(nu=1.5, **kw),
-    "matern52": lambda **kw: Matern(nu=2.5, **kw),
-    "rq": RationalQuadratic,
-    "periodic": Periodic,
-}
-
-_PARAMETERS = {
-    "se": ("sigma_f", "sigma_l"),
-    "matern12": ("sigma_f", "sigma_l"),
-    "matern32": ("sigma_f", "sigma_l"),
-    "matern52": ("sigma_f", "sigma_l"),
-    "rq": ("sigma_f", "sigma_l", "alpha"),
-    "periodic": ("sigma_f", "sigma_l", "period", "distance"),
+#: Short names -> (class, fixed arguments); the names ``make_kernel`` accepts.
+KERNELS: dict[str, tuple[type, dict]] = {
+    "se": (SquaredExponential, {}),
+    "matern12": (Matern, {"nu": 0.5}),
+    "matern32": (Matern, {"nu": 1.5}),
+    "matern52": (Matern, {"nu": 2.5}),
+    "rq": (RationalQuadratic, {}),
+    "periodic": (Periodic, {}),
 }
 
 
@@ -383,9 +375,9 @@ def make_kernel(name: str, **hyperparameters) -> Kernel:
     key = str(name).strip().lower()
     if key not in KERNELS:
         raise ValueError(f"kernel {name!r} does not exist; allowed kernels: {', '.join(KERNELS)}")
-    unknown = sorted(set(hyperparameters) - set(_PARAMETERS[key]))
+    cls, fixed = KERNELS[key]
+    allowed = [p for p in inspect.signature(cls).parameters if p not in fixed]
+    unknown = sorted(set(hyperparameters) - set(allowed))
     if unknown:
-        raise ValueError(
-            f"kernel {key!r} takes {', '.join(_PARAMETERS[key])}; got unknown {', '.join(unknown)}"
-        )
-    return KERNELS[key](**hyperparameters)
+        raise ValueError(f"kernel {key!r} takes {', '.join(allowed)}; got unknown {', '.join(unknown)}")
+    return cls(**fixed, **hyperparameters)
