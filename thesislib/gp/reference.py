@@ -70,12 +70,15 @@ def to_gpytorch(kernel: Kernel, dim: int = 1):
     return outer
 
 
-def gpytorch_posterior(kernel: Kernel, X, y, Xs, noise: float) -> tuple[np.ndarray, np.ndarray]:
+def gpytorch_posterior(kernel: Kernel, X, y, Xs, noise: float, batch_size: int = 2048) -> tuple[np.ndarray, np.ndarray]:
     """Posterior mean and latent variance at ``Xs`` from gpytorch's exact GP.
 
     Args:
         X: ``(n, D)`` training inputs; y: ``(n,)`` targets; Xs: ``(m, D)`` test inputs.
-        noise: fixed observation noise variance (gpytorch's ``FixedNoiseGaussianLikelihood``).
+        noise: fixed observation noise variance (gpytorch's ``FixedNoiseGaussianLikelihood``;
+            gpytorch rounds values below 1e-6 up to 1e-6, with a warning).
+        batch_size: test points predicted per call (gpytorch forms the joint test
+            covariance of each batch).
 
     Returns:
         ``(mean, var)``, each ``(m,)``.
@@ -101,6 +104,10 @@ def gpytorch_posterior(kernel: Kernel, X, y, Xs, noise: float) -> tuple[np.ndarr
             return gpytorch.distributions.MultivariateNormal(self.mean_module(x), self.covar_module(x))
 
     model = _Model().double().eval()
+    means, variances = [], []
     with torch.no_grad(), gpytorch.settings.fast_pred_var(False), gpytorch.settings.max_cholesky_size(10**9):
-        out = model(Xs)
-        return out.mean.numpy().copy(), out.variance.numpy().copy()
+        for start in range(0, Xs.shape[0], int(batch_size)):
+            out = model(Xs[start : start + int(batch_size)])
+            means.append(out.mean.numpy().copy())
+            variances.append(out.variance.numpy().copy())
+    return np.concatenate(means), np.concatenate(variances)
