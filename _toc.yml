@@ -7,6 +7,9 @@ parts:
   - caption: Background (thesis chapter 2)
     chapters:
       - file: notebooks/01_background_kernels
+  - caption: Part I · Informed Search (thesis chapter 3)
+    chapters:
+      - file: notebooks/02_informed_search
   - caption: Back matter
     chapters:
       - file: book/references

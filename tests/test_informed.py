@@ -170,3 +170,26 @@ def test_bad_configs_are_clear_errors(sim2):
         ParameterGrid([1.0], 1)
     with pytest.raises(ValueError, match="takes 2 parameters"):
         Search(sim2, ParameterGrid.for_striker(5, 3), SearchConfig())
+
+
+def test_constant_guess_and_eval_points():
+    from thesislib.informed import constant_guess_error
+    from thesislib.informed.experiment import budget, eval_points
+
+    # targets at 5 and 35 cm straight ahead: any point between them errs by 15 cm on average
+    assert constant_guess_error(np.array([[0.0, 5.0], [0.0, 35.0]])) == pytest.approx(15.0, abs=1e-3)
+    assert eval_points(30, 10, dense_until=3) == [1, 2, 3, 10, 20, 30]
+    assert eval_points(25, 10, dense_until=0) == [10, 20, 25]
+    assert budget("smoke").trials_2link < budget("book").trials_2link <= budget("full").trials_2link
+    assert budget("full").res_2link == 150 and budget("full").trials_5link == 300
+
+
+def test_first_useful_trial_reads_the_curve(sim2):
+    from thesislib.informed.experiment import first_useful_trial, learning_curve
+
+    grid = ParameterGrid.for_striker(2, 12)
+    curve = learning_curve(sim2, grid, SearchConfig(kernel="se", seed=0), [5, 20], targets=targets_140()[::20])
+    assert curve.trials.tolist() == [5, 20]
+    assert first_useful_trial(curve, max_error=1e9, max_failed=10**6) == 5.0
+    assert np.isnan(first_useful_trial(curve, max_error=-1.0))
+    assert curve.at(19).trial == 5

@@ -12,7 +12,7 @@ from .grid import TEST_ANGLES, TEST_DISTANCES, ParameterGrid, test_targets
 from .pidf import Penalisation
 from .search import METHODS, Search, SearchConfig, TrialRecord
 from .selection import StoppingRule, normalise, select_next
-from .testing import TestResult, evaluate, invert
+from .testing import TestResult, constant_guess_error, evaluate, invert
 from .transfer import TransferResult, transfer
 
 __all__ = [
@@ -29,6 +29,7 @@ __all__ = [
     "normalise",
     "select_next",
     "TestResult",
+    "constant_guess_error",
     "evaluate",
     "invert",
     "TransferResult",

@@ -28,7 +28,7 @@ import numpy as np
 
 from .grid import test_targets
 
-__all__ = ["invert", "TestResult", "evaluate"]
+__all__ = ["invert", "TestResult", "evaluate", "constant_guess_error"]
 
 
 def invert(angle_model, distance_model, penalty, target, delta: float = 0.5, eps: float = 0.1, feasible=None) -> int:
@@ -111,3 +111,15 @@ def evaluate(search, simulator=None, targets=None, delta: float = 0.5, eps: floa
         out, err = sim.run_test(search.grid.points[idx], a, d)
         errors[i], failed[i] = err, not out.puck_moved
     return TestResult(len(search.records), errors, failed)
+
+
+def constant_guess_error(targets=None) -> float:
+    """Mean error (cm) of the best *constant* outcome: the puck always stopping at the
+    geometric median of the targets. A model is only useful if it beats this."""
+    from scipy.optimize import minimize
+
+    t = test_targets() if targets is None else np.asarray(targets, dtype=np.float64)
+    a = np.radians(t[:, 0])
+    P = np.stack([-t[:, 1] * np.sin(a), t[:, 1] * np.cos(a)], axis=1)
+    res = minimize(lambda p: np.mean(np.linalg.norm(P - p, axis=1)), P.mean(axis=0), method="Nelder-Mead")
+    return float(res.fun)
