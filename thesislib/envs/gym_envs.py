@@ -8,6 +8,11 @@ successful trial and 0 otherwise (Informed Search itself uses no reward).
 
     import gymnasium as gym, thesislib.envs.gym_envs
     env = gym.make("thesislib/StrikerOneShot2Link-v0")
+
+Importing this module also registers the chapter 4-5 environments under their
+ids (``thesislib/BipedalWalker-v0``, ``thesislib/BipedalKicker-v0``,
+``thesislib/Striker2D-v0``, ``thesislib/PandaStriker-v0`` and the mixed-scale
+and normalised variants; see :mod:`thesislib.envs.registry`).
 """
 
 from __future__ import annotations
@@ -62,3 +67,23 @@ class StrikerOneShotEnv(gym.Env):
 for _env_id, _n in ENV_IDS.items():
     if _env_id not in gym.registry:
         gym.register(id=_env_id, entry_point=StrikerOneShotEnv, kwargs={"n_links": _n})
+
+
+def _factory(name: str):
+    def make(**kwargs):
+        from .registry import make_env
+
+        return make_env(name)
+
+    return make
+
+
+def _register_part2() -> None:
+    from .registry import ENVIRONMENTS
+
+    for info in ENVIRONMENTS.values():
+        if info.gym_id not in gym.registry:
+            gym.register(id=info.gym_id, entry_point=_factory(info.name), max_episode_steps=None)
+
+
+_register_part2()

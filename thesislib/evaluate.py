@@ -1,0 +1,227 @@
+"""Batch evaluation of policies on any ``concurrent.futures.Executor`` (thesis ch. 4-5's hot path).
+
+``evaluate(env_name, params)`` runs one episode per parameter vector and
+returns, per policy, its behaviour descriptor (continuous values and cell
+index), the energy fitness, the episode length and a short trajectory. The
+work goes wherever ``executor`` sends it:
+
+* ``None``: in this process;
+* a ``concurrent.futures.ProcessPoolExecutor`` (or any ``Executor``);
+* a Dask ``distributed.Client`` (a ``LocalCluster`` or a scheduler address),
+  through its ``concurrent.futures`` interface.
+
+Episodes are deterministic, so the results do not depend on the executor or
+on how the batch is split. A simulator exception, or a parameter vector (or
+action) with NaN or inf, gives a *failed* evaluation with its reason, counted
+in :attr:`EvaluationBatch.n_failed`; it never stops the batch.
+
+Energy fitness (§5.4): ``R = -sum_t sum_j |qdd_j(t)|``, with joint
+accelerations from consecutive joint velocities.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import math
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+
+from .envs.registry import env_info, make_env
+
+__all__ = ["Evaluation", "EvaluationBatch", "rollout", "evaluate"]
+
+_TRACE_EVERY = 5
+_CACHE: dict[str, object] = {}  # one environment per process and name
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One policy's episode.
+
+    Attributes:
+        cell: archive cell index (-1 for a failed evaluation).
+        descriptor: ``(k,)`` continuous behaviour values (NaN if failed).
+        fitness: energy fitness ``-sum |qdd|`` (NaN if failed).
+        length: episode length in steps.
+        ok: the episode ran to its end.
+        reason: why it failed, or ``None``.
+        trace: ``(t, 2)`` every 5th position of the environment's trace point.
+    """
+
+    cell: int
+    descriptor: np.ndarray
+    fitness: float
+    length: int
+    ok: bool
+    reason: str | None
+    trace: np.ndarray
+
+    def same_as(self, other: "Evaluation") -> bool:
+        """Exact equality of every field (for determinism checks)."""
+        return (self.cell == other.cell and self.length == other.length and self.ok == other.ok
+                and np.array_equal(self.descriptor, other.descriptor, equal_nan=True)
+                and (self.fitness == other.fitness or (np.isnan(self.fitness) and np.isnan(other.fitness)))
+                and np.array_equal(self.trace, other.trace))
+
+
+@dataclass
+class EvaluationBatch:
+    """The evaluations of a batch, in input order, with array views for the archive."""
+
+    env: str
+    items: list[Evaluation]
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def __getitem__(self, i) -> Evaluation:
+        return self.items[i]
+
+    @property
+    def cells(self) -> np.ndarray:
+        """``(B,)`` cell indices (-1 for failed evaluations)."""
+        return np.array([e.cell for e in self.items], dtype=np.int64)
+
+    @property
+    def descriptors(self) -> np.ndarray:
+        """``(B, k)`` behaviour values."""
+        return np.stack([e.descriptor for e in self.items])
+
+    @property
+    def fitness(self) -> np.ndarray:
+        return np.array([e.fitness for e in self.items])
+
+    @property
+    def lengths(self) -> np.ndarray:
+        return np.array([e.length for e in self.items], dtype=np.int64)
+
+    @property
+    def ok(self) -> np.ndarray:
+        return np.array([e.ok for e in self.items], dtype=bool)
+
+    @property
+    def n_failed(self) -> int:
+        return int((~self.ok).sum())
+
+    @property
+    def failure_reasons(self) -> Counter:
+        return Counter(e.reason for e in self.items if not e.ok)
+
+
+def _failed(reason: str, k: int) -> Evaluation:
+    return Evaluation(-1, np.full(k, np.nan), float("nan"), 0, False, reason, np.zeros((0, 2)))
+
+
+def rollout(env, info, params: np.ndarray) -> Evaluation:
+    """Run one episode of the MLP policy ``params`` (P,) on ``env``; never raises for bad physics."""
+    spec = info.policy
+    k = len(env.descriptor.bins)
+    if not np.all(np.isfinite(params)):
+        return _failed("non-finite parameters", k)
+    layers = spec.unflatten(params)
+    try:
+        obs, _ = env.reset()
+        prev = env.joint_speeds()
+        accel = 0.0
+        trace = [env.trace()]
+        act_steps, max_steps = env.act_steps, env.max_steps
+        zero = np.zeros(spec.act_dim)
+        length = 0
+        for t in range(max_steps):
+            action = spec.act(layers, obs) if t < act_steps else zero
+            if not math.isfinite(action.sum()):
+                return _failed("non-finite action", k)
+            obs, _, terminated, truncated, _ = env.step(action)
+            speeds = env.joint_speeds()
+            accel += float(np.abs(speeds - prev).sum())
+            prev = speeds
+            length = t + 1
+            if length % _TRACE_EVERY == 0:
+                trace.append(env.trace())
+            if terminated or truncated:
+                break
+        values = env.behaviour()
+        if not np.all(np.isfinite(values)):
+            return _failed("non-finite behaviour descriptor", k)
+        trace.append(env.trace())
+        return Evaluation(env.descriptor.index(values), values, -accel / info.dt, length, True, None,
+                          np.asarray(trace, dtype=np.float64))
+    except Exception as exc:  # a crashing simulator is one failed evaluation, not a failed batch
+        _CACHE.pop(info.name, None)  # its state may be broken: build a fresh one next time
+        return _failed(f"simulator error: {type(exc).__name__}: {exc}", k)
+
+
+def _run_chunk(name: str, params: np.ndarray) -> list[Evaluation]:
+    """Worker: evaluate a ``(b, P)`` chunk with this process's environment for ``name``."""
+    info = env_info(name)
+    out = []
+    for p in params:
+        env = _CACHE.get(name)
+        if env is None:
+            env = _CACHE[name] = make_env(name)
+        out.append(rollout(env, info, p))
+    return out
+
+
+def _as_executor(executor):
+    if executor is None or isinstance(executor, cf.Executor):
+        return executor
+    try:
+        from distributed import Client
+    except ImportError:  # pragma: no cover
+        Client = ()
+    if Client and isinstance(executor, Client):
+        return executor.get_executor()
+    raise TypeError(
+        f"executor must be None, a concurrent.futures.Executor or a dask distributed.Client; "
+        f"got {type(executor).__name__}"
+    )
+
+
+def evaluate(env: str, params, executor=None, chunksize: int | None = None, progress: bool = False) -> EvaluationBatch:
+    """Evaluate ``params`` ``(B, P)`` (or one ``(P,)`` vector) on environment ``env``.
+
+    Args:
+        env: an environment name or gymnasium id (see :mod:`thesislib.envs.registry`).
+        executor: ``None`` (in process), a ``concurrent.futures.Executor`` or a dask ``Client``.
+        chunksize: policies per task (default: the batch split into about 4 tasks per worker).
+        progress: show a tqdm progress bar (works in notebooks and terminals).
+
+    Raises:
+        ValueError: unknown environment, or parameter vectors of the wrong length.
+        TypeError: ``executor`` is not an executor.
+    """
+    info = env_info(env)
+    P = info.policy.check(params)
+    P = P[None, :] if P.ndim == 1 else P
+    pool = _as_executor(executor)
+    n = P.shape[0]
+    if n == 0:
+        return EvaluationBatch(info.name, [])
+    if chunksize is None:
+        workers = getattr(pool, "_max_workers", None) or 2
+        chunksize = max(1, int(np.ceil(n / (4 * workers)))) if pool is not None else n
+    chunks = [P[i : i + chunksize] for i in range(0, n, int(chunksize))]
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=n, desc=f"evaluating on {info.name}", unit="policy")
+    results: list[list[Evaluation]] = [None] * len(chunks)  # type: ignore[list-item]
+    if pool is None:
+        for i, chunk in enumerate(chunks):
+            results[i] = _run_chunk(info.name, chunk)
+            if bar is not None:
+                bar.update(len(chunk))
+    else:
+        futures = {pool.submit(_run_chunk, info.name, chunk): i for i, chunk in enumerate(chunks)}
+        for fut in cf.as_completed(futures):
+            i = futures[fut]
+            results[i] = fut.result()
+            if bar is not None:
+                bar.update(len(chunks[i]))
+    if bar is not None:
+        bar.close()
+    return EvaluationBatch(info.name, [e for chunk in results for e in chunk])
