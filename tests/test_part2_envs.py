@@ -133,3 +133,15 @@ def test_bad_input_is_a_clear_error(batches):
     with pytest.raises(TypeError, match="concurrent.futures.Executor"):
         evaluate("walker", batches["walker"], executor="pool")
     assert len(ENVIRONMENTS) == 8
+
+
+@pytest.mark.parametrize("name", sorted(SIZES))
+def test_every_environment_renders_and_draws_a_rollout_strip(name, batches):
+    from thesislib.envs.pictures import render_frame, rollout_frames
+
+    env = make_env(name)
+    env.reset()
+    frame = render_frame(env, 120, 90)
+    assert frame.shape == (90, 120, 3) and frame.dtype == np.uint8 and frame.std() > 1
+    frames, ev = rollout_frames(name, batches[name][0], every=10, max_frames=3, width=80, height=60)
+    assert 1 <= len(frames) <= 3 and ev.ok and ev.trace.shape[1] == 2

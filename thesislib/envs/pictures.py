@@ -1,0 +1,112 @@
+"""Pictures of the chapter 4-5 environments: single frames and rollout strips (thesis Fig. 5.2).
+
+Box2D scenes are drawn with matplotlib from the bodies' fixtures; the Panda
+scene uses PyBullet's built-in software renderer (TinyRenderer). Neither needs
+a display or OpenGL, so the book renders them on a headless build machine.
+
+* :func:`render_frame` ``(env) -> (H, W, 3) uint8``: the current state.
+* :func:`rollout_frames` runs one policy and keeps a frame every few steps.
+* :func:`draw_strip` lays frames side by side; :func:`draw_trace` plots a trajectory.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["render_frame", "rollout_frames", "draw_strip", "draw_trace"]
+
+
+def _box2d_axes_limits(env):
+    name = type(env).__name__
+    if name == "Striker2DEnv":
+        return (0, 100), (0, 100)
+    x = env.hull.position[0]
+    return (x - 7, x + 9), (1.5, 9.0)
+
+
+def _draw_box2d(ax, env) -> None:
+    from matplotlib.patches import Circle, Polygon
+
+    (x0, x1), (y0, y1) = _box2d_axes_limits(env)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    palette = {"ground": "#7fbf7f", "static": "#333333", "dynamic": "#6b4fb3", "ball": "#E69F00"}
+    for body in env.world.bodies:
+        ball = getattr(env, "ball", None) is body or getattr(env, "puck", None) is body
+        colour = palette["ball"] if ball else (palette["dynamic"] if body.type == 2 else palette["static"])
+        for fixture in body.fixtures:
+            shape = fixture.shape
+            kind = type(shape).__name__
+            if kind == "b2CircleShape":
+                ax.add_patch(Circle(body.transform * shape.pos, shape.radius, color=colour, zorder=3))
+            elif kind == "b2PolygonShape":
+                ax.add_patch(Polygon([body.transform * v for v in shape.vertices], closed=True, color=colour,
+                                     zorder=2))
+            elif kind == "b2EdgeShape":
+                a, b = (body.transform * v for v in shape.vertices)
+                ax.fill([a[0], b[0], b[0], a[0]], [a[1], b[1], -10, -10], color=palette["ground"], lw=0, zorder=1)
+
+
+def render_frame(env, width: int = 320, height: int = 240) -> np.ndarray:
+    """The environment's current state as an ``(height, width, 3)`` uint8 image."""
+    if type(env).__name__ == "PandaStrikerEnv":
+        p = env._p
+        view = p.computeViewMatrix(cameraEyePosition=(0.0, -0.6, 1.3), cameraTargetPosition=(0.0, 0.75, -0.1),
+                                   cameraUpVector=(0, 0, 1), physicsClientId=env.client)
+        proj = p.computeProjectionMatrixFOV(fov=55, aspect=width / height, nearVal=0.05, farVal=5.0,
+                                            physicsClientId=env.client)
+        _, _, rgba, _, _ = p.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER,
+                                            physicsClientId=env.client)
+        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[..., :3].copy()
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width / 100, height / 100), dpi=100)
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.add_axes((0, 0, 1, 1))
+    _draw_box2d(ax, env)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+def rollout_frames(name: str, params, every: int = 20, max_frames: int = 8, width: int = 320, height: int = 240):
+    """Run the policy ``params`` on environment ``name``; return ``(frames, evaluation)``.
+
+    A frame is kept at the start and every ``every`` steps, at most ``max_frames``.
+    """
+    from ..evaluate import rollout
+    from .registry import env_info, make_env
+
+    info = env_info(name)
+    env = make_env(name)
+    frames = []
+    original_step = env.step
+
+    def step(action):
+        out = original_step(action)
+        inside_reset = getattr(env, "_resetting", False) or env.steps <= 0
+        if not inside_reset and env.steps % every == 0 and len(frames) < max_frames:
+            frames.append(render_frame(env, width, height))
+        return out
+
+    env.step = step
+    env.reset()
+    frames.append(render_frame(env, width, height))
+    evaluation = rollout(env, info, info.policy.check(params))
+    return frames, evaluation
+
+
+def draw_strip(ax, frames, title: str = "") -> None:
+    """Show ``frames`` side by side on one axis."""
+    ax.imshow(np.concatenate(list(frames), axis=1))
+    ax.set_title(title)
+    ax.axis("off")
+
+
+def draw_trace(ax, evaluation, label: str | None = None, **kwargs) -> None:
+    """Plot an evaluation's trajectory (the environment's trace point)."""
+    t = evaluation.trace
+    ax.plot(t[:, 0], t[:, 1], label=label, **kwargs)
+    ax.plot(t[-1, 0], t[-1, 1], "o", ms=4, color=ax.lines[-1].get_color())
