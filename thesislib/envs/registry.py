@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 from ..policies import MLPSpec
 
-__all__ = ["EnvInfo", "ENVIRONMENTS", "env_info", "make_env"]
+__all__ = ["EnvInfo", "ENVIRONMENTS", "env_info", "env_class", "make_env"]
 
 
 @dataclass(frozen=True)
@@ -71,10 +71,14 @@ def env_info(name: str) -> EnvInfo:
                      f"(or their gymnasium ids: {', '.join(by_id)})")
 
 
-def make_env(name: str):
-    """A fresh environment instance for ``name`` (short name or gymnasium id)."""
+def env_class(name: str):
+    """The environment class of ``name`` (its ``descriptor``, ``obs_dim``... without building one)."""
     import importlib
 
-    info = env_info(name)
-    module, cls = info.factory.split(":")
-    return getattr(importlib.import_module(f"thesislib.envs.{module}"), cls)(**info.kwargs)
+    module, cls = env_info(name).factory.split(":")
+    return getattr(importlib.import_module(f"thesislib.envs.{module}"), cls)
+
+
+def make_env(name: str):
+    """A fresh environment instance for ``name`` (short name or gymnasium id)."""
+    return env_class(name)(**env_info(name).kwargs)

@@ -1,0 +1,122 @@
+import numpy as np
+import pytest
+
+from thesislib.envs.descriptors import GridDescriptor
+from thesislib.qd import (
+    ArchiveError,
+    GridArchive,
+    IsoEmitter,
+    IsoLineEmitter,
+    MapElites,
+    average_fitness,
+    correlation_spread,
+    coverage,
+    neighbour_distance_map,
+    parameter_correlation,
+    qd_score,
+)
+from thesislib.seeding import make_rng
+
+GRID = GridDescriptor(("a", "b"), (0.0, 0.0), (1.0, 1.0), (5, 5))
+
+
+def cell(i, j):
+    return i * 5 + j
+
+
+def _archive(cond, rng=None):
+    arch = GridArchive(GRID, 2, cond, rng=rng or make_rng(0, "t"), env="toy")
+    # neighbours of the centre cell (2, 2): both at parameter (0, 0)
+    arch.add(np.zeros((2, 2)), [cell(1, 1), cell(3, 3)], np.zeros((2, 2)), [0.0, 0.0])
+    arch.add([[1.0, 0.0]], [cell(2, 2)], [[0.5, 0.5]], [1.0])  # incumbent: distance 1 from them
+    return arch
+
+
+@pytest.mark.parametrize(
+    "cond, params, fitness, replaced",
+    [
+        ("fitness", [5.0, 0.0], 2.0, True), ("fitness", [5.0, 0.0], 0.5, False),
+        ("timing-first", [0.1, 0.0], 9.0, False), ("timing-last", [9.0, 9.0], -9.0, True),
+        ("neighbour-similar", [0.5, 0.0], 0.0, True), ("neighbour-similar", [3.0, 0.0], 9.0, False),
+        ("neighbour-different", [3.0, 0.0], -5.0, True), ("neighbour-different", [0.5, 0.0], 9.0, False),
+        ("hybrid", [0.5, 0.0], 2.0, True), ("hybrid", [3.0, 0.0], 1.0, True), ("hybrid", [0.5, 0.0], 1.0, False),
+    ],
+)
+def test_add_conditions_resolve_a_hand_made_conflict(cond, params, fitness, replaced):
+    arch = _archive(cond)
+    status = arch.add([params], [cell(2, 2)], [[0.5, 0.5]], [fitness])
+    assert status[0] == (2 if replaced else 0)
+    row = arch.elite_at(cell(2, 2))
+    expected = params if replaced else [1.0, 0.0]
+    np.testing.assert_array_equal(arch.params[row], expected)
+
+
+def test_random_condition_is_a_seeded_coin_flip():
+    outcomes = []
+    for seed in range(40):
+        arch = _archive("random", rng=make_rng(seed, "coin"))
+        outcomes.append(int(arch.add([[7.0, 7.0]], [cell(2, 2)], [[0.5, 0.5]], [0.0])[0]))
+    assert 10 < sum(o == 2 for o in outcomes) < 30
+    again = _archive("random", rng=make_rng(3, "coin")).add([[7.0, 7.0]], [cell(2, 2)], [[0.5, 0.5]], [0.0])
+    assert again[0] == outcomes[3]
+
+
+def test_neighbours_are_two_rings_and_categorical_dimensions_must_match():
+    arch = GridArchive(GRID, 1, "fitness")
+    assert arch._offsets.shape == (24, 2)
+    wall = GridDescriptor(("code", "y", "x"), (None, 0.0, 0.0), (None, 1.0, 1.0), (17, 30, 30))
+    assert GridArchive(wall, 1)._offsets.shape == (24, 3)
+    assert np.all(GridArchive(wall, 1)._offsets[:, 0] == 0)
+
+
+def test_coverage_and_neighbour_distance_on_a_hand_made_archive():
+    arch = GridArchive(GRID, 2, "fitness")
+    arch.add([[0.0, 0.0], [3.0, 4.0], [6.0, 8.0]], [cell(0, 0), cell(0, 1), cell(4, 4)], np.zeros((3, 2)), [1, 2, 3])
+    assert coverage(arch) == (3, 12.0)
+    d = neighbour_distance_map(arch)
+    assert d[cell(0, 0)] == pytest.approx(5.0) and d[cell(0, 1)] == pytest.approx(5.0)
+    assert np.isnan(d[cell(4, 4)]) and np.isnan(d[cell(2, 2)])
+    assert average_fitness(arch) == pytest.approx(2.0)
+    assert qd_score(arch, r_min=0.0) == pytest.approx(6.0) and qd_score(arch, r_min=1.0) == pytest.approx(3.0)
+
+
+def test_parameter_correlation_and_spread():
+    arch = GridArchive(GRID, 3, "fitness")
+    x = np.linspace(0, 1, 10)
+    arch.add(np.stack([x, 2 * x + 1, -x], axis=1), np.arange(10), np.zeros((10, 2)), np.zeros(10))
+    corr = parameter_correlation(arch)
+    np.testing.assert_allclose(corr, [[1, 1, -1], [1, 1, -1], [-1, -1, 1]], atol=1e-12)
+    assert correlation_spread(corr) == pytest.approx(np.std([1, -1, 1, -1, -1, -1]))
+
+
+def test_snapshot_round_trip_and_mismatch_errors(tmp_path):
+    arch = _archive("neighbour-different")
+    arch.add([[4.0, 4.0]], [cell(0, 4)], [[0.1, 0.9]], [3.0], iteration=7, parents=[2])
+    path = arch.save(tmp_path / "a.npz")
+    back = GridArchive.load(path, descriptor=GRID, env="toy")
+    for k, v in arch.elites().items():
+        np.testing.assert_array_equal(back.elites()[k], v)
+    assert back.add_condition == "neighbour-different" and back.elite_at(cell(0, 4)) == arch.elite_at(cell(0, 4))
+    with pytest.raises(ArchiveError, match="environment 'toy', not 'kicker'"):
+        GridArchive.load(path, env="kicker")
+    with pytest.raises(ArchiveError, match="behaviour grid"):
+        GridArchive.load(path, descriptor=GridDescriptor(("a",), (0.0,), (1.0,), (7,)))
+
+
+def test_bad_names_are_clear_errors():
+    with pytest.raises(ValueError, match="allowed: fitness, random"):
+        GridArchive(GRID, 2, "elitist")
+    with pytest.raises(ValueError, match="empty"):
+        IsoEmitter().ask(GridArchive(GRID, 2), 3, make_rng(0, "e"))
+
+
+def test_emitters_and_a_short_map_elites_run_are_reproducible():
+    runs = []
+    for _ in range(2):
+        me = MapElites("striker2d", IsoLineEmitter(), "random", batch_size=8, n_init=16, seed=4)
+        me.run(2)
+        runs.append(me.archive.elites())
+    for k in runs[0]:
+        np.testing.assert_array_equal(runs[0][k], runs[1][k])
+    assert me.evaluations == 32 and me.log[-1].iteration == 2
+    assert np.all(me.archive.iteration[: me.archive.size] <= 2)

@@ -1,0 +1,13 @@
+"""Manifold models over policy parameters (thesis ch. 4): AE variants, PCA, training, decoder Jacobian.
+
+* :mod:`.models`    AE-FC, AE-CNN, VAE, Lipschitz AE, PCA; :func:`make_model`
+* :mod:`.training`  :func:`train` with the thesis' optimiser, split and stopping rule
+* :mod:`.jacobian`  batched decoder Jacobian, the per-output reference, T(z)
+"""
+
+from .jacobian import decoder_jacobian, decoder_jacobian_loop, decoder_jacobian_vmap, latent_grid, transformation
+from .models import AECNN, AEFC, MODELS, VAE, LipschitzAE, PCAModel, make_model
+from .training import TrainConfig, TrainHistory, train
+
+__all__ = ["AECNN", "AEFC", "MODELS", "VAE", "LipschitzAE", "PCAModel", "make_model", "TrainConfig",
+           "TrainHistory", "train", "decoder_jacobian", "decoder_jacobian_vmap", "decoder_jacobian_loop", "latent_grid", "transformation"]
