@@ -10,6 +10,9 @@ parts:
   - caption: Part I · Informed Search (thesis chapter 3)
     chapters:
       - file: notebooks/02_informed_search
+  - caption: Part II · Policy manifolds (thesis chapter 4)
+    chapters:
+      - file: notebooks/03_parameter_manifolds
   - caption: Back matter
     chapters:
       - file: book/references

@@ -5,9 +5,10 @@
 * :mod:`.jacobian`  batched decoder Jacobian, the per-output reference, T(z)
 """
 
-from .jacobian import decoder_jacobian, decoder_jacobian_loop, decoder_jacobian_vmap, latent_grid, transformation
+from .jacobian import (decoder_jacobian, decoder_jacobian_loop, decoder_jacobian_vmap, latent_grid, transformation,
+                       transformation_map)
 from .models import AECNN, AEFC, MODELS, VAE, LipschitzAE, PCAModel, make_model
 from .training import TrainConfig, TrainHistory, train
 
 __all__ = ["AECNN", "AEFC", "MODELS", "VAE", "LipschitzAE", "PCAModel", "make_model", "TrainConfig",
-           "TrainHistory", "train", "decoder_jacobian", "decoder_jacobian_vmap", "decoder_jacobian_loop", "latent_grid", "transformation"]
+           "TrainHistory", "train", "decoder_jacobian", "decoder_jacobian_vmap", "decoder_jacobian_loop", "latent_grid", "transformation", "transformation_map"]

@@ -16,7 +16,8 @@ import numpy as np
 import torch
 from torch.func import jacfwd, vmap
 
-__all__ = ["decoder_jacobian", "decoder_jacobian_vmap", "decoder_jacobian_loop", "transformation", "latent_grid"]
+__all__ = ["decoder_jacobian", "decoder_jacobian_vmap", "decoder_jacobian_loop", "transformation", "latent_grid",
+           "transformation_map"]
 
 
 def _chain_jacobian(net: torch.nn.Sequential, Z: torch.Tensor) -> torch.Tensor | None:
@@ -112,3 +113,16 @@ def latent_grid(Z_data: np.ndarray, n: int = 25, margin: float = 0.5) -> tuple[n
     U, V = np.meshgrid(u, v, indexing="xy")
     pts = mu + U.reshape(-1, 1) * d1 + V.reshape(-1, 1) * d2
     return pts.astype(np.float32), u, v
+
+
+def transformation_map(model, X, n: int = 25, margin: float = 0.5, batch: int = 256):
+    """T(z) over the plane of the two main latent directions of the collection ``X`` (N, P).
+
+    Returns ``(T (n, n), u (n,), v (n,), Z_data (N, M))``; rows of ``T`` follow ``v``, columns ``u``.
+    """
+    with torch.no_grad():
+        Z = model.encode(torch.as_tensor(np.asarray(X), dtype=torch.float32)).numpy()
+    pts, u, v = latent_grid(Z, n, margin)
+    T = np.concatenate([transformation(decoder_jacobian(model.decode, torch.from_numpy(pts[i : i + batch])))
+                        for i in range(0, len(pts), batch)])
+    return T.reshape(n, n), u, v, Z

@@ -4,6 +4,7 @@
 * :mod:`.emitters`  parent selection, iso and iso+line mutations
 * :mod:`.loop`      :class:`MapElites` (ask / evaluate / tell)
 * :mod:`.metrics`   coverage, neighbour distances, parameter correlations, average fitness, QD score
+* :mod:`.experiment`  chapter 4's collection study (budgets per scale, runs over an executor)
 """
 
 from .archive import ADD_CONDITIONS, ArchiveError, GridArchive
