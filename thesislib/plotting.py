@@ -10,7 +10,7 @@ import matplotlib as mpl
 import numpy as np
 import matplotlib.pyplot as plt
 
-__all__ = ["PALETTE", "apply_style", "color", "figure", "plot_posterior"]
+__all__ = ["PALETTE", "apply_style", "color", "figure", "plot_posterior", "draw_to_array"]
 
 #: Colour-blind-safe palette (Okabe & Ito 2008), in the order colours are handed out.
 PALETTE = ("#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#F0E442", "#000000")
@@ -98,3 +98,16 @@ def plot_posterior(ax, x, posterior, X=None, y=None, truth=None, samples=None, l
     if X is not None and y is not None:
         ax.plot(np.asarray(X).reshape(-1), np.asarray(y).reshape(-1), "o", color="k", ms=4, label="observations")
     return ax
+
+
+def draw_to_array(draw, width: int, height: int) -> np.ndarray:
+    """Call ``draw(ax)`` on a full-bleed axis of a ``width`` x ``height`` pixel figure and return
+    the picture as an ``(height, width, 3)`` uint8 array (no display needed)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width / 100, height / 100), dpi=100, layout="none")
+    canvas = FigureCanvasAgg(fig)
+    draw(fig.add_axes((0, 0, 1, 1)))
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()

@@ -60,15 +60,9 @@ def render_frame(env, width: int = 320, height: int = 240) -> np.ndarray:
         _, _, rgba, _, _ = p.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER,
                                             physicsClientId=env.client)
         return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[..., :3].copy()
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from ..plotting import draw_to_array
 
-    fig = Figure(figsize=(width / 100, height / 100), dpi=100, layout="none")
-    canvas = FigureCanvasAgg(fig)
-    ax = fig.add_axes((0, 0, 1, 1))
-    _draw_box2d(ax, env)
-    canvas.draw()
-    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+    return draw_to_array(lambda ax: _draw_box2d(ax, env), width, height)
 
 
 def rollout_frames(name: str, params, every: int = 20, max_frames: int = 8, width: int = 320, height: int = 240):

@@ -78,12 +78,6 @@ def draw_striker(ax, striker, displacement=None, puck_path=None, targets=None, g
 
 def render_striker(striker, width: int = 320, height: int = 320) -> np.ndarray:
     """An ``(height, width, 3)`` uint8 top view of the striker in its current start pose."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from ..plotting import draw_to_array
 
-    fig = Figure(figsize=(width / 100, height / 100), dpi=100, layout="none")
-    canvas = FigureCanvasAgg(fig)
-    ax = fig.add_axes((0, 0, 1, 1))
-    draw_striker(ax, striker)
-    canvas.draw()
-    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+    return draw_to_array(lambda ax: draw_striker(ax, striker), width, height)
