@@ -182,7 +182,7 @@ class PCAModel:
             raise ValueError(f"PCA latent size {self.latent} exceeds min(samples, parameters) = {min(X.shape)}")
         self.mean = X.mean(axis=0)
         _, s, Vt = np.linalg.svd(X - self.mean, full_matrices=False)
-        self.components = Vt[: self.latent].T
+        self.components = np.ascontiguousarray(Vt[: self.latent].T)
         self.explained_variance = (s[: self.latent] ** 2) / max(X.shape[0] - 1, 1)
         return self
 

@@ -1,0 +1,73 @@
+import json
+
+import numpy as np
+import pytest
+
+from thesislib.manifold import TrainConfig
+from thesislib.qd.mixing import Mixing
+from thesislib.qd.poms_loop import CheckpointError, PoMS, PomsConfig
+
+TINY = dict(env="striker2d", latent=4, hidden=16, sigma=0.1, n_init=24, batch_size=8, iterations_per_loop=2,
+            train=TrainConfig(lr=1e-3, max_epochs=5, min_epochs=2, window=2))
+
+
+def _same(a: PoMS, b: PoMS):
+    ea, eb = a.archive.elites(), b.archive.elites()
+    for k in ea:
+        np.testing.assert_array_equal(ea[k], eb[k])
+    assert json.dumps(a.log) == json.dumps(b.log)
+    np.testing.assert_array_equal(a.errors, b.errors)
+
+
+@pytest.mark.parametrize("manifold", ["ae-fc", "pca"])
+def test_a_killed_and_resumed_run_equals_an_uninterrupted_one(tmp_path, manifold):
+    cfg = PomsConfig(**TINY, manifold=manifold, seed=3)
+    whole = PoMS(cfg).run(2)
+    first = PoMS(cfg).run(1, checkpoint_dir=tmp_path)  # "killed" after loop 1
+    resumed = PoMS.resume(tmp_path, expect=cfg).run(2, checkpoint_dir=tmp_path)
+    assert resumed.loop == whole.loop == 2 and first.loop == 1
+    _same(whole, resumed)
+    assert sorted(p.name for p in tmp_path.iterdir())[-1] == "state.json"
+    assert not any("loop-0001" in p.name for p in tmp_path.iterdir())
+
+
+def test_logs_record_the_mixing_ratio():
+    run = PoMS(PomsConfig(**TINY, mixing="fixed", seed=1)).run(1)
+    ratios = [e["mixing_ratio"] for e in run.log[1:]]
+    assert len(ratios) == 2 and all(0.0 <= r <= 1.0 for r in ratios)
+    assert run.evaluations == 24 + 2 * 8
+
+
+def test_resume_errors(tmp_path):
+    with pytest.raises(CheckpointError, match="no checkpoint to resume"):
+        PoMS.resume(tmp_path)
+    cfg = PomsConfig(**TINY, seed=0)
+    PoMS(cfg).run(0, checkpoint_dir=tmp_path)
+    other = PomsConfig(**{**TINY, "env": "kicker"})
+    with pytest.raises(CheckpointError, match="is a poms run on striker2d, not poms on kicker"):
+        PoMS.resume(tmp_path, expect=other)
+    state = json.loads((tmp_path / "state.json").read_text())
+    state["version"] = 99
+    (tmp_path / "state.json").write_text(json.dumps(state))
+    with pytest.raises(CheckpointError, match="version 99"):
+        PoMS.resume(tmp_path)
+
+
+def test_mixing_strategies():
+    rng = np.random.default_rng(0)
+    errors = np.array([0.1, 2.0, 0.5, 3.0])
+    assert Mixing("region").decide(errors, 1.0, rng).tolist() == [True, False, True, False]
+    assert Mixing("none").decide(errors, 1.0, rng).all()
+    imp = Mixing("improvement")
+    imp.update(np.array([True, True]), np.array([0, 0]))
+    assert not imp.decide(errors, 1.0, rng).any()
+    ucb = Mixing("ucb")
+    ucb.decide(errors, 1.0, rng)
+    ucb.update(np.ones(4, bool), np.array([1, 0, 0, 0]))
+    assert ucb.counts.sum() == 6
+    with pytest.raises(ValueError, match="allowed: none, fixed, ucb, improvement, region"):
+        Mixing("greedy")
+    with pytest.raises(ValueError, match="scaling must be one of"):
+        PomsConfig(scaling="exact")
+    with pytest.raises(ValueError, match="unknown environment"):
+        PomsConfig(env="hopper")

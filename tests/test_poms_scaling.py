@@ -1,0 +1,67 @@
+import numpy as np
+import pytest
+import torch
+
+from thesislib.manifold.jacobian import decoder_jacobian
+from thesislib.qd.poms import LatentMutation, expected_step_ratio, latent_steps
+from thesislib.seeding import make_rng
+
+
+class LinearAE:
+    """theta = W z + b, z = W^+ (theta - b): a decoder whose Jacobian is W everywhere."""
+
+    def __init__(self, W):
+        self.W = torch.as_tensor(W, dtype=torch.float32)
+        self.b = torch.linspace(-1, 1, self.W.shape[0])
+        self.Wp = torch.linalg.pinv(self.W)
+
+    def encode(self, theta):
+        return (theta - self.b) @ self.Wp.T
+
+    def decode(self, z):
+        return z @ self.W.T + self.b
+
+
+@pytest.fixture
+def ae():
+    rng = np.random.default_rng(0)
+    W = rng.normal(size=(40, 5)) * np.array([3.0, 1.0, 0.5, 0.2, 0.05])
+    return LinearAE(W)
+
+
+@pytest.mark.parametrize("scaling", ["pinv", "transpose"])
+def test_decoded_step_size_matches_the_first_order_identity(ae, scaling):
+    sigma, M = 0.01, 5
+    parents = ae.decode(torch.zeros(1, M)).repeat(4000, 1).double().numpy()
+    children = LatentMutation(ae, sigma, scaling)(parents, make_rng(0, "poms-test"))
+    measured = np.mean(np.sum((children - parents) ** 2, axis=1)) / (sigma * M)
+    expected = expected_step_ratio(decoder_jacobian(ae.decode, torch.zeros(1, M)), scaling)[0]
+    s = np.linalg.svd(ae.W.numpy(), compute_uv=False)
+    if scaling == "pinv":
+        assert expected == 1.0
+    else:
+        assert expected == pytest.approx(np.sum(s**4) / M, rel=1e-4)
+    assert measured == pytest.approx(expected, rel=0.08)
+
+
+def test_pinv_steps_lie_in_the_tangent_space_and_clip_flat_directions(ae):
+    J = decoder_jacobian(ae.decode, torch.zeros(3, 5))
+    eps = torch.randn(3, 5)
+    dz, clipped = latent_steps(J, 0.1, "pinv", eps, rcond=0.05)
+    assert clipped == 3  # the 0.05-scaled column is below 5 % of the largest singular value in each
+    dtheta = torch.einsum("bpm,bm->bp", J, dz)
+    proj = ae.W @ torch.linalg.pinv(ae.W)
+    torch.testing.assert_close(dtheta @ proj.T, dtheta, atol=1e-4, rtol=1e-4)
+
+
+def test_no_jacobian_scaling_uses_the_latent_spread():
+    eps = torch.ones(2, 3)
+    dz, _ = latent_steps(None, 0.1, "none", eps, latent_std=[1.0, 2.0, 3.0])
+    torch.testing.assert_close(dz, torch.tensor([[1.0, 2.0, 3.0]] * 2))
+
+
+def test_bad_scaling_is_a_clear_error(ae):
+    with pytest.raises(ValueError, match="scaling must be one of transpose, pinv, none"):
+        LatentMutation(ae, 0.1, "inverse")
+    with pytest.raises(ValueError, match="sigma must be positive"):
+        latent_steps(torch.zeros(1, 2, 1), 0.0, "pinv", torch.zeros(1, 1))

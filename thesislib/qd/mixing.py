@@ -1,0 +1,80 @@
+"""Mixing latent-space and parameter-space mutations (thesis §5.3.3.2).
+
+Each strategy decides, for every selected parent, whether its child comes from
+the latent space (``True``) or from a parameter-space mutation (``False``):
+
+``none``         always latent
+``fixed``        a fair coin per parent (half / half)
+``ucb``          a UCB bandit over the latent fraction {0, .25, .5, .75, 1}, rewarded by the
+                 share of the batch that entered the archive
+``improvement``  latent if the previous iteration's latent children improved the archive,
+                 else parameter space (a coin flip at the start)
+``region``       latent where the parent's reconstruction error is below the collection's mean
+                 (PoMS's default): the autoencoder is trusted where it reconstructs well
+
+Every strategy reports its *mixing ratio*, the share of parameter-space children.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["MIXINGS", "Mixing", "make_mixing"]
+
+MIXINGS = ("none", "fixed", "ucb", "improvement", "region")
+_ARMS = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+
+
+class Mixing:
+    """One mixing strategy with its own state (bandit counts, last improvement)."""
+
+    def __init__(self, name: str):
+        if name not in MIXINGS:
+            raise ValueError(f"mixing {name!r} does not exist; allowed: {', '.join(MIXINGS)}")
+        self.name = name
+        self.counts = np.ones(_ARMS.size)
+        self.values = np.zeros(_ARMS.size)
+        self.arm = None
+        self.latent_improved: bool | None = None
+
+    def decide(self, errors: np.ndarray, threshold: float, rng: np.random.Generator) -> np.ndarray:
+        """``(n,)`` True for latent children, given the parents' reconstruction ``errors`` (n,)
+        and the collection's mean error ``threshold``."""
+        n = errors.shape[0]
+        if self.name == "none":
+            return np.ones(n, dtype=bool)
+        if self.name == "fixed":
+            return rng.random(n) < 0.5
+        if self.name == "ucb":
+            total = self.counts.sum()
+            self.arm = int(np.argmax(self.values + np.sqrt(2 * np.log(total) / self.counts)))
+            return rng.random(n) < _ARMS[self.arm]
+        if self.name == "improvement":
+            if self.latent_improved is None:
+                return np.full(n, bool(rng.random() < 0.5))
+            return np.full(n, self.latent_improved)
+        return errors < threshold  # region
+
+    def update(self, latent: np.ndarray, status: np.ndarray) -> None:
+        """Learn from a batch: ``latent`` (n,) the decisions, ``status`` (n,) the archive's answers."""
+        improved = status > 0
+        if self.name == "ucb" and self.arm is not None:
+            reward = float(improved.mean()) if improved.size else 0.0
+            self.counts[self.arm] += 1
+            self.values[self.arm] += (reward - self.values[self.arm]) / self.counts[self.arm]
+        if self.name == "improvement" and latent.any():
+            self.latent_improved = bool(improved[latent].any())
+        elif self.name == "improvement":
+            self.latent_improved = True  # nothing went latent: try it next time
+
+    def state(self) -> dict:
+        return {"name": self.name, "counts": self.counts.tolist(), "values": self.values.tolist(),
+                "arm": self.arm, "latent_improved": self.latent_improved}
+
+    def load_state(self, state: dict) -> None:
+        self.counts, self.values = np.array(state["counts"]), np.array(state["values"])
+        self.arm, self.latent_improved = state["arm"], state["latent_improved"]
+
+
+def make_mixing(name: str) -> Mixing:
+    return Mixing(name)

@@ -1,0 +1,103 @@
+"""Latent-space mutation of Policy Manifold Search (thesis §5.3.3, eqs. 5.3-5.7).
+
+A parent policy ``theta`` is encoded, ``z = f_E(theta)``, perturbed in the
+latent space, ``z' ~ N(z, Sigma_z)``, and decoded, ``theta' = f_D(z')``. The
+latent covariance is chosen so that the *decoded* step has the size a
+parameter-space mutation ``N(0, Sigma_theta)``, ``Sigma_theta = sigma I``, would
+have. To first order ``theta' - theta = J dz`` with the decoder Jacobian
+``J = J(z)`` (P x M, rank M), so ``Cov(d theta) = J Sigma_z J^T``. Two ways to
+pick ``Sigma_z``:
+
+``transpose`` (the thesis' eq. 5.7 and the authors' code)
+    ``Sigma_z = J^T Sigma_theta J = sigma J^T J``. Then
+    ``E||d theta||^2 = sigma tr((J^T J)^2) = sigma sum_i s_i^4`` with ``s_i`` the
+    singular values of J: the step size depends on how much the decoder stretches,
+    to the fourth power.
+``pinv`` (the pseudo-inverse of ``Sigma_theta = J Sigma_z J^T``)
+    ``Sigma_z = J^+ Sigma_theta J^+T = sigma (J^T J)^-1``. Then ``Cov(d theta)`` is
+    ``sigma`` times the projection onto the decoder's tangent space (the column
+    space of J): the best a latent step can do, with ``E||d theta||^2 = sigma M``.
+
+Both are sampled through the SVD ``J = U S V^T``: ``dz = sqrt(sigma) V S^(+-1) eps``.
+In ``pinv`` singular values below ``rcond * s_max`` are clipped there, so an
+almost flat decoder direction cannot blow a step up; the clips are counted.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from ..manifold.jacobian import decoder_jacobian
+
+__all__ = ["SCALINGS", "latent_steps", "expected_step_ratio", "LatentMutation"]
+
+SCALINGS = ("transpose", "pinv", "none")
+
+
+def latent_steps(J: torch.Tensor, sigma: float, scaling: str, eps: torch.Tensor, rcond: float = 1e-4,
+                 latent_std=None) -> tuple[torch.Tensor, int]:
+    """Latent perturbations ``dz`` (B, M) for Jacobians ``J`` (B, P, M) and noise ``eps`` (B, M).
+
+    ``scaling="none"`` (PoMS-no-jacobian) ignores J and scales ``eps`` by the
+    per-dimension spread ``latent_std`` (M,) of the collection's codes (§5.4.2).
+    Returns ``(dz, clipped)``.
+    """
+    if scaling not in SCALINGS:
+        raise ValueError(f"scaling must be one of {', '.join(SCALINGS)}; got {scaling!r}")
+    if not sigma > 0:
+        raise ValueError(f"sigma must be positive; got {sigma!r}")
+    if scaling == "none":
+        std = torch.ones(eps.shape[1]) if latent_std is None else torch.as_tensor(latent_std, dtype=eps.dtype)
+        return eps * std, 0
+    _, S, Vh = torch.linalg.svd(J, full_matrices=False)  # S (B, M), Vh (B, M, M)
+    clipped = 0
+    if scaling == "transpose":
+        scale = S
+    else:
+        floor = rcond * S[:, :1]
+        clipped = int((S < floor).sum())
+        scale = 1.0 / torch.maximum(S, floor)
+    dz = torch.einsum("bji,bj->bi", Vh, scale * eps) * np.sqrt(sigma)  # V diag(scale) eps
+    return dz, clipped
+
+
+def expected_step_ratio(J: torch.Tensor, scaling: str) -> np.ndarray:
+    """First-order ``E||d theta||^2 / (sigma M)`` for each Jacobian (B, P, M): ``sum s^4 / M``
+    for ``transpose``, exactly 1 for ``pinv``."""
+    S = torch.linalg.svdvals(J)
+    M = J.shape[-1]
+    if scaling == "transpose":
+        return ((S**4).sum(dim=1) / M).numpy()
+    if scaling == "pinv":
+        return np.ones(J.shape[0])
+    raise ValueError(f"no first-order ratio for scaling {scaling!r}")
+
+
+class LatentMutation:
+    """Mutate parents through a trained autoencoder (``encode`` / ``decode`` on torch tensors).
+
+    Args:
+        model: a :mod:`thesislib.manifold` autoencoder (or anything with ``encode``/``decode``).
+        sigma: ``Sigma_theta = sigma I`` (a variance, as in the authors' code).
+        scaling: ``transpose``, ``pinv`` or ``none`` (see the module docstring).
+        latent_std: ``(M,)`` spread of the collection's codes, for ``scaling="none"``.
+    """
+
+    def __init__(self, model, sigma: float, scaling: str = "pinv", latent_std=None, rcond: float = 1e-4):
+        if scaling not in SCALINGS:
+            raise ValueError(f"scaling must be one of {', '.join(SCALINGS)}; got {scaling!r}")
+        self.model, self.sigma, self.scaling = model, float(sigma), scaling
+        self.latent_std, self.rcond = latent_std, rcond
+        self.clipped = 0
+
+    def __call__(self, parents: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """``(B, P)`` children of ``parents`` (B, P)."""
+        with torch.no_grad():
+            z = self.model.encode(torch.as_tensor(parents, dtype=torch.float32))
+        eps = torch.as_tensor(rng.standard_normal(tuple(z.shape)), dtype=torch.float32)
+        J = decoder_jacobian(self.model.decode, z) if self.scaling != "none" else None
+        dz, clipped = latent_steps(J, self.sigma, self.scaling, eps, self.rcond, self.latent_std)
+        self.clipped += clipped
+        with torch.no_grad():
+            return self.model.decode(z + dz).double().numpy()

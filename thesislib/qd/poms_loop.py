@@ -1,0 +1,299 @@
+"""Policy Manifold Search, the loop of thesis Algorithm 2, with checkpoints that resume exactly.
+
+1. Evaluate ``n_init`` random policies into an archive (random add condition) and train the
+   manifold model (an autoencoder, or PCA) on the collection.
+2. Repeat ``loops`` times: run ``iterations_per_loop`` MAP-Elites iterations whose children come
+   from the latent space (:class:`~thesislib.qd.poms.LatentMutation`) or from parameter space
+   (``theta + N(0, sigma^2 I)``), as the mixing strategy decides per parent; then retrain the model
+   from its previous weights with a fresh optimiser and refresh every elite's reconstruction error
+   (the authors' code never refreshed them, and stored 0 for latent children).
+
+After each loop a checkpoint is written: the archive (``.npz``), the model weights
+(``torch.save`` of the state dict, loaded with ``weights_only=True``) and a JSON state (generator
+states, mixing state, reconstruction errors, the log), the JSON last and atomically, so a killed
+run loses at most the current loop. :meth:`PoMS.resume` continues it; the result equals an
+uninterrupted run with the same seed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ..envs.registry import env_class, env_info
+from ..evaluate import evaluate
+from ..manifold import TrainConfig, make_model, train
+from ..policies import init_uniform
+from ..seeding import make_rng, seed_sequence
+from .archive import GridArchive
+from .emitters import select_parents
+from .mixing import MIXINGS, Mixing
+from .poms import SCALINGS, LatentMutation
+
+__all__ = ["PomsConfig", "PoMS", "CheckpointError", "CHECKPOINT_VERSION"]
+
+CHECKPOINT_VERSION = 1
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that is missing, or belongs to another method, environment or version."""
+
+
+@dataclass(frozen=True)
+class PomsConfig:
+    """PoMS hyper-parameters (thesis Table 5.1 and §5.4; defaults: the Walker's).
+
+    ``sigma`` is Sigma_theta = sigma I for latent children (a variance, as in the authors' code)
+    and the standard deviation of parameter-space children.
+    """
+
+    env: str = "walker"
+    latent: int = 50
+    hidden: int = 100
+    sigma: float = 0.1
+    scaling: str = "pinv"
+    mixing: str = "region"
+    manifold: str = "ae-fc"
+    n_init: int = 2000
+    batch_size: int = 200
+    iterations_per_loop: int = 100
+    train: TrainConfig = field(default_factory=TrainConfig)
+    seed: int = 0
+
+    def __post_init__(self):
+        env_info(self.env)
+        if self.scaling not in SCALINGS:
+            raise ValueError(f"scaling must be one of {', '.join(SCALINGS)}; got {self.scaling!r}")
+        if self.mixing not in MIXINGS:
+            raise ValueError(f"mixing must be one of {', '.join(MIXINGS)}; got {self.mixing!r}")
+        if self.manifold not in ("ae-fc", "pca"):
+            raise ValueError(f"manifold must be 'ae-fc' or 'pca'; got {self.manifold!r}")
+
+    @property
+    def method(self) -> str:
+        base = "poms-pca" if self.manifold == "pca" else "poms"
+        return base if self.scaling != "none" else f"{base}-no-jacobian"
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["train"] = asdict(self.train)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "PomsConfig":
+        d = dict(d)
+        d["train"] = TrainConfig(**d["train"])
+        return cls(**d)
+
+
+def _rng_state(rng: np.random.Generator) -> dict:
+    return rng.bit_generator.state
+
+
+def _set_rng_state(rng: np.random.Generator, state: dict) -> None:
+    rng.bit_generator.state = state
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+
+
+class PoMS:
+    """One PoMS run (see the module docstring)."""
+
+    def __init__(self, config: PomsConfig, executor=None):
+        self.config = config
+        self.executor = executor
+        info = env_info(config.env)
+        self.spec = info.policy
+        self.rng = make_rng(config.seed, "poms", config.env, config.method)
+        self.archive = GridArchive(env_class(config.env).descriptor, self.spec.n_params, "random",
+                                   rng=make_rng(config.seed, "poms-archive", config.env), env=info.name)
+        torch.manual_seed(int(seed_sequence(config.seed, "poms-model").generate_state(1)[0]))
+        self.model = make_model(config.manifold, self.spec, config.latent, config.hidden)
+        self.mixing = Mixing(config.mixing)
+        self.errors = np.zeros(0)
+        self.loop = 0
+        self.iteration = 0
+        self.evaluations = 0
+        self.log: list[dict] = []
+
+    # -- the model -----------------------------------------------------------
+    def _fit(self) -> None:
+        X = self.archive.params[: self.archive.size]
+        if self.config.manifold == "pca":
+            self.model.fit(X)
+        else:
+            cfg = replace(self.config.train, seed=int(seed_sequence(self.config.seed, "train", str(self.loop))
+                                                     .generate_state(1)[0]))
+            train(self.model, X, cfg, order=self.archive.ids[: self.archive.size])
+        self.errors = self._reconstruction_errors(X)
+
+    def _reconstruction_errors(self, X: np.ndarray) -> np.ndarray:
+        if self.config.manifold == "pca":
+            return np.linalg.norm(self.model.decode(self.model.encode(X)) - X, axis=1)
+        with torch.no_grad():
+            x = torch.as_tensor(X, dtype=torch.float32)
+            return torch.linalg.norm(self.model(x) - x, dim=1).double().numpy()
+
+    def _latent_std(self) -> np.ndarray:
+        X = self.archive.params[: self.archive.size]
+        if self.config.manifold == "pca":
+            return self.model.encode(X).std(axis=0)
+        with torch.no_grad():
+            return self.model.encode(torch.as_tensor(X, dtype=torch.float32)).std(dim=0).numpy()
+
+    def _mutator(self) -> LatentMutation:
+        model = self.model
+        if self.config.manifold == "pca":
+            model = _TorchPCA(self.model)
+        std = self._latent_std() if self.config.scaling == "none" else None
+        return LatentMutation(model, self.config.sigma, self.config.scaling, latent_std=std)
+
+    # -- the loop ------------------------------------------------------------
+    def initialise(self) -> None:
+        params = init_uniform(self.spec, self.config.n_init, self.rng)
+        batch = evaluate(self.config.env, params, self.executor)
+        self.archive.add(params, batch.cells, batch.descriptors, batch.fitness, 0)
+        self.evaluations += len(batch)
+        self._fit()
+        self.log.append({"loop": 0, "iteration": 0, "evaluations": self.evaluations, "size": self.archive.size,
+                         "coverage": self.archive.coverage, "mixing_ratio": float("nan"), "failed": batch.n_failed})
+
+    def step(self, mutator: LatentMutation) -> dict:
+        cfg = self.config
+        self.iteration += 1
+        rows = select_parents(self.archive, cfg.batch_size, self.rng)
+        parents = self.archive.params[rows]
+        threshold = float(self.errors[: self.archive.size].mean())
+        latent = self.mixing.decide(self.errors[rows], threshold, self.rng)
+        children = parents + cfg.sigma * self.rng.standard_normal(parents.shape)
+        if latent.any():
+            children[latent] = mutator(parents[latent], self.rng)
+        batch = evaluate(cfg.env, children, self.executor)
+        before = self.archive.size
+        status = self.archive.add(children, batch.cells, batch.descriptors, batch.fitness, self.iteration,
+                                  self.archive.ids[rows])
+        self.evaluations += len(batch)
+        self.mixing.update(latent, status)
+        # reconstruction errors of the new and replacing elites (rows are stable per cell)
+        if np.any(status > 0):
+            self.errors = np.resize(self.errors, self.archive.size) if self.archive.size > before else self.errors
+            changed = np.flatnonzero(status > 0)
+            target_rows = np.array([self.archive.elite_at(int(batch.cells[i])) for i in changed])
+            self.errors[target_rows] = self._reconstruction_errors(children[changed])
+        entry = {"loop": self.loop, "iteration": self.iteration, "evaluations": self.evaluations,
+                 "size": self.archive.size, "coverage": self.archive.coverage,
+                 "mixing_ratio": float((~latent).mean()), "failed": batch.n_failed}
+        self.log.append(entry)
+        return entry
+
+    def run_loop(self) -> None:
+        """One loop: ``iterations_per_loop`` iterations, then retrain and refresh the errors."""
+        if self.archive.size == 0:
+            self.initialise()
+        mutator = self._mutator()
+        for _ in range(self.config.iterations_per_loop):
+            self.step(mutator)
+        self.loop += 1
+        self._fit()
+
+    def run(self, loops: int, checkpoint_dir=None, progress: bool = False) -> "PoMS":
+        """Run until ``loops`` loops are done (counting loops already done), checkpointing after each."""
+        if self.archive.size == 0:
+            self.initialise()
+            if checkpoint_dir is not None:
+                self.save_checkpoint(checkpoint_dir)
+        bar = None
+        if progress:
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=int(loops), initial=self.loop, desc=f"{self.config.method} on {self.config.env}",
+                       unit="loop")
+        while self.loop < int(loops):
+            self.run_loop()
+            if checkpoint_dir is not None:
+                self.save_checkpoint(checkpoint_dir)
+            if bar is not None:
+                bar.update(1)
+        if bar is not None:
+            bar.close()
+        return self
+
+    # -- checkpoints ---------------------------------------------------------
+    def save_checkpoint(self, folder) -> Path:
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        tag = f"loop-{self.loop:04d}"
+        self.archive.save(folder / f"{tag}.npz")
+        if self.config.manifold != "pca":
+            fd, tmp = tempfile.mkstemp(dir=folder, suffix=".pt")
+            os.close(fd)
+            torch.save(self.model.state_dict(), tmp)
+            os.replace(tmp, folder / f"{tag}.pt")
+        state = {
+            "version": CHECKPOINT_VERSION, "method": self.config.method, "env": self.config.env,
+            "config": self.config.to_dict(), "tag": tag, "loop": self.loop, "iteration": self.iteration,
+            "evaluations": self.evaluations, "rng": _rng_state(self.rng), "archive_rng": _rng_state(self.archive.rng),
+            "mixing": self.mixing.state(), "errors": self.errors.tolist(), "log": self.log,
+            "pca": None if self.config.manifold != "pca" else {
+                "mean": self.model.mean.tolist(), "components": self.model.components.tolist()},
+        }
+        _atomic_write_text(folder / "state.json", json.dumps(state))
+        for old in folder.glob("loop-*"):
+            if not old.name.startswith(tag):
+                old.unlink()
+        return folder
+
+    @classmethod
+    def resume(cls, folder, executor=None, expect: PomsConfig | None = None) -> "PoMS":
+        """Continue the run checkpointed in ``folder``; ``expect`` must match its method and environment."""
+        folder = Path(folder)
+        path = folder / "state.json"
+        if not path.exists():
+            raise CheckpointError(f"no checkpoint to resume in {folder} (state.json is missing)")
+        state = json.loads(path.read_text(encoding="utf-8"))
+        if state.get("version") != CHECKPOINT_VERSION:
+            raise CheckpointError(f"{path}: checkpoint version {state.get('version')!r}, this thesislib "
+                                  f"reads version {CHECKPOINT_VERSION}")
+        config = PomsConfig.from_dict(state["config"])
+        if expect is not None and (expect.method != state["method"] or expect.env != state["env"]):
+            raise CheckpointError(f"{path} is a {state['method']} run on {state['env']}, not "
+                                  f"{expect.method} on {expect.env}")
+        run = cls(config, executor)
+        run.archive = GridArchive.load(folder / f"{state['tag']}.npz", env=config.env, rng=run.archive.rng)
+        if config.manifold == "pca":
+            run.model.mean = np.array(state["pca"]["mean"])
+            run.model.components = np.array(state["pca"]["components"])
+        else:
+            run.model.load_state_dict(torch.load(folder / f"{state['tag']}.pt", weights_only=True))
+        _set_rng_state(run.rng, state["rng"])
+        _set_rng_state(run.archive.rng, state["archive_rng"])
+        run.mixing.load_state(state["mixing"])
+        run.errors = np.array(state["errors"])
+        run.loop, run.iteration, run.evaluations = state["loop"], state["iteration"], state["evaluations"]
+        run.log = state["log"]
+        return run
+
+
+class _TorchPCA:
+    """PCA behind the torch ``encode``/``decode`` interface (J is the component matrix everywhere)."""
+
+    def __init__(self, pca):
+        self.V = torch.as_tensor(pca.components, dtype=torch.float32)
+        self.mean = torch.as_tensor(pca.mean, dtype=torch.float32)
+
+    def encode(self, x):
+        return (x - self.mean) @ self.V
+
+    def decode(self, z):
+        return z @ self.V.T + self.mean
