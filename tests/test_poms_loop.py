@@ -71,3 +71,18 @@ def test_mixing_strategies():
         PomsConfig(scaling="exact")
     with pytest.raises(ValueError, match="unknown environment"):
         PomsConfig(env="hopper")
+
+
+def test_command_line_runs_resumes_and_refuses_clearly(tmp_path, capsys):
+    from thesislib.cli import main
+
+    out = tmp_path / "run"
+    args = ["poms", "--env", "striker2d", "--scale", "smoke", "--loops", "1", "--latent", "4", "--out", str(out)]
+    assert main(args) == 0
+    assert main(args) == 2 and "use --resume" in capsys.readouterr().err
+    assert main(["poms", "--out", str(out), "--resume", "--loops", "2"]) == 0
+    state = json.loads((out / "state.json").read_text())
+    assert state["loop"] == 2 and state["method"] == "poms"
+    assert main(["poms", "--out", str(tmp_path / "empty"), "--resume"]) == 2
+    assert "no checkpoint to resume" in capsys.readouterr().err
+    assert main(["poms", "--env", "striker2d", "--scale", "huge", "--out", str(tmp_path / "x")]) == 2

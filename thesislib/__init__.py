@@ -7,6 +7,12 @@ The package is organised one concept per module:
 * :mod:`thesislib.gp`        kernels and the exact Gaussian-process posterior (thesis ch. 2)
 * :mod:`thesislib.plotting`  the one visual style of every figure in the book
 * :mod:`thesislib.claims`    the closing "thesis claim vs. measured" table of each chapter
+* :mod:`thesislib.envs`      MuJoCo, Box2D and PyBullet environments
+* :mod:`thesislib.informed`  Informed Search (thesis ch. 3)
+* :mod:`thesislib.policies`, :mod:`thesislib.evaluate`  MLP policies and batch evaluation on any executor
+* :mod:`thesislib.qd`        archive, add conditions, emitters, MAP-Elites, PoMS (thesis ch. 4-5)
+* :mod:`thesislib.manifold`  autoencoders, PCA, decoder Jacobian (thesis ch. 4)
+* :mod:`thesislib.cli`       ``python -m thesislib`` for long runs with checkpoints
 
 Importing :mod:`thesislib` itself is cheap and needs only the standard library, so
 ``python -m thesislib.scale`` can validate the scale before any heavy dependency
@@ -19,7 +25,8 @@ import importlib
 
 __version__ = "0.1.0"
 
-_SUBMODULES = ("scale", "seeding", "gp", "plotting", "claims", "paths")
+_SUBMODULES = ("scale", "seeding", "gp", "plotting", "claims", "paths", "envs", "informed", "policies", "evaluate",
+               "qd", "manifold", "cli")
 
 __all__ = ["__version__", *_SUBMODULES]
 

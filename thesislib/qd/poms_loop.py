@@ -123,6 +123,7 @@ class PoMS:
         self.mixing = Mixing(config.mixing)
         self.errors = np.zeros(0)
         self.loop = 0
+        self.target_loops = 0
         self.iteration = 0
         self.evaluations = 0
         self.log: list[dict] = []
@@ -209,6 +210,7 @@ class PoMS:
 
     def run(self, loops: int, checkpoint_dir=None, progress: bool = False) -> "PoMS":
         """Run until ``loops`` loops are done (counting loops already done), checkpointing after each."""
+        self.target_loops = int(loops)
         if self.archive.size == 0:
             self.initialise()
             if checkpoint_dir is not None:
@@ -242,7 +244,7 @@ class PoMS:
             os.replace(tmp, folder / f"{tag}.pt")
         state = {
             "version": CHECKPOINT_VERSION, "method": self.config.method, "env": self.config.env,
-            "config": self.config.to_dict(), "tag": tag, "loop": self.loop, "iteration": self.iteration,
+            "config": self.config.to_dict(), "tag": tag, "loop": self.loop, "target_loops": self.target_loops, "iteration": self.iteration,
             "evaluations": self.evaluations, "rng": _rng_state(self.rng), "archive_rng": _rng_state(self.archive.rng),
             "mixing": self.mixing.state(), "errors": self.errors.tolist(), "log": self.log,
             "pca": None if self.config.manifold != "pca" else {
@@ -281,6 +283,7 @@ class PoMS:
         run.mixing.load_state(state["mixing"])
         run.errors = np.array(state["errors"])
         run.loop, run.iteration, run.evaluations = state["loop"], state["iteration"], state["evaluations"]
+        run.target_loops = state["target_loops"]
         run.log = state["log"]
         return run
 
