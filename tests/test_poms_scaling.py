@@ -3,7 +3,7 @@ import pytest
 import torch
 
 from thesislib.manifold.jacobian import decoder_jacobian
-from thesislib.qd.poms import LatentMutation, expected_step_ratio, latent_steps
+from thesislib.qd.poms import LatentMutation, expected_step_ratio, latent_steps, measured_step_ratio
 from thesislib.seeding import make_rng
 
 
@@ -65,3 +65,11 @@ def test_bad_scaling_is_a_clear_error(ae):
         LatentMutation(ae, 0.1, "inverse")
     with pytest.raises(ValueError, match="sigma must be positive"):
         latent_steps(torch.zeros(1, 2, 1), 0.0, "pinv", torch.zeros(1, 1))
+
+
+def test_measured_step_ratio_on_a_linear_decoder(ae):
+    parents = ae.decode(torch.randn(500, 5)).double().numpy()
+    assert measured_step_ratio(ae, parents, 0.01, "pinv", make_rng(1, "m")) == pytest.approx(1.0, rel=0.05)
+    s = np.linalg.svd(ae.W.numpy(), compute_uv=False)
+    assert measured_step_ratio(ae, parents, 0.01, "transpose", make_rng(1, "m")) == pytest.approx(
+        np.sum(s**4) / 5, rel=0.1)

@@ -30,7 +30,7 @@ import torch
 
 from ..manifold.jacobian import decoder_jacobian
 
-__all__ = ["SCALINGS", "latent_steps", "expected_step_ratio", "LatentMutation"]
+__all__ = ["SCALINGS", "latent_steps", "expected_step_ratio", "measured_step_ratio", "LatentMutation"]
 
 SCALINGS = ("transpose", "pinv", "none")
 
@@ -101,3 +101,24 @@ class LatentMutation:
         self.clipped += clipped
         with torch.no_grad():
             return self.model.decode(z + dz).double().numpy()
+
+
+def measured_step_ratio(model, parents: np.ndarray, sigma: float, scaling: str, rng: np.random.Generator,
+                        repeats: int = 4) -> float:
+    """Empirical ``E||f_D(z') - f_D(z)||^2 / (sigma M)`` of latent mutations of ``parents`` (B, P).
+
+    Measured on the decoder itself (not its linearisation), from the decoded parent
+    ``f_D(z)``, so reconstruction error does not count as a step. 1 is the tangent-space
+    optimum (``pinv`` to first order); ``transpose`` gives ``sum s^4 / M`` to first order.
+    """
+    with torch.no_grad():
+        z = model.encode(torch.as_tensor(parents, dtype=torch.float32))
+        base = model.decode(z)
+    J = decoder_jacobian(model.decode, z) if scaling != "none" else None
+    total, M = 0.0, z.shape[1]
+    for _ in range(int(repeats)):
+        eps = torch.as_tensor(rng.standard_normal(tuple(z.shape)), dtype=torch.float32)
+        dz, _ = latent_steps(J, sigma, scaling, eps)
+        with torch.no_grad():
+            total += float(((model.decode(z + dz) - base) ** 2).sum(dim=1).mean())
+    return total / repeats / (sigma * M)
