@@ -50,6 +50,8 @@ sphinx:
   # equations render without internet access, like everything else here.
   extra_extensions:
     - sphinx-mathjax-offline
+  local_extensions:
+    claims_summary: book/_ext
   config:
     bibtex_reference_style: author_year
     bibtex_default_style: plain

@@ -15,4 +15,5 @@ parts:
       - file: notebooks/03_parameter_manifolds
   - caption: Back matter
     chapters:
+      - file: book/reproduction
       - file: book/references

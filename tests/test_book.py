@@ -115,4 +115,8 @@ def test_page_loads_cleanly_in_chromium(entry, server, browser):
         assert "smoke scale" in page.inner_text("table.claims-table")
         # MathJax is served by the book itself: equations must typeset without internet access.
         page.wait_for_selector("mjx-container", timeout=20000)
+    if entry == "book/reproduction":
+        chapters = [e for e in _toc_files() if e.startswith("notebooks/")]
+        assert page.locator("table.claims-table").count() == len(chapters), "the report misses a chapter's table"
+        assert "smoke scale" in page.inner_text("body")
     page.close()
