@@ -86,3 +86,17 @@ def test_command_line_runs_resumes_and_refuses_clearly(tmp_path, capsys):
     assert main(["poms", "--out", str(tmp_path / "empty"), "--resume"]) == 2
     assert "no checkpoint to resume" in capsys.readouterr().err
     assert main(["poms", "--env", "striker2d", "--scale", "huge", "--out", str(tmp_path / "x")]) == 2
+
+
+@pytest.mark.parametrize("operator", ["mape-iso", "mape-isolinedd", "dde", "ps-uniform", "ps-glorot"])
+def test_baselines_run_and_resume_exactly(tmp_path, operator):
+    cfg = PomsConfig(**TINY, operator=operator, seed=2)
+    whole = PoMS(cfg).run(2)
+    PoMS(cfg).run(1, checkpoint_dir=tmp_path)
+    resumed = PoMS.resume(tmp_path, expect=cfg).run(2)
+    _same(whole, resumed)
+    assert whole.config.method == operator and whole.evaluations == 24 + 2 * 2 * 8
+    if operator == "dde":
+        assert whole.dde_counts.sum() == 9 + 4  # one update per iteration, chosen arm only
+    with pytest.raises(ValueError, match="operator must be one of"):
+        PomsConfig(**TINY, operator="cma-me")

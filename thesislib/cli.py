@@ -8,8 +8,10 @@
 Every run writes a checkpoint after each loop into ``--out`` (see
 :mod:`thesislib.qd.poms_loop`); ``--resume`` continues from it. Methods:
 ``poms`` (Jacobian-scaled latent mutation, region mixing), ``poms-pca`` (PCA
-instead of the AE) and ``poms-no-jacobian`` (latent noise scaled by the codes'
-spread). Defaults follow the thesis' Table 5.1 for the environment; ``--scale``
+instead of the AE), ``poms-no-jacobian`` (latent noise scaled by the codes'
+spread), and the baselines ``mape-iso``, ``mape-isolinedd``, ``dde``,
+``ps-uniform`` and ``ps-glorot`` (``--method``, the subcommand keeps its name).
+Defaults follow the thesis' Table 5.1 for the environment; ``--scale``
 shrinks the budget (``smoke``, ``book``) or keeps the thesis' (``full``).
 """
 
@@ -22,7 +24,7 @@ from pathlib import Path
 
 from . import scale as _scale
 
-METHODS = ("poms", "poms-pca", "poms-no-jacobian")
+METHODS = ("poms", "poms-pca", "poms-no-jacobian", "mape-iso", "mape-isolinedd", "dde", "ps-uniform", "ps-glorot")
 #: Table 5.1: (latent dimension, Sigma_theta) per environment; hidden units 100 everywhere
 TABLE_5_1 = {"walker": (50, 0.1), "walker-mixed": (100, 0.1), "kicker": (100, 0.01), "kicker-mixed": (50, 0.01),
              "striker2d": (50, 0.1), "panda": (50, 0.5)}
@@ -38,11 +40,14 @@ def _config(args):
     from .qd.poms_loop import PomsConfig
 
     latent, sigma = TABLE_5_1.get(args.env, (50, 0.1))
+    if args.method == "mape-iso":
+        sigma = 0.1  # MAPE-Iso uses Sigma_theta = 0.1 everywhere (Table 5.1)
     n_init, batch, iters, loops, epochs, lr = _BUDGETS[_scale.validate(args.scale, "--scale")]
     config = PomsConfig(
         env=args.env, latent=args.latent or latent, sigma=args.sigma or sigma,
         scaling="none" if args.method == "poms-no-jacobian" else args.scaling,
         mixing=args.mixing, manifold="pca" if args.method == "poms-pca" else "ae-fc",
+        operator=args.method if not args.method.startswith("poms") else "poms",
         n_init=n_init, batch_size=batch, iterations_per_loop=iters,
         train=TrainConfig(lr=lr, max_epochs=epochs, min_epochs=min(100, epochs), window=min(100, epochs)),
         seed=args.seed,

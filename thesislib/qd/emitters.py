@@ -12,7 +12,7 @@ import numpy as np
 
 from .archive import GridArchive
 
-__all__ = ["select_parents", "IsoEmitter", "IsoLineEmitter"]
+__all__ = ["select_parents", "iso_line", "IsoEmitter", "IsoLineEmitter"]
 
 
 def select_parents(archive: GridArchive, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -20,6 +20,14 @@ def select_parents(archive: GridArchive, n: int, rng: np.random.Generator) -> np
     if archive.size == 0:
         raise ValueError("the archive is empty: initialise it before asking for offspring")
     return rng.choice(archive.size, size=int(n), replace=archive.size < n)
+
+
+def iso_line(x: np.ndarray, sigma_iso: float, sigma_line: float, rng: np.random.Generator) -> np.ndarray:
+    """Iso+LineDD children of ``x`` (n, P): each parent is paired with another by a random cyclic
+    shift (a derangement), ``x + N(0, sigma_iso^2 I) + N(0, sigma_line^2) (y - x)``."""
+    n = x.shape[0]
+    y = x[(np.arange(n) + rng.integers(1, n)) % n] if n > 1 else x
+    return x + sigma_iso * rng.standard_normal(x.shape) + sigma_line * rng.standard_normal((n, 1)) * (y - x)
 
 
 class IsoEmitter:
@@ -54,11 +62,4 @@ class IsoLineEmitter:
 
     def ask(self, archive: GridArchive, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         rows = select_parents(archive, n, rng)
-        x = archive.params[rows]
-        if n > 1:
-            shift = rng.integers(1, n)  # a cyclic shift is a derangement of the selected parents
-            y = x[(np.arange(n) + shift) % n]
-        else:
-            y = x
-        line = self.sigma_line * rng.standard_normal((n, 1))
-        return x + self.sigma_iso * rng.standard_normal(x.shape) + line * (y - x), archive.ids[rows].copy()
+        return iso_line(archive.params[rows], self.sigma_iso, self.sigma_line, rng), archive.ids[rows].copy()

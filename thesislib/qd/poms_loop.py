@@ -29,16 +29,22 @@ import torch
 from ..envs.registry import env_class, env_info
 from ..evaluate import evaluate
 from ..manifold import TrainConfig, make_model, train
-from ..policies import init_uniform
+from ..policies import init_glorot, init_uniform
 from ..seeding import make_rng, seed_sequence
 from .archive import GridArchive
-from .emitters import select_parents
+from .emitters import iso_line, select_parents
 from .mixing import MIXINGS, Mixing
 from .poms import SCALINGS, LatentMutation
 
-__all__ = ["PomsConfig", "PoMS", "CheckpointError", "CHECKPOINT_VERSION"]
+__all__ = ["PomsConfig", "PoMS", "CheckpointError", "CHECKPOINT_VERSION", "OPERATORS", "DDE_ARMS"]
 
 CHECKPOINT_VERSION = 1
+
+#: ``operator`` values: PoMS (latent + parameter mutations, mixed) and the baselines of §5.4.3
+OPERATORS = ("poms", "mape-iso", "mape-isolinedd", "dde", "ps-uniform", "ps-glorot")
+#: DDE's arms: fractions of (reconstructive crossover, iso+line, iso) children (Gaier et al. 2020)
+DDE_ARMS = np.array([(0, 0, 1), (.25, 0, .75), (.5, 0, .5), (.75, 0, .25), (1, 0, 0), (0, .25, .75), (0, .5, .5),
+                     (0, .75, .25), (0, 1, 0)])
 
 
 class CheckpointError(ValueError):
@@ -47,10 +53,15 @@ class CheckpointError(ValueError):
 
 @dataclass(frozen=True)
 class PomsConfig:
-    """PoMS hyper-parameters (thesis Table 5.1 and §5.4; defaults: the Walker's).
+    """Hyper-parameters of one run (thesis Table 5.1 and §5.4; defaults: PoMS on the Walker).
 
-    ``sigma`` is Sigma_theta = sigma I for latent children (a variance, as in the authors' code)
-    and the standard deviation of parameter-space children.
+    ``operator`` picks PoMS or a baseline (:data:`OPERATORS`): ``mape-iso`` (theta + N(0, sigma^2 I)),
+    ``mape-isolinedd`` (Iso+LineDD, sigma_iso 0.01, sigma_line 0.2), ``dde`` (DDE: reconstructive
+    crossover, iso+line (0.003, 0.1) and iso (0.003) through the same AE, mixed by a 9-arm UCB),
+    ``ps-uniform`` / ``ps-glorot`` (fresh random policies only). For PoMS, ``sigma`` is
+    Sigma_theta = sigma I for latent children (a variance, as in the authors' code) and the standard
+    deviation of parameter-space children; ``manifold="pca"`` gives PoMS-PCA and ``scaling="none"``
+    PoMS-no-jacobian.
     """
 
     env: str = "walker"
@@ -65,9 +76,12 @@ class PomsConfig:
     iterations_per_loop: int = 100
     train: TrainConfig = field(default_factory=TrainConfig)
     seed: int = 0
+    operator: str = "poms"
 
     def __post_init__(self):
         env_info(self.env)
+        if self.operator not in OPERATORS:
+            raise ValueError(f"operator must be one of {', '.join(OPERATORS)}; got {self.operator!r}")
         if self.scaling not in SCALINGS:
             raise ValueError(f"scaling must be one of {', '.join(SCALINGS)}; got {self.scaling!r}")
         if self.mixing not in MIXINGS:
@@ -76,7 +90,13 @@ class PomsConfig:
             raise ValueError(f"manifold must be 'ae-fc' or 'pca'; got {self.manifold!r}")
 
     @property
+    def uses_model(self) -> bool:
+        return self.operator in ("poms", "dde")
+
+    @property
     def method(self) -> str:
+        if self.operator != "poms":
+            return self.operator
         base = "poms-pca" if self.manifold == "pca" else "poms"
         return base if self.scaling != "none" else f"{base}-no-jacobian"
 
@@ -121,6 +141,9 @@ class PoMS:
         torch.manual_seed(int(seed_sequence(config.seed, "poms-model").generate_state(1)[0]))
         self.model = make_model(config.manifold, self.spec, config.latent, config.hidden)
         self.mixing = Mixing(config.mixing)
+        self.dde_counts = np.ones(len(DDE_ARMS))
+        self.dde_values = np.zeros(len(DDE_ARMS))
+        self.loop_iteration = 0
         self.errors = np.zeros(0)
         self.loop = 0
         self.target_loops = 0
@@ -130,6 +153,8 @@ class PoMS:
 
     # -- the model -----------------------------------------------------------
     def _fit(self) -> None:
+        if not self.config.uses_model:
+            return
         X = self.archive.params[: self.archive.size]
         if self.config.manifold == "pca":
             self.model.fit(X)
@@ -162,7 +187,8 @@ class PoMS:
 
     # -- the loop ------------------------------------------------------------
     def initialise(self) -> None:
-        params = init_uniform(self.spec, self.config.n_init, self.rng)
+        init = init_glorot if self.config.operator == "ps-glorot" else init_uniform
+        params = init(self.spec, self.config.n_init, self.rng)
         batch = evaluate(self.config.env, params, self.executor)
         self.archive.add(params, batch.cells, batch.descriptors, batch.fitness, 0)
         self.evaluations += len(batch)
@@ -170,31 +196,76 @@ class PoMS:
         self.log.append({"loop": 0, "iteration": 0, "evaluations": self.evaluations, "size": self.archive.size,
                          "coverage": self.archive.coverage, "mixing_ratio": float("nan"), "failed": batch.n_failed})
 
-    def step(self, mutator: LatentMutation) -> dict:
+    def _children(self, rows: np.ndarray, mutator) -> tuple[np.ndarray, np.ndarray]:
+        """Children of the parents in ``rows`` and a mask of those made in the latent space."""
+        cfg, rng = self.config, self.rng
+        parents = self.archive.params[rows]
+        n = parents.shape[0]
+        op = cfg.operator
+        if op in ("ps-uniform", "ps-glorot"):
+            init = init_glorot if op == "ps-glorot" else init_uniform
+            return init(self.spec, n, rng), np.zeros(n, dtype=bool)
+        if op == "mape-iso":
+            return parents + cfg.sigma * rng.standard_normal(parents.shape), np.zeros(n, dtype=bool)
+        if op == "mape-isolinedd":
+            return iso_line(parents, 0.01, 0.2, rng), np.zeros(n, dtype=bool)
+        if op == "dde":
+            return self._dde_children(parents), np.zeros(n, dtype=bool)
+        threshold = float(self.errors[: self.archive.size].mean())
+        latent = self.mixing.decide(self.errors[rows], threshold, rng)
+        children = parents + cfg.sigma * rng.standard_normal(parents.shape)
+        if latent.any():
+            children[latent] = mutator(parents[latent], rng)
+        return children, latent
+
+    def _dde_children(self, parents: np.ndarray) -> np.ndarray:
+        rng, n = self.rng, parents.shape[0]
+        if self.loop_iteration == 0:
+            self._dde_arm = int(rng.integers(len(DDE_ARMS)))
+        else:
+            bonus = np.sqrt(2 * np.log(self.dde_counts.sum()) / self.dde_counts)
+            self._dde_arm = int(np.argmax(self.dde_values + bonus))
+        fractions = DDE_ARMS[self._dde_arm]
+        kinds = rng.choice(3, size=n, p=fractions / fractions.sum())
+        children = parents + 0.003 * rng.standard_normal(parents.shape)  # iso
+        line = kinds == 1
+        if line.any():
+            children[line] = iso_line(parents[line], 0.003, 0.1, rng)
+        xover = kinds == 0
+        if xover.any():
+            with torch.no_grad():
+                x = torch.as_tensor(parents[xover], dtype=torch.float32)
+                children[xover] = 0.5 * (parents[xover] + self.model(x).double().numpy())
+        return children
+
+    def step(self, mutator) -> dict:
         cfg = self.config
         self.iteration += 1
         rows = select_parents(self.archive, cfg.batch_size, self.rng)
-        parents = self.archive.params[rows]
-        threshold = float(self.errors[: self.archive.size].mean())
-        latent = self.mixing.decide(self.errors[rows], threshold, self.rng)
-        children = parents + cfg.sigma * self.rng.standard_normal(parents.shape)
-        if latent.any():
-            children[latent] = mutator(parents[latent], self.rng)
+        children, latent = self._children(rows, mutator)
         batch = evaluate(cfg.env, children, self.executor)
         before = self.archive.size
+        parent_ids = self.archive.ids[rows] if not cfg.operator.startswith("ps-") else None
         status = self.archive.add(children, batch.cells, batch.descriptors, batch.fitness, self.iteration,
-                                  self.archive.ids[rows])
+                                  parent_ids)
         self.evaluations += len(batch)
-        self.mixing.update(latent, status)
+        if cfg.operator == "poms":
+            self.mixing.update(latent, status)
+        if cfg.operator == "dde":  # only the chosen arm learns (the original decayed every arm)
+            reward = float((status > 0).mean())
+            self.dde_counts[self._dde_arm] += 1
+            self.dde_values[self._dde_arm] += (reward - self.dde_values[self._dde_arm]) / self.dde_counts[self._dde_arm]
+        self.loop_iteration += 1
         # reconstruction errors of the new and replacing elites (rows are stable per cell)
-        if np.any(status > 0):
+        if cfg.uses_model and np.any(status > 0):
             self.errors = np.resize(self.errors, self.archive.size) if self.archive.size > before else self.errors
             changed = np.flatnonzero(status > 0)
             target_rows = np.array([self.archive.elite_at(int(batch.cells[i])) for i in changed])
             self.errors[target_rows] = self._reconstruction_errors(children[changed])
         entry = {"loop": self.loop, "iteration": self.iteration, "evaluations": self.evaluations,
                  "size": self.archive.size, "coverage": self.archive.coverage,
-                 "mixing_ratio": float((~latent).mean()), "failed": batch.n_failed}
+                 "mixing_ratio": float((~latent).mean()) if cfg.operator == "poms" else float("nan"),
+                 "failed": batch.n_failed}
         self.log.append(entry)
         return entry
 
@@ -202,7 +273,8 @@ class PoMS:
         """One loop: ``iterations_per_loop`` iterations, then retrain and refresh the errors."""
         if self.archive.size == 0:
             self.initialise()
-        mutator = self._mutator()
+        mutator = self._mutator() if self.config.operator == "poms" else None
+        self.loop_iteration = 0
         for _ in range(self.config.iterations_per_loop):
             self.step(mutator)
         self.loop += 1
@@ -237,7 +309,7 @@ class PoMS:
         folder.mkdir(parents=True, exist_ok=True)
         tag = f"loop-{self.loop:04d}"
         self.archive.save(folder / f"{tag}.npz")
-        if self.config.manifold != "pca":
+        if self.config.uses_model and self.config.manifold != "pca":
             fd, tmp = tempfile.mkstemp(dir=folder, suffix=".pt")
             os.close(fd)
             torch.save(self.model.state_dict(), tmp)
@@ -247,7 +319,8 @@ class PoMS:
             "config": self.config.to_dict(), "tag": tag, "loop": self.loop, "target_loops": self.target_loops, "iteration": self.iteration,
             "evaluations": self.evaluations, "rng": _rng_state(self.rng), "archive_rng": _rng_state(self.archive.rng),
             "mixing": self.mixing.state(), "errors": self.errors.tolist(), "log": self.log,
-            "pca": None if self.config.manifold != "pca" else {
+            "dde": {"counts": self.dde_counts.tolist(), "values": self.dde_values.tolist()},
+            "pca": None if not (self.config.uses_model and self.config.manifold == "pca") else {
                 "mean": self.model.mean.tolist(), "components": self.model.components.tolist()},
         }
         _atomic_write_text(folder / "state.json", json.dumps(state))
@@ -273,11 +346,12 @@ class PoMS:
                                   f"{expect.method} on {expect.env}")
         run = cls(config, executor)
         run.archive = GridArchive.load(folder / f"{state['tag']}.npz", env=config.env, rng=run.archive.rng)
-        if config.manifold == "pca":
+        if state["pca"] is not None:
             run.model.mean = np.array(state["pca"]["mean"])
             run.model.components = np.array(state["pca"]["components"])
-        else:
+        elif config.uses_model:
             run.model.load_state_dict(torch.load(folder / f"{state['tag']}.pt", weights_only=True))
+        run.dde_counts, run.dde_values = np.array(state["dde"]["counts"]), np.array(state["dde"]["values"])
         _set_rng_state(run.rng, state["rng"])
         _set_rng_state(run.archive.rng, state["archive_rng"])
         run.mixing.load_state(state["mixing"])
