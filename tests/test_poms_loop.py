@@ -100,3 +100,33 @@ def test_baselines_run_and_resume_exactly(tmp_path, operator):
         assert whole.dde_counts.sum() == 9 + 4  # one update per iteration, chosen arm only
     with pytest.raises(ValueError, match="operator must be one of"):
         PomsConfig(**TINY, operator="cma-me")
+
+
+def test_serial_pool_and_dask_give_the_same_archive():
+    import concurrent.futures as cf
+
+    from distributed import Client, LocalCluster
+
+    cfg = PomsConfig(**TINY, seed=5)
+    serial = PoMS(cfg).run(1)
+    with cf.ProcessPoolExecutor(2) as pool:
+        pooled = PoMS(cfg, executor=pool).run(1)
+    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster, Client(cluster) as c:
+        dasked = PoMS(cfg, executor=c).run(1)
+    _same(serial, pooled)
+    _same(serial, dasked)
+    assert serial.timing["rollouts"] > 0 and serial.timing["other"] > 0
+
+
+def test_statistics_helpers():
+    from thesislib.qd.stats import curve, mann_whitney, quartiles
+
+    logs = [[{"evaluations": 10, "coverage": 0.1}, {"evaluations": 30, "coverage": 0.3}],
+            [{"evaluations": 20, "coverage": 0.2}]]
+    grid, values = curve(logs)
+    assert grid.tolist() == [10, 20, 30]
+    np.testing.assert_allclose(values, [[0.1, 0.1, 0.3], [np.nan, 0.2, 0.2]])
+    med, lo, hi = quartiles(values)
+    assert med[1] == pytest.approx(0.15)
+    assert mann_whitney([1, 2, 3, 4], [10, 11, 12, 13]) < 0.05
+    assert np.isnan(mann_whitney([1], [2, 3]))

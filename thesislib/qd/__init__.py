@@ -5,6 +5,8 @@
 * :mod:`.loop`      :class:`MapElites` (ask / evaluate / tell)
 * :mod:`.metrics`   coverage, neighbour distances, parameter correlations, average fitness, QD score
 * :mod:`.experiment`  chapter 4's collection study (budgets per scale, runs over an executor)
+* :mod:`.poms`, :mod:`.mixing`, :mod:`.poms_loop`  PoMS (latent mutation, mixing, Algorithm 2, checkpoints) and baselines
+* :mod:`.stats`     curves over seeds, quartiles, Mann-Whitney U
 """
 
 from .archive import ADD_CONDITIONS, ArchiveError, GridArchive

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 import tempfile
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -144,6 +145,7 @@ class PoMS:
         self.dde_counts = np.ones(len(DDE_ARMS))
         self.dde_values = np.zeros(len(DDE_ARMS))
         self.loop_iteration = 0
+        self.timing = {"rollouts": 0.0, "other": 0.0}  # seconds in evaluations vs everything else
         self.errors = np.zeros(0)
         self.loop = 0
         self.target_loops = 0
@@ -240,10 +242,13 @@ class PoMS:
 
     def step(self, mutator) -> dict:
         cfg = self.config
+        t0 = time.perf_counter()
         self.iteration += 1
         rows = select_parents(self.archive, cfg.batch_size, self.rng)
         children, latent = self._children(rows, mutator)
+        t1 = time.perf_counter()
         batch = evaluate(cfg.env, children, self.executor)
+        t2 = time.perf_counter()
         before = self.archive.size
         parent_ids = self.archive.ids[rows] if not cfg.operator.startswith("ps-") else None
         status = self.archive.add(children, batch.cells, batch.descriptors, batch.fitness, self.iteration,
@@ -267,18 +272,24 @@ class PoMS:
                  "mixing_ratio": float((~latent).mean()) if cfg.operator == "poms" else float("nan"),
                  "failed": batch.n_failed}
         self.log.append(entry)
+        self.timing["rollouts"] += t2 - t1
+        self.timing["other"] += (t1 - t0) + (time.perf_counter() - t2)
         return entry
 
     def run_loop(self) -> None:
         """One loop: ``iterations_per_loop`` iterations, then retrain and refresh the errors."""
         if self.archive.size == 0:
             self.initialise()
+        t = time.perf_counter()
         mutator = self._mutator() if self.config.operator == "poms" else None
+        self.timing["other"] += time.perf_counter() - t
         self.loop_iteration = 0
         for _ in range(self.config.iterations_per_loop):
             self.step(mutator)
         self.loop += 1
+        t = time.perf_counter()
         self._fit()
+        self.timing["other"] += time.perf_counter() - t
 
     def run(self, loops: int, checkpoint_dir=None, progress: bool = False) -> "PoMS":
         """Run until ``loops`` loops are done (counting loops already done), checkpointing after each."""
