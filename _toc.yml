@@ -10,9 +10,10 @@ parts:
   - caption: Part I · Informed Search (thesis chapter 3)
     chapters:
       - file: notebooks/02_informed_search
-  - caption: Part II · Policy manifolds (thesis chapter 4)
+  - caption: Part II · Policy manifolds (thesis chapters 4-5)
     chapters:
       - file: notebooks/03_parameter_manifolds
+      - file: notebooks/04_policy_manifold_search
   - caption: Back matter
     chapters:
       - file: book/reproduction

@@ -176,14 +176,21 @@ class PCAModel:
         self.components = None  # (P, M)
         self.explained_variance = None
 
-    def fit(self, X: np.ndarray) -> "PCAModel":
+    def fit(self, X: np.ndarray, allow_fewer: bool = False) -> "PCAModel":
+        """Fit on ``X`` (N, P). With fewer samples than latent dimensions, ``allow_fewer=True`` pads
+        the missing components with zero columns (they decode to nothing) instead of failing."""
         X = np.asarray(X, dtype=np.float64)
-        if self.latent > min(X.shape):
+        k = min(self.latent, *X.shape)
+        if k < self.latent and not allow_fewer:
             raise ValueError(f"PCA latent size {self.latent} exceeds min(samples, parameters) = {min(X.shape)}")
         self.mean = X.mean(axis=0)
         _, s, Vt = np.linalg.svd(X - self.mean, full_matrices=False)
-        self.components = np.ascontiguousarray(Vt[: self.latent].T)
-        self.explained_variance = (s[: self.latent] ** 2) / max(X.shape[0] - 1, 1)
+        comps = np.zeros((X.shape[1], self.latent))
+        comps[:, :k] = Vt[:k].T
+        self.components = comps
+        var = np.zeros(self.latent)
+        var[:k] = (s[:k] ** 2) / max(X.shape[0] - 1, 1)
+        self.explained_variance = var
         return self
 
     def encode(self, X):

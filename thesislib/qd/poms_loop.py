@@ -159,7 +159,7 @@ class PoMS:
             return
         X = self.archive.params[: self.archive.size]
         if self.config.manifold == "pca":
-            self.model.fit(X)
+            self.model.fit(X, allow_fewer=True)  # early collections may hold fewer policies than M
         else:
             cfg = replace(self.config.train, seed=int(seed_sequence(self.config.seed, "train", str(self.loop))
                                                      .generate_state(1)[0]))
