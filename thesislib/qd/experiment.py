@@ -90,7 +90,7 @@ class SearchBudget:
 
 _SEARCH = {
     "smoke": SearchBudget(40, 20, 2, 2, 2, 4, 5, 1e-3),
-    "book": SearchBudget(1000, 200, 10, 2, 2, 20, 200, 1e-3),
+    "book": SearchBudget(600, 200, 5, 2, 2, 20, 150, 1e-3),
     "full": SearchBudget(2000, 200, 100, 50, 5, None, 10_000, 1e-5),
 }
 
