@@ -25,34 +25,19 @@ from pathlib import Path
 from . import scale as _scale
 
 METHODS = ("poms", "poms-pca", "poms-no-jacobian", "mape-iso", "mape-isolinedd", "dde", "ps-uniform", "ps-glorot")
-#: Table 5.1: (latent dimension, Sigma_theta) per environment; hidden units 100 everywhere
-TABLE_5_1 = {"walker": (50, 0.1), "walker-mixed": (100, 0.1), "kicker": (100, 0.01), "kicker-mixed": (50, 0.01),
-             "striker2d": (50, 0.1), "panda": (50, 0.5)}
-_BUDGETS = {  # n_init, batch, iterations per loop, loops, AE epochs, lr
-    "smoke": (40, 20, 2, 2, 5, 1e-3),
-    "book": (1000, 200, 10, 5, 200, 1e-3),
-    "full": (2000, 200, 100, 50, 10_000, 1e-5),
-}
 
 
 def _config(args):
-    from .manifold import TrainConfig
-    from .qd.poms_loop import PomsConfig
+    from .qd.experiment import search_budget, search_config
 
-    latent, sigma = TABLE_5_1.get(args.env, (50, 0.1))
-    if args.method == "mape-iso":
-        sigma = 0.1  # MAPE-Iso uses Sigma_theta = 0.1 everywhere (Table 5.1)
-    n_init, batch, iters, loops, epochs, lr = _BUDGETS[_scale.validate(args.scale, "--scale")]
-    config = PomsConfig(
-        env=args.env, latent=args.latent or latent, sigma=args.sigma or sigma,
-        scaling="none" if args.method == "poms-no-jacobian" else args.scaling,
-        mixing=args.mixing, manifold="pca" if args.method == "poms-pca" else "ae-fc",
-        operator=args.method if not args.method.startswith("poms") else "poms",
-        n_init=n_init, batch_size=batch, iterations_per_loop=iters,
-        train=TrainConfig(lr=lr, max_epochs=epochs, min_epochs=min(100, epochs), window=min(100, epochs)),
-        seed=args.seed,
-    )
-    return config, args.loops or loops
+    budget = search_budget(_scale.validate(args.scale, "--scale"))
+    overrides = {"scaling": args.scaling} if args.method != "poms-no-jacobian" else {}
+    if args.latent:
+        overrides["latent"] = args.latent
+    if args.sigma:
+        overrides["sigma"] = args.sigma
+    config = search_config(args.env, args.method, args.seed, budget, mixing=args.mixing, **overrides)
+    return config, args.loops or budget.loops
 
 
 def _executor(args):

@@ -17,7 +17,7 @@ from .emitters import IsoEmitter
 from .loop import IterationLog, MapElites
 
 __all__ = ["CollectionBudget", "collection_budget", "run_collection", "run_collections", "SearchBudget",
-           "search_budget", "search_config", "run_search", "run_searches", "process_pool"]
+           "search_budget", "search_config", "run_search", "run_searches", "process_pool", "TABLE_5_1"]
 
 
 @dataclass(frozen=True)
@@ -69,6 +69,11 @@ def run_collections(env: str, conditions, seeds, budget: CollectionBudget, execu
     return {(job[1], job[2]): res for job, res in zip(jobs, results)}
 
 
+#: Table 5.1: (latent dimension, Sigma_theta) per environment; hidden units 100 everywhere
+TABLE_5_1 = {"walker": (50, 0.1), "walker-mixed": (100, 0.1), "kicker": (100, 0.01), "kicker-mixed": (50, 0.01),
+             "striker2d": (50, 0.1), "panda": (50, 0.5)}
+
+
 @dataclass(frozen=True)
 class SearchBudget:
     """Sizes of chapter 5's comparisons (thesis: 2000 initial policies, 50 loops of 100 iterations x 200,
@@ -101,7 +106,6 @@ def search_budget(scale: str | None = None) -> SearchBudget:
 
 def search_config(env: str, method: str, seed: int, budget: SearchBudget, **overrides):
     """The :class:`~thesislib.qd.poms_loop.PomsConfig` of ``method`` on ``env`` at ``budget``."""
-    from ..cli import TABLE_5_1
     from ..manifold import TrainConfig
     from .poms_loop import PomsConfig
 
