@@ -17,7 +17,8 @@ from .emitters import IsoEmitter
 from .loop import IterationLog, MapElites
 
 __all__ = ["CollectionBudget", "collection_budget", "run_collection", "run_collections", "SearchBudget",
-           "search_budget", "search_config", "run_search", "run_searches", "process_pool", "TABLE_5_1"]
+           "search_budget", "search_config", "run_search", "run_searches", "process_pool", "TABLE_5_1",
+           "Chapter5Plan", "chapter5_plan", "chapter5_jobs", "CH5_MAIN_METHODS", "CH5_OTHER_MIXINGS"]
 
 
 @dataclass(frozen=True)
@@ -95,7 +96,7 @@ class SearchBudget:
 
 _SEARCH = {
     "smoke": SearchBudget(40, 20, 2, 2, 2, 4, 5, 1e-3),
-    "book": SearchBudget(600, 200, 5, 2, 2, 20, 150, 1e-3),
+    "book": SearchBudget(600, 200, 5, 2, 3, 20, 150, 1e-3),
     "full": SearchBudget(2000, 200, 100, 50, 5, None, 10_000, 1e-5),
 }
 
@@ -125,16 +126,69 @@ def search_config(env: str, method: str, seed: int, budget: SearchBudget, **over
     return PomsConfig(**cfg)
 
 
-def run_search(config, loops: int) -> dict:
-    """One run of :class:`~thesislib.qd.poms_loop.PoMS` (any operator), summarised for plotting."""
+def run_search(config, loops: int, scale: str | None = None) -> dict:
+    """One run of :class:`~thesislib.qd.poms_loop.PoMS` (any operator), summarised for plotting
+    (:func:`thesislib.qd.runs.summarise`)."""
     from .poms_loop import PoMS
+    from .runs import summarise
 
-    run = PoMS(config).run(loops)
-    a = run.archive
-    return {"method": config.method, "env": config.env, "seed": config.seed, "log": run.log,
-            "cells": a.cells[: a.size].copy(), "values": a.values[: a.size].copy(),
-            "fitness": a.fitness[: a.size].copy(), "timing": dict(run.timing), "n_cells": a.descriptor.n_cells,
-            "mixing": config.mixing}
+    return summarise(PoMS(config).run(loops), scale=scale)
+
+
+CH5_MAIN_METHODS = ("poms", "mape-iso", "mape-isolinedd", "dde", "poms-pca", "poms-no-jacobian", "ps-uniform")
+CH5_OTHER_MIXINGS = ("none", "fixed", "ucb", "improvement")
+
+
+@dataclass(frozen=True)
+class Chapter5Plan:
+    """Which comparisons chapter 5 runs where (all with the scale's :class:`SearchBudget`).
+
+    ``main_envs``: every method of :data:`CH5_MAIN_METHODS`, ``seeds`` seeds (Fig. 5.3);
+    ``pair_envs``: PoMS and MAPE-Iso, seed 0 only; ``mixing_envs``: PoMS with each of
+    :data:`CH5_OTHER_MIXINGS` (region-based is the main run), ``mixing_seeds`` seeds (Fig. 5.4);
+    ``mixed_envs``: PoMS and PoMS-PCA on the mixed-scale variants, ``mixing_seeds`` seeds (Fig. 5.7).
+    """
+
+    main_envs: tuple[str, ...]
+    pair_envs: tuple[str, ...]
+    mixing_envs: tuple[str, ...]
+    mixed_envs: tuple[str, ...]
+    seeds: int
+    mixing_seeds: int
+
+
+_REDUCED = dict(main_envs=("kicker", "striker2d"), pair_envs=("walker", "panda"), mixing_envs=("striker2d",),
+                mixed_envs=("kicker-mixed",), mixing_seeds=1)
+_THESIS = dict(main_envs=("walker", "kicker", "striker2d", "panda"), pair_envs=(),
+               mixing_envs=("walker", "kicker", "striker2d", "panda"), mixed_envs=("walker-mixed", "kicker-mixed"))
+
+
+def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter5Plan:
+    """The comparisons of notebook 04 at ``scale``: the thesis' (every method and mixing on all four
+    tasks, 5 seeds) at ``full``; at ``smoke`` and ``book`` all methods on Kicker and 2D-Striker only,
+    PoMS vs MAPE-Iso on Walker and Panda with one seed, and the mixings on 2D-Striker with one seed.
+    ``seeds`` overrides the number of seeds of the main comparison."""
+    scale = _scale.current() if scale is None else _scale.validate(scale)
+    budget = search_budget(scale)
+    n = budget.seeds if seeds is None else int(seeds)
+    if n < 1:
+        raise ValueError(f"seeds must be a positive integer; got {seeds!r}")
+    if scale == "full":
+        return Chapter5Plan(**_THESIS, seeds=n, mixing_seeds=n)
+    return Chapter5Plan(**_REDUCED, seeds=n)
+
+
+def chapter5_jobs(budget: SearchBudget, plan: Chapter5Plan) -> list[tuple]:
+    """The runs behind notebook 04, as ``[(PomsConfig, loops), ...]`` (also ``python -m thesislib chapter5``)."""
+    L = budget.loops
+    jobs = [(search_config(e, m, s, budget), L) for e in plan.main_envs for m in CH5_MAIN_METHODS
+            for s in range(plan.seeds)]
+    jobs += [(search_config(e, m, 0, budget), L) for e in plan.pair_envs for m in ("poms", "mape-iso")]
+    jobs += [(search_config(e, "poms", s, budget, mixing=mx), L) for e in plan.mixing_envs for mx in CH5_OTHER_MIXINGS
+             for s in range(plan.mixing_seeds)]
+    jobs += [(search_config(e, m, s, budget), L) for e in plan.mixed_envs for m in ("poms", "poms-pca")
+             for s in range(plan.mixing_seeds)]
+    return jobs
 
 
 def _run_search(job):
@@ -150,8 +204,22 @@ def run_searches(jobs, executor: cf.Executor | None = None) -> list[dict]:
     return list(map(_run_search, jobs) if executor is None else executor.map(_run_search, jobs))
 
 
+def _one_thread_worker() -> None:
+    """Pool initializer: one torch / OpenMP thread per worker, so ``workers`` runs use ``workers`` cores."""
+    import os
+
+    os.environ["OMP_NUM_THREADS"] = "1"
+    os.environ["MKL_NUM_THREADS"] = "1"
+    import torch
+
+    torch.set_num_threads(1)
+
+
 def process_pool(workers: int = 2) -> cf.ProcessPoolExecutor:
-    """A process pool that starts its workers with ``spawn`` (safe after torch has run in this process)."""
+    """A process pool that starts its workers with ``spawn`` (safe after torch has run in this process),
+    each with one torch thread (with the default, two runs training side by side on two cores
+    oversubscribe them: the book-keeping share of a Kicker PoMS run went from 7 % alone to 38 %)."""
     import multiprocessing
 
-    return cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    return cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                  initializer=_one_thread_worker)

@@ -152,6 +152,7 @@ class PoMS:
         self.iteration = 0
         self.evaluations = 0
         self.log: list[dict] = []
+        self.meta: dict = {}  # free-form labels saved with the checkpoint (the CLI stores the scale)
 
     # -- the model -----------------------------------------------------------
     def _fit(self) -> None:
@@ -189,12 +190,17 @@ class PoMS:
 
     # -- the loop ------------------------------------------------------------
     def initialise(self) -> None:
+        t0 = time.perf_counter()
         init = init_glorot if self.config.operator == "ps-glorot" else init_uniform
         params = init(self.spec, self.config.n_init, self.rng)
+        t1 = time.perf_counter()
         batch = evaluate(self.config.env, params, self.executor)
+        t2 = time.perf_counter()
         self.archive.add(params, batch.cells, batch.descriptors, batch.fitness, 0)
         self.evaluations += len(batch)
         self._fit()
+        self.timing["rollouts"] += t2 - t1
+        self.timing["other"] += (t1 - t0) + (time.perf_counter() - t2)
         self.log.append({"loop": 0, "iteration": 0, "evaluations": self.evaluations, "size": self.archive.size,
                          "coverage": self.archive.coverage, "mixing_ratio": float("nan"), "failed": batch.n_failed})
 
@@ -330,6 +336,7 @@ class PoMS:
             "config": self.config.to_dict(), "tag": tag, "loop": self.loop, "target_loops": self.target_loops, "iteration": self.iteration,
             "evaluations": self.evaluations, "rng": _rng_state(self.rng), "archive_rng": _rng_state(self.archive.rng),
             "mixing": self.mixing.state(), "errors": self.errors.tolist(), "log": self.log,
+            "timing": self.timing, "meta": self.meta,
             "dde": {"counts": self.dde_counts.tolist(), "values": self.dde_values.tolist()},
             "pca": None if not (self.config.uses_model and self.config.manifold == "pca") else {
                 "mean": self.model.mean.tolist(), "components": self.model.components.tolist()},
@@ -370,6 +377,8 @@ class PoMS:
         run.loop, run.iteration, run.evaluations = state["loop"], state["iteration"], state["evaluations"]
         run.target_loops = state["target_loops"]
         run.log = state["log"]
+        run.timing = dict(state.get("timing", run.timing))
+        run.meta = dict(state.get("meta", {}))
         return run
 
 

@@ -1,0 +1,113 @@
+"""Run summaries read back from CLI folders, the chapter-5 job list, and notebook 04 plotting a runs folder."""
+
+from __future__ import annotations
+
+import json
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import jupytext
+import numpy as np
+import pytest
+
+from thesislib.cli import _config, build_parser, main
+from thesislib.qd.experiment import chapter5_jobs, chapter5_plan, search_budget, search_config
+from thesislib.qd.poms_loop import PoMS
+from thesislib.qd.runs import RunsError, load_model, load_run, load_runs, missing_runs, run_name, runs_scale, summarise
+
+NOTEBOOK = Path(__file__).resolve().parent.parent / "notebooks" / "04_policy_manifold_search.md"
+
+
+def test_a_loaded_run_equals_the_summary_of_the_run_in_memory(tmp_path):
+    cfg = search_config("striker2d", "poms", 1, search_budget("smoke"))
+    run = PoMS(cfg)
+    run.meta["scale"] = "smoke"
+    run.run(2, checkpoint_dir=tmp_path)
+    mine, read = summarise(run), load_run(tmp_path, params=True)
+    for key in ("cells", "values", "fitness"):
+        np.testing.assert_array_equal(mine[key], read[key])
+    assert json.dumps(mine["log"]) == json.dumps(read["log"])
+    assert read["timing"] == mine["timing"] and read["timing"]["rollouts"] > 0
+    assert (read["scale"], read["loops"], read["method"], read["mixing"]) == ("smoke", 2, "poms", "region")
+    np.testing.assert_array_equal(read["params"], run.archive.params[: run.archive.size])
+    model, config = load_model(tmp_path)
+    assert config == cfg
+    for a, b in zip(model.state_dict().values(), run.model.state_dict().values()):
+        assert np.array_equal(a.numpy(), b.numpy())
+
+
+def test_runs_folder_errors(tmp_path):
+    with pytest.raises(RunsError, match="does not exist"):
+        load_runs(tmp_path / "nowhere")
+    with pytest.raises(RunsError, match="no runs under"):
+        load_runs(tmp_path)
+    with pytest.raises(RunsError, match="one scale"):
+        runs_scale([{"scale": "smoke"}, {"scale": "full"}])
+    with pytest.raises(RunsError, match="which has no manifold model"):
+        cfg = search_config("striker2d", "mape-iso", 0, search_budget("smoke"))
+        PoMS(cfg).run(0, checkpoint_dir=tmp_path / "iso")
+        load_model(tmp_path / "iso")
+
+
+def test_chapter5_commands_rebuild_the_notebooks_configs(capsys, tmp_path):
+    jobs = chapter5_jobs(search_budget("smoke"), chapter5_plan("smoke"))
+    assert main(["chapter5", "--scale", "smoke", "--out", str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == len(jobs) == 38
+    names = set()
+    for line, (config, _) in zip(lines, jobs):
+        args = build_parser().parse_args(shlex.split(line)[3:])
+        assert _config(args)[0] == config, line
+        assert Path(args.out) == tmp_path / run_name(config)
+        names.add(args.out)
+    assert len(names) == len(jobs), "two runs would share a folder"
+    assert main(["chapter5", "--scale", "smoke", "--seeds", "0", "--out", str(tmp_path)]) == 2
+    assert "--seeds must be a positive integer" in capsys.readouterr().err
+
+
+def test_the_full_plan_is_the_thesis_comparison():
+    plan = chapter5_plan("full")
+    assert plan.main_envs == plan.mixing_envs == ("walker", "kicker", "striker2d", "panda") and plan.seeds == 5
+    jobs = chapter5_jobs(search_budget("full"), plan)
+    assert len(jobs) == 4 * 7 * 5 + 4 * 4 * 5 + 2 * 2 * 5
+    assert all(c.n_init == 2000 and n == 50 and c.iterations_per_loop == 100 for c, n in jobs)
+    with pytest.raises(ValueError, match="seeds must be a positive integer"):
+        chapter5_plan("book", seeds=0)
+
+
+def test_missing_runs_names_what_is_absent():
+    jobs = chapter5_jobs(search_budget("smoke"), chapter5_plan("smoke", seeds=1))
+    runs = [{"env": c.env, "method": c.method, "mixing": "region" if c.operator != "poms" else c.mixing,
+             "seed": c.seed, "loops": n} for c, n in jobs[1:]]
+    runs[0]["loops"] = 0  # unfinished
+    assert missing_runs(runs, jobs) == [run_name(jobs[0][0]), run_name(jobs[1][0])]
+
+
+@pytest.mark.slow
+def test_notebook_04_plots_a_runs_folder_made_by_the_command_line(tmp_path, smoke_env):
+    """`chapter5 --run` makes every run (and skips them when called again); the notebook reads them."""
+    runs = tmp_path / "runs"
+    cmd = [sys.executable, "-m", "thesislib", "chapter5", "--scale", "smoke", "--out", str(runs), "--run"]
+    first = subprocess.run(cmd, env=smoke_env, capture_output=True, text=True, timeout=900)
+    assert first.returncode == 0, first.stderr[-3000:]
+    assert len(list(runs.rglob("state.json"))) == 38
+    again = subprocess.run(cmd, env=smoke_env, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0 and again.stdout.splitlines()[-1].startswith("[38/38]")
+    assert "loop/s" not in again.stderr and "s/loop" not in again.stderr, "a finished run was run again"
+
+    target = tmp_path / "04.ipynb"
+    jupytext.write(jupytext.read(NOTEBOOK), target)
+    env = {**smoke_env, "THESISLIB_RUNS": str(runs)}
+    out = tmp_path / "executed.ipynb"
+    proc = subprocess.run([sys.executable, "-m", "jupyter", "nbconvert", "--to", "notebook", "--execute",
+                           "--ExecutePreprocessor.timeout=600", "--output", str(out), str(target)],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    cells = json.loads(out.read_text(encoding="utf-8"))["cells"]
+    text = "".join("".join(o.get("text", "")) for c in cells if c["cell_type"] == "code" for o in c["outputs"])
+    assert "38 runs read from" in text and "the Kicker PoMS run's own AE" in text
+    assert " runs in " not in text, "the notebook ran its own runs"
+    claims = json.loads((tmp_path / "results" / "smoke" / "claims_ch5_policy_manifold_search.json").read_text())
+    assert "runs read from THESISLIB_RUNS, smoke scale" in claims["claims"][0]["measured"]

@@ -1,0 +1,141 @@
+"""Chapter-5 run summaries, in memory or read back from the folders the command line writes.
+
+A *summary* is a plain dict that the chapter's figures and claims are computed from::
+
+    {"method", "env", "seed", "mixing", "scale", "log", "cells", "values", "fitness",
+     "timing", "n_cells", "loops", "folder"}
+
+``log`` is the per-iteration list of :class:`~thesislib.qd.poms_loop.PoMS` (evaluations,
+coverage, mixing ratio, ...); ``cells`` / ``values`` / ``fitness`` are the final elites, shapes
+``(n,)``, ``(n, D)``, ``(n,)``. :func:`summarise` makes one from a finished run;
+:func:`load_run` reads one from a checkpoint folder (``state.json`` plus the archive ``.npz``,
+JSON and ``allow_pickle=False`` only); :func:`load_runs` reads every run under a folder, which is
+how notebook 04 plots thesis-scale runs made on a cluster (``THESISLIB_RUNS=path``).
+
+Run folders are named by :func:`run_name`: ``<env>/<method>[-<mixing>]/seed-<seed>`` (the mixing
+appears only when it is not PoMS's default, region-based).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .archive import GridArchive
+
+__all__ = ["RunsError", "summarise", "run_name", "load_run", "load_runs", "missing_runs", "runs_scale",
+           "load_model"]
+
+
+class RunsError(ValueError):
+    """A runs folder that is empty, incomplete or mixes scales."""
+
+
+def _mixing_label(operator: str, mixing: str) -> str:
+    return mixing if operator == "poms" else "region"
+
+
+def summarise(run, scale: str | None = None) -> dict:
+    """The summary of a finished :class:`~thesislib.qd.poms_loop.PoMS` run (see the module docstring)."""
+    a, cfg = run.archive, run.config
+    return {"method": cfg.method, "env": cfg.env, "seed": cfg.seed, "mixing": _mixing_label(cfg.operator, cfg.mixing),
+            "scale": scale if scale is not None else run.meta.get("scale"), "log": run.log,
+            "cells": a.cells[: a.size].copy(), "values": a.values[: a.size].copy(),
+            "fitness": a.fitness[: a.size].copy(), "timing": dict(run.timing), "n_cells": a.descriptor.n_cells,
+            "loops": run.loop, "folder": None}
+
+
+def run_name(config) -> str:
+    """The folder of ``config``'s run inside a runs folder, e.g. ``kicker/poms/seed-0``."""
+    method = config.method
+    mixing = _mixing_label(config.operator, config.mixing)
+    if mixing != "region":
+        method = f"{method}-{mixing}"
+    return f"{config.env}/{method}/seed-{config.seed}"
+
+
+def _state(folder: Path) -> dict:
+    path = folder / "state.json"
+    if not path.exists():
+        raise RunsError(f"{folder} holds no run (state.json is missing)")
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+def load_run(folder, params: bool = False) -> dict:
+    """The summary of the run checkpointed in ``folder`` (its last completed loop).
+
+    ``params=True`` adds the elites' parameters (``"params"``, shape ``(n, P)``).
+    """
+    from .poms_loop import PomsConfig
+
+    folder = Path(folder)
+    state = _state(folder)
+    config = PomsConfig.from_dict(state["config"])
+    archive = GridArchive.load(folder / f"{state['tag']}.npz", env=config.env)
+    out = {"method": state["method"], "env": state["env"], "seed": config.seed,
+           "mixing": _mixing_label(config.operator, config.mixing), "scale": state.get("meta", {}).get("scale"),
+           "log": state["log"], "cells": archive.cells[: archive.size].copy(),
+           "values": archive.values[: archive.size].copy(), "fitness": archive.fitness[: archive.size].copy(),
+           "timing": dict(state.get("timing", {"rollouts": float("nan"), "other": float("nan")})),
+           "n_cells": archive.descriptor.n_cells, "loops": state["loop"], "folder": str(folder)}
+    if params:
+        out["params"] = archive.params[: archive.size].copy()
+    return out
+
+
+def load_runs(root, params: bool = False) -> list[dict]:
+    """Every run under ``root`` (any depth), sorted by folder; :class:`RunsError` if there is none."""
+    root = Path(root)
+    if not root.is_dir():
+        raise RunsError(f"runs folder {root} does not exist")
+    folders = sorted(p.parent for p in root.rglob("state.json"))
+    if not folders:
+        raise RunsError(f"no runs under {root} (no state.json found); make them with "
+                        "`python -m thesislib chapter5 --out {root} --run`")
+    return [load_run(f, params=params) for f in folders]
+
+
+def runs_scale(runs: list[dict]) -> str:
+    """The one scale the runs were made at; :class:`RunsError` if they mix scales or do not say."""
+    scales = sorted({str(r["scale"]) for r in runs})
+    if len(scales) != 1 or scales[0] == "None":
+        raise RunsError(f"the runs must come from one scale recorded by the command line; found {scales}")
+    return scales[0]
+
+
+def missing_runs(runs: list[dict], jobs) -> list[str]:
+    """Names (:func:`run_name`) of the jobs ``[(config, loops), ...]`` with no finished run in ``runs``."""
+    done = {(r["env"], r["method"], r["mixing"], r["seed"]): r["loops"] for r in runs}
+    out = []
+    for config, loops in jobs:
+        key = (config.env, config.method, _mixing_label(config.operator, config.mixing), config.seed)
+        if done.get(key, -1) < loops:
+            out.append(run_name(config))
+    return out
+
+
+def load_model(folder):
+    """The manifold model of the run in ``folder`` at its last loop (AE weights read with
+    ``weights_only=True``; PCA from the JSON state), with its config: ``(model, config)``."""
+    import torch
+
+    from ..envs.registry import env_info
+    from ..manifold import make_model
+    from .poms_loop import PomsConfig
+
+    folder = Path(folder)
+    state = _state(folder)
+    config = PomsConfig.from_dict(state["config"])
+    if not config.uses_model:
+        raise RunsError(f"{folder} is a {config.method} run, which has no manifold model")
+    model = make_model(config.manifold, env_info(config.env).policy, config.latent, config.hidden)
+    if state.get("pca") is not None:
+        model.mean = np.array(state["pca"]["mean"])
+        model.components = np.ascontiguousarray(state["pca"]["components"])
+    else:
+        model.load_state_dict(torch.load(folder / f"{state['tag']}.pt", weights_only=True))
+    if hasattr(model, "eval"):
+        model.eval()
+    return model, config
