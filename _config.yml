@@ -12,6 +12,7 @@ exclude_patterns:
   - "tests/**"
   - "benchmarks/**"
   - ".ci/**"
+  - "runs/**"
 
 execute:
   # Notebooks run during the build and are cached by content. The cache does not

@@ -201,8 +201,17 @@ class PoMS:
         self._fit()
         self.timing["rollouts"] += t2 - t1
         self.timing["other"] += (t1 - t0) + (time.perf_counter() - t2)
-        self.log.append({"loop": 0, "iteration": 0, "evaluations": self.evaluations, "size": self.archive.size,
-                         "coverage": self.archive.coverage, "mixing_ratio": float("nan"), "failed": batch.n_failed})
+        self.log.append(self._log_entry(float("nan"), batch.n_failed))
+
+    def _log_entry(self, mixing_ratio: float, failed: int) -> dict:
+        """One log row: counters, coverage, the mixing ratio and the elites' fitness (sum, mean, min)."""
+        fit = self.archive.fitness[: self.archive.size]
+        empty = fit.size == 0  # every initial policy failed
+        return {"loop": self.loop, "iteration": self.iteration, "evaluations": self.evaluations,
+                "size": self.archive.size, "coverage": self.archive.coverage, "mixing_ratio": mixing_ratio,
+                "failed": failed, "fitness_sum": float(fit.sum()),
+                "fitness_mean": float("nan") if empty else float(fit.mean()),
+                "fitness_min": float("nan") if empty else float(fit.min())}
 
     def _children(self, rows: np.ndarray, mutator) -> tuple[np.ndarray, np.ndarray]:
         """Children of the parents in ``rows`` and a mask of those made in the latent space."""
@@ -273,10 +282,7 @@ class PoMS:
             changed = np.flatnonzero(status > 0)
             target_rows = np.array([self.archive.elite_at(int(batch.cells[i])) for i in changed])
             self.errors[target_rows] = self._reconstruction_errors(children[changed])
-        entry = {"loop": self.loop, "iteration": self.iteration, "evaluations": self.evaluations,
-                 "size": self.archive.size, "coverage": self.archive.coverage,
-                 "mixing_ratio": float((~latent).mean()) if cfg.operator == "poms" else float("nan"),
-                 "failed": batch.n_failed}
+        entry = self._log_entry(float((~latent).mean()) if cfg.operator == "poms" else float("nan"), batch.n_failed)
         self.log.append(entry)
         self.timing["rollouts"] += t2 - t1
         self.timing["other"] += (t1 - t0) + (time.perf_counter() - t2)
