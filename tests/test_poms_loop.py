@@ -61,6 +61,10 @@ def test_mixing_strategies():
     imp = Mixing("improvement")
     imp.update(np.array([True, True]), np.array([0, 0]))
     assert not imp.decide(errors, 1.0, rng).any()
+    imp.update(np.array([False, False]), np.array([1, 0]))  # a parameter-space child found a new cell
+    assert imp.decide(errors, 1.0, rng).all()
+    imp.update(np.array([True, True]), np.array([2, 2]))  # replacements only: no new behaviour
+    assert not imp.decide(errors, 1.0, rng).any()
     ucb = Mixing("ucb")
     ucb.decide(errors, 1.0, rng)
     ucb.update(np.ones(4, bool), np.array([1, 0, 0, 0]))
@@ -130,3 +134,21 @@ def test_statistics_helpers():
     assert med[1] == pytest.approx(0.15)
     assert mann_whitney([1, 2, 3, 4], [10, 11, 12, 13]) < 0.05
     assert np.isnan(mann_whitney([1], [2, 3]))
+
+
+def test_a_run_sets_its_own_torch_thread_count_and_restores_it():
+    import torch
+
+    cfg = PomsConfig(**TINY, seed=4)
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        a = PoMS(cfg).run(1)
+        assert torch.get_num_threads() == 2
+        torch.set_num_threads(1)
+        b = PoMS(cfg).run(1)
+    finally:
+        torch.set_num_threads(before)
+    _same(a, b)
+    with pytest.raises(ValueError, match="torch_threads must be a positive integer"):
+        PomsConfig(**TINY, torch_threads=0)

@@ -44,6 +44,8 @@ def _config(args):
         overrides["latent"] = args.latent
     if args.sigma:
         overrides["sigma"] = args.sigma
+    if args.torch_threads != 1:
+        overrides["torch_threads"] = args.torch_threads
     config = search_config(args.env, args.method, args.seed, budget, mixing=args.mixing, **overrides)
     return config, args.loops or budget.loops
 
@@ -161,6 +163,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sigma", type=float, default=None)
     p.add_argument("--scaling", choices=("pinv", "transpose"), default="pinv")
     p.add_argument("--mixing", choices=("none", "fixed", "ucb", "improvement", "region"), default="region")
+    p.add_argument("--torch-threads", type=int, default=1,
+                   help="torch threads for AE training and Jacobians (part of the run's identity: results "
+                        "depend on it; default 1, the book's)")
     _add_executor_args(p)
     p.add_argument("--out", required=True, help="results and checkpoint folder")
     p.add_argument("--resume", action="store_true", help="continue the checkpoint in --out")

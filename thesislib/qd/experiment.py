@@ -217,8 +217,10 @@ def _one_thread_worker() -> None:
 
 def process_pool(workers: int = 2) -> cf.ProcessPoolExecutor:
     """A process pool that starts its workers with ``spawn`` (safe after torch has run in this process),
-    each with one torch thread (with the default, two runs training side by side on two cores
-    oversubscribe them: the book-keeping share of a Kicker PoMS run went from 7 % alone to 38 %)."""
+    each with one torch / OpenMP thread. Runs set their own count while they run
+    (``PomsConfig.torch_threads``, default 1): with one thread per core instead, two Kicker PoMS
+    runs side by side on two cores spent 66 % of their time outside rollouts instead of 7-8 % and
+    took 2.5x as long (``benchmarks/poms_time_split.py``)."""
     import multiprocessing
 
     return cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),

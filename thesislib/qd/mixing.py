@@ -7,8 +7,9 @@ the latent space (``True``) or from a parameter-space mutation (``False``):
 ``fixed``        a fair coin per parent (half / half)
 ``ucb``          a UCB bandit over the latent fraction {0, .25, .5, .75, 1}, rewarded by the
                  share of the batch that entered the archive
-``improvement``  latent if the previous iteration's latent children improved the archive,
-                 else parameter space (a coin flip at the start)
+``improvement``  the whole batch latent if the previous iteration discovered a new behaviour
+                 (filled an empty cell), else the whole batch in parameter space (thesis
+                 Algorithm 5; a coin flip at the start)
 ``region``       latent where the parent's reconstruction error is below the collection's mean
                  (PoMS's default): the autoencoder is trusted where it reconstructs well
 
@@ -62,10 +63,8 @@ class Mixing:
             reward = float(improved.mean()) if improved.size else 0.0
             self.counts[self.arm] += 1
             self.values[self.arm] += (reward - self.values[self.arm]) / self.counts[self.arm]
-        if self.name == "improvement" and latent.any():
-            self.latent_improved = bool(improved[latent].any())
-        elif self.name == "improvement":
-            self.latent_improved = True  # nothing went latent: try it next time
+        if self.name == "improvement":  # Algorithm 5: n_new = |C_t| - |C_{t-1}| > 0, whoever found it
+            self.latent_improved = bool((status == 1).any())
 
     def state(self) -> dict:
         return {"name": self.name, "counts": self.counts.tolist(), "values": self.values.tolist(),

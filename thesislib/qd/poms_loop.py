@@ -62,7 +62,9 @@ class PomsConfig:
     ``ps-uniform`` / ``ps-glorot`` (fresh random policies only). For PoMS, ``sigma`` is
     Sigma_theta = sigma I for latent children (a variance, as in the authors' code) and the standard
     deviation of parameter-space children; ``manifold="pca"`` gives PoMS-PCA and ``scaling="none"``
-    PoMS-no-jacobian.
+    PoMS-no-jacobian. ``torch_threads`` is the torch thread count while the run trains and mutates:
+    float reductions depend on it, so it is part of the configuration (1 by default, so that a run
+    gives the same archive on any machine, in a notebook, a pool worker or the command line).
     """
 
     env: str = "walker"
@@ -78,6 +80,7 @@ class PomsConfig:
     train: TrainConfig = field(default_factory=TrainConfig)
     seed: int = 0
     operator: str = "poms"
+    torch_threads: int = 1
 
     def __post_init__(self):
         env_info(self.env)
@@ -89,6 +92,8 @@ class PomsConfig:
             raise ValueError(f"mixing must be one of {', '.join(MIXINGS)}; got {self.mixing!r}")
         if self.manifold not in ("ae-fc", "pca"):
             raise ValueError(f"manifold must be 'ae-fc' or 'pca'; got {self.manifold!r}")
+        if not (isinstance(self.torch_threads, int) and self.torch_threads >= 1):
+            raise ValueError(f"torch_threads must be a positive integer; got {self.torch_threads!r}")
 
     @property
     def uses_model(self) -> bool:
@@ -305,6 +310,14 @@ class PoMS:
 
     def run(self, loops: int, checkpoint_dir=None, progress: bool = False) -> "PoMS":
         """Run until ``loops`` loops are done (counting loops already done), checkpointing after each."""
+        before = torch.get_num_threads()
+        torch.set_num_threads(self.config.torch_threads)
+        try:
+            return self._run(loops, checkpoint_dir, progress)
+        finally:
+            torch.set_num_threads(before)
+
+    def _run(self, loops: int, checkpoint_dir, progress: bool) -> "PoMS":
         self.target_loops = int(loops)
         if self.archive.size == 0:
             self.initialise()
