@@ -1,5 +1,6 @@
 # The two commands of the README:
 #   make book   build the HTML book (default scale: book) into _build/<scale>/_build/html
+#               (_build/<scale>-runs/ when THESISLIB_RUNS points chapter 5 at a runs folder)
 #   make test   run the whole test suite (unit, notebooks at smoke scale, book build + browser)
 # Each creates or updates .venv from environment.txt first, so nothing else is needed.
 
@@ -8,7 +9,9 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 SCALE  ?= $(if $(THESISLIB_SCALE),$(THESISLIB_SCALE),book)
-OUT    := _build/$(SCALE)
+# THESISLIB_RUNS (a runs folder for chapter 5) gets its own build and cache folder: the
+# execution cache only sees code cells, so it would otherwise mix computed and loaded results.
+OUT    := _build/$(SCALE)$(if $(strip $(THESISLIB_RUNS)),-runs,)
 
 .PHONY: book test check-scale venv browser lab clean clean-cache
 

@@ -109,5 +109,15 @@ def test_notebook_04_plots_a_runs_folder_made_by_the_command_line(tmp_path, smok
     text = "".join("".join(o.get("text", "")) for c in cells if c["cell_type"] == "code" for o in c["outputs"])
     assert "38 runs read from" in text and "the Kicker PoMS run's own AE" in text
     assert " runs in " not in text, "the notebook ran its own runs"
-    claims = json.loads((tmp_path / "results" / "smoke" / "claims_ch5_policy_manifold_search.json").read_text())
+    claims = json.loads((tmp_path / "results" / "smoke-runs" / "claims_ch5_policy_manifold_search.json").read_text())
     assert "runs read from THESISLIB_RUNS, smoke scale" in claims["claims"][0]["measured"]
+
+
+def test_results_from_a_runs_folder_never_mix_with_computed_ones(monkeypatch, tmp_path):
+    from thesislib.paths import results_dir
+
+    monkeypatch.setenv("THESISLIB_RESULTS", str(tmp_path))
+    monkeypatch.delenv("THESISLIB_RUNS", raising=False)
+    assert results_dir("book") == tmp_path / "book"
+    monkeypatch.setenv("THESISLIB_RUNS", "runs/full")
+    assert results_dir("book") == tmp_path / "book-runs"

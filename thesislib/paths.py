@@ -2,7 +2,9 @@
 
 ``THESISLIB_RESULTS`` overrides the folder; by default results go to
 ``<repository>/_build/results/<scale>/`` so that a smoke run never mixes with a
-book-scale run.
+book-scale run. When ``THESISLIB_RUNS`` points chapter 5 at a folder of command-line
+runs, results go to ``<scale>-runs/`` instead, so a build from those runs never
+mixes with one that computed its own.
 """
 
 from __future__ import annotations
@@ -20,6 +22,6 @@ def results_dir(scale: str | None = None) -> Path:
     chosen = _scale.current() if scale is None else _scale.validate(scale)
     override = os.environ.get("THESISLIB_RESULTS", "").strip()
     base = Path(override) if override else REPO_ROOT / "_build" / "results"
-    path = base / chosen
+    path = base / (chosen + ("-runs" if os.environ.get("THESISLIB_RUNS", "").strip() else ""))
     path.mkdir(parents=True, exist_ok=True)
     return path
