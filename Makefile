@@ -45,8 +45,9 @@ browser:
 lab: $(STAMP)
 	$(VENV)/bin/jupyter lab notebooks/
 
+# Forget executed notebooks (and Sphinx's parsed pages, else unchanged pages are not re-read).
 clean-cache:
-	rm -rf $(OUT)/_build/.jupyter_cache
+	rm -rf $(OUT)/_build/.jupyter_cache $(OUT)/_build/.doctrees
 
 clean:
 	rm -rf _build
