@@ -204,24 +204,13 @@ def run_searches(jobs, executor: cf.Executor | None = None) -> list[dict]:
     return list(map(_run_search, jobs) if executor is None else executor.map(_run_search, jobs))
 
 
-def _one_thread_worker() -> None:
-    """Pool initializer: one torch / OpenMP thread per worker, so ``workers`` runs use ``workers`` cores."""
-    import os
-
-    os.environ["OMP_NUM_THREADS"] = "1"
-    os.environ["MKL_NUM_THREADS"] = "1"
-    import torch
-
-    torch.set_num_threads(1)
-
-
 def process_pool(workers: int = 2) -> cf.ProcessPoolExecutor:
-    """A process pool that starts its workers with ``spawn`` (safe after torch has run in this process),
-    each with one torch / OpenMP thread. Runs set their own count while they run
-    (``PomsConfig.torch_threads``, default 1): with one thread per core instead, two Kicker PoMS
-    runs side by side on two cores spent 66 % of their time outside rollouts instead of 7-8 % and
-    took 2.5x as long (``benchmarks/poms_time_split.py``)."""
+    """A process pool that starts its workers with ``spawn`` (safe after torch has run in this process).
+
+    Runs set their own torch thread count while they run (``PomsConfig.torch_threads``, default 1):
+    with one thread per core instead, two Kicker PoMS runs side by side on two cores spent 66 % of
+    their time outside rollouts instead of 7-8 % and took 2.5x as long
+    (``benchmarks/poms_time_split.py``)."""
     import multiprocessing
 
-    return cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                  initializer=_one_thread_worker)
+    return cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))

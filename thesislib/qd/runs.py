@@ -8,8 +8,9 @@ A *summary* is a plain dict that the chapter's figures and claims are computed f
 ``log`` is the per-iteration list of :class:`~thesislib.qd.poms_loop.PoMS` (evaluations,
 coverage, mixing ratio, ...); ``cells`` / ``values`` / ``fitness`` are the final elites, shapes
 ``(n,)``, ``(n, D)``, ``(n,)``. :func:`summarise` makes one from a finished run;
-:func:`load_run` reads one from a checkpoint folder (``state.json`` plus the archive ``.npz``,
-JSON and ``allow_pickle=False`` only); :func:`load_runs` reads every run under a folder, which is
+:func:`load_run` reads one from a checkpoint folder through
+:meth:`~thesislib.qd.poms_loop.PoMS.resume` (JSON, ``.npz`` with ``allow_pickle=False``, AE
+weights with ``weights_only=True``); :func:`load_runs` reads every run under a folder, which is
 how notebook 04 plots thesis-scale runs made on a cluster (``THESISLIB_RUNS=path``).
 
 Run folders are named by :func:`run_name`: ``<env>/<method>[-<mixing>]/seed-<seed>`` (the mixing
@@ -18,12 +19,7 @@ appears only when it is not PoMS's default, region-based).
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
-
-import numpy as np
-
-from .archive import GridArchive
 
 __all__ = ["RunsError", "summarise", "run_name", "load_run", "load_runs", "missing_runs", "runs_scale",
            "load_model"]
@@ -56,11 +52,13 @@ def run_name(config) -> str:
     return f"{config.env}/{method}/seed-{config.seed}"
 
 
-def _state(folder: Path) -> dict:
-    path = folder / "state.json"
-    if not path.exists():
+def _resume(folder: Path):
+    """The run checkpointed in ``folder`` (:meth:`~thesislib.qd.poms_loop.PoMS.resume` reads it)."""
+    from .poms_loop import PoMS
+
+    if not (folder / "state.json").exists():
         raise RunsError(f"{folder} holds no run (state.json is missing)")
-    return json.loads(path.read_text(encoding="utf-8"))
+    return PoMS.resume(folder)
 
 
 def load_run(folder, params: bool = False) -> dict:
@@ -68,20 +66,12 @@ def load_run(folder, params: bool = False) -> dict:
 
     ``params=True`` adds the elites' parameters (``"params"``, shape ``(n, P)``).
     """
-    from .poms_loop import PomsConfig
-
     folder = Path(folder)
-    state = _state(folder)
-    config = PomsConfig.from_dict(state["config"])
-    archive = GridArchive.load(folder / f"{state['tag']}.npz", env=config.env)
-    out = {"method": state["method"], "env": state["env"], "seed": config.seed,
-           "mixing": _mixing_label(config.operator, config.mixing), "scale": state.get("meta", {}).get("scale"),
-           "log": state["log"], "cells": archive.cells[: archive.size].copy(),
-           "values": archive.values[: archive.size].copy(), "fitness": archive.fitness[: archive.size].copy(),
-           "timing": dict(state.get("timing", {"rollouts": float("nan"), "other": float("nan")})),
-           "n_cells": archive.descriptor.n_cells, "loops": state["loop"], "folder": str(folder)}
+    run = _resume(folder)
+    out = summarise(run)
+    out["folder"] = str(folder)
     if params:
-        out["params"] = archive.params[: archive.size].copy()
+        out["params"] = run.archive.params[: run.archive.size].copy()
     return out
 
 
@@ -117,25 +107,11 @@ def missing_runs(runs: list[dict], jobs) -> list[str]:
 
 
 def load_model(folder):
-    """The manifold model of the run in ``folder`` at its last loop (AE weights read with
-    ``weights_only=True``; PCA from the JSON state), with its config: ``(model, config)``."""
-    import torch
-
-    from ..envs.registry import env_info
-    from ..manifold import make_model
-    from .poms_loop import PomsConfig
-
+    """The manifold model of the run in ``folder`` at its last loop, with its config: ``(model, config)``."""
     folder = Path(folder)
-    state = _state(folder)
-    config = PomsConfig.from_dict(state["config"])
-    if not config.uses_model:
-        raise RunsError(f"{folder} is a {config.method} run, which has no manifold model")
-    model = make_model(config.manifold, env_info(config.env).policy, config.latent, config.hidden)
-    if state.get("pca") is not None:
-        model.mean = np.array(state["pca"]["mean"])
-        model.components = np.ascontiguousarray(state["pca"]["components"])
-    else:
-        model.load_state_dict(torch.load(folder / f"{state['tag']}.pt", weights_only=True))
-    if hasattr(model, "eval"):
-        model.eval()
-    return model, config
+    run = _resume(folder)
+    if not run.config.uses_model:
+        raise RunsError(f"{folder} is a {run.config.method} run, which has no manifold model")
+    if hasattr(run.model, "eval"):
+        run.model.eval()
+    return run.model, run.config
