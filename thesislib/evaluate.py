@@ -11,7 +11,12 @@ work goes wherever ``executor`` sends it:
   through its ``concurrent.futures`` interface.
 
 Episodes are deterministic, so the results do not depend on the executor or
-on how the batch is split. A simulator exception, or a parameter vector (or
+on how the batch is split. ``engine="lean"`` (the default) runs each episode in
+one call of the environment's lean runner, ``engine="gymnasium"`` steps the
+gymnasium environment; both give bit-identical evaluations
+(:mod:`thesislib.envs.registry`). ``trace=False`` leaves the trajectories out,
+which is what the search loops ask for: nothing reads them there, and they are
+most of what a worker would send back. A simulator exception, or a parameter vector (or
 action) with NaN or inf, gives a *failed* evaluation with its reason, counted
 in :attr:`EvaluationBatch.n_failed`; it never stops the batch.
 
@@ -28,12 +33,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .envs.registry import env_info, make_env
+from .envs.lean_bipeds import NonFiniteAction
+from .envs.registry import ENGINES, env_info, make_env
 
 __all__ = ["Evaluation", "EvaluationBatch", "rollout", "evaluate"]
 
 _TRACE_EVERY = 5
-_CACHE: dict[str, object] = {}  # one environment per process and name
+_CACHE: dict[tuple[str, str], object] = {}  # one environment per process, name and engine
+_NO_TRACE = np.zeros((0, 2))
 
 
 @dataclass(frozen=True)
@@ -47,7 +54,8 @@ class Evaluation:
         length: episode length in steps.
         ok: the episode ran to its end.
         reason: why it failed, or ``None``.
-        trace: ``(t, 2)`` every 5th position of the environment's trace point.
+        trace: ``(t, 2)`` every 5th position of the environment's trace point (``(0, 2)`` when
+            not asked for, or failed).
     """
 
     cell: int
@@ -114,17 +122,24 @@ def _failed(reason: str, k: int) -> Evaluation:
     return Evaluation(-1, np.full(k, np.nan), float("nan"), 0, False, reason, np.zeros((0, 2)))
 
 
-def rollout(env, info, params: np.ndarray) -> Evaluation:
-    """Run one episode of the MLP policy ``params`` (P,) on ``env``; never raises for bad physics."""
+def rollout(env, info, params: np.ndarray, trace: bool = True) -> Evaluation:
+    """Run one episode of the MLP policy ``params`` (P,) on ``env``; never raises for bad physics.
+
+    ``env`` is either engine's environment (:func:`~thesislib.envs.registry.make_env`): one with an
+    ``episode`` method runs the episode in one call, any other is stepped here.
+    """
     spec = info.policy
     k = len(env.descriptor.bins)
     if not np.all(np.isfinite(params)):
         return _failed("non-finite parameters", k)
     layers = spec.unflatten(params)
+    if hasattr(env, "episode"):
+        return _lean_rollout(env, info, spec, layers, k, trace)
     try:
         obs, _ = env.reset()
         prev = env.joint_speeds()
         accel = 0.0
+        keep = trace
         trace = [env.trace()]
         act_steps, max_steps = env.act_steps, env.max_steps
         zero = np.zeros(spec.act_dim)
@@ -138,7 +153,7 @@ def rollout(env, info, params: np.ndarray) -> Evaluation:
             accel += float(np.abs(speeds - prev).sum())
             prev = speeds
             length = t + 1
-            if length % _TRACE_EVERY == 0:
+            if keep and length % _TRACE_EVERY == 0:
                 trace.append(env.trace())
             if terminated or truncated:
                 break
@@ -147,21 +162,41 @@ def rollout(env, info, params: np.ndarray) -> Evaluation:
             return _failed("non-finite behaviour descriptor", k)
         trace.append(env.trace())
         return Evaluation(env.descriptor.index(values), values, -accel / info.dt, length, True, None,
-                          np.asarray(trace, dtype=np.float64))
+                          np.asarray(trace, dtype=np.float64) if keep else _NO_TRACE)
     except Exception as exc:  # a crashing simulator is one failed evaluation, not a failed batch
-        _CACHE.pop(info.name, None)  # its state may be broken: build a fresh one next time
+        _drop_cached(env)  # its state may be broken: build a fresh one next time
         return _failed(f"simulator error: {type(exc).__name__}: {exc}", k)
 
 
-def _run_chunk(name: str, params: np.ndarray) -> list[Evaluation]:
-    """Worker: evaluate a ``(b, P)`` chunk with this process's environment for ``name``."""
+def _lean_rollout(env, info, spec, layers, k: int, keep: bool) -> Evaluation:
+    try:
+        values, accel, length, trace = env.episode(spec, layers, keep, _TRACE_EVERY)
+    except NonFiniteAction:
+        return _failed("non-finite action", k)
+    except Exception as exc:  # a crashing simulator is one failed evaluation, not a failed batch
+        _drop_cached(env)
+        return _failed(f"simulator error: {type(exc).__name__}: {exc}", k)
+    if not np.all(np.isfinite(values)):
+        return _failed("non-finite behaviour descriptor", k)
+    return Evaluation(env.descriptor.index(values), values, -accel / info.dt, length, True, None,
+                      np.asarray(trace, dtype=np.float64) if keep else _NO_TRACE)
+
+
+def _drop_cached(env) -> None:
+    for key, cached in list(_CACHE.items()):
+        if cached is env:
+            del _CACHE[key]
+
+
+def _run_chunk(name: str, params: np.ndarray, engine: str = "lean", trace: bool = True) -> list[Evaluation]:
+    """Worker: evaluate a ``(b, P)`` chunk with this process's environment for ``name`` on ``engine``."""
     info = env_info(name)
     out = []
     for p in params:
-        env = _CACHE.get(name)
+        env = _CACHE.get((name, engine))
         if env is None:
-            env = _CACHE[name] = make_env(name)
-        out.append(rollout(env, info, p))
+            env = _CACHE[(name, engine)] = make_env(name, engine)
+        out.append(rollout(env, info, p, trace))
     return out
 
 
@@ -180,20 +215,25 @@ def _as_executor(executor):
     )
 
 
-def evaluate(env: str, params, executor=None, chunksize: int | None = None, progress: bool = False) -> EvaluationBatch:
+def evaluate(env: str, params, executor=None, chunksize: int | None = None, progress: bool = False,
+             engine: str = "lean", trace: bool = True) -> EvaluationBatch:
     """Evaluate ``params`` ``(B, P)`` (or one ``(P,)`` vector) on environment ``env``.
 
     Args:
         env: an environment name or gymnasium id (see :mod:`thesislib.envs.registry`).
+        engine: ``"lean"`` (default) or ``"gymnasium"``; both give the same evaluations.
+        trace: keep each episode's trajectory (:attr:`Evaluation.trace`); ``False`` sends less back.
         executor: ``None`` (in process), a ``concurrent.futures.Executor`` or a dask ``Client``.
         chunksize: policies per task (default: the batch split into about 4 tasks per worker).
         progress: show a tqdm progress bar (works in notebooks and terminals).
 
     Raises:
-        ValueError: unknown environment, or parameter vectors of the wrong length.
+        ValueError: unknown environment or engine, or parameter vectors of the wrong length.
         TypeError: ``executor`` is not an executor.
     """
     info = env_info(env)
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(map(repr, ENGINES))}; got {engine!r}")
     P = info.policy.check(params)
     P = P[None, :] if P.ndim == 1 else P
     pool = _as_executor(executor)
@@ -212,11 +252,11 @@ def evaluate(env: str, params, executor=None, chunksize: int | None = None, prog
     results: list[list[Evaluation]] = [None] * len(chunks)  # type: ignore[list-item]
     if pool is None:
         for i, chunk in enumerate(chunks):
-            results[i] = _run_chunk(info.name, chunk)
+            results[i] = _run_chunk(info.name, chunk, engine, trace)
             if bar is not None:
                 bar.update(len(chunk))
     else:
-        futures = {pool.submit(_run_chunk, info.name, chunk): i for i, chunk in enumerate(chunks)}
+        futures = {pool.submit(_run_chunk, info.name, chunk, engine, trace): i for i, chunk in enumerate(chunks)}
         for fut in cf.as_completed(futures):
             i = futures[fut]
             results[i] = fut.result()

@@ -14,6 +14,10 @@ episode ends when the puck has stopped (or after 1000 steps).
 
 Descriptor: the puck's final x, y (30 bins each) and the wall-bounce code of
 the first two distinct walls it touched (17 values): 15,300 cells.
+
+:class:`LeanStriker2D` runs a whole episode in one call (the lean engine):
+the same world, the same velocity settings and steps, no observation once the
+policy has stopped acting, scalar clipping instead of numpy's.
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ from gymnasium import spaces
 
 from .descriptors import GridDescriptor, wall_code
 
-__all__ = ["Striker2DEnv"]
+__all__ = ["Striker2DEnv", "LeanStriker2D"]
 
 _W = 100.0
 _FPS = 25.0
@@ -137,3 +141,56 @@ class Striker2DEnv(gym.Env):
         """``(3,)`` wall-bounce code, final puck y and x (normalised)."""
         px, py = _norm(*self.puck.position)
         return np.array([wall_code(self.wall_hits), py, px])
+
+
+class LeanStriker2D(Striker2DEnv):
+    """2D-Striker on the lean engine: :meth:`episode` gives the reference's episode bit for bit."""
+
+    def episode(self, spec, layers, keep_trace: bool = True, trace_every: int = 5):
+        """One episode of the MLP ``layers``: ``(behaviour (3,), sum |dq|, length, trace points)``.
+
+        Raises :class:`~thesislib.envs.lean_bipeds.NonFiniteAction` if the policy outputs NaN or inf.
+        """
+        from .lean_bipeds import NonFiniteAction
+
+        obs, _ = self.reset()
+        world, striker, puck = self.world, self.striker, self.puck
+        x0, y0 = _PUCK_START
+        act, act_steps, max_steps, dt = spec.act, self.act_steps, self.max_steps, 1.0 / _FPS
+        prev = (*striker.linearVelocity, striker.angularVelocity)
+        trace = [_norm(*puck.position)] if keep_trace else None
+        accel, length = 0.0, 0
+        for t in range(max_steps):
+            if t < act_steps:
+                action = act(layers, obs)
+                if not math.isfinite(action.sum()):
+                    raise NonFiniteAction
+                u, v, w = action.tolist()
+                # np.clip to [-1, 1], then the scales (10, 10, 1)
+                u = (-1.0 if u < -1.0 else 1.0 if u > 1.0 else u) * 10.0
+                v = (-1.0 if v < -1.0 else 1.0 if v > 1.0 else v) * 10.0
+                w = (-1.0 if w < -1.0 else 1.0 if w > 1.0 else w) * 1.0
+            else:
+                u = v = w = 0.0
+            striker.linearVelocity = (u, v)
+            striker.angularVelocity = w
+            world.Step(dt, 10, 10)
+            length = t + 1
+            pvx, pvy = puck.linearVelocity
+            px, py = puck.position
+            moved = math.hypot(px - x0, py - y0) > 1e-6
+            terminated = math.hypot(pvx, pvy) <= 0.009 and (moved or (abs(u) + abs(v)) + abs(w) <= 0.009)
+            speeds = (*striker.linearVelocity, striker.angularVelocity)
+            accel += (abs(speeds[0] - prev[0]) + abs(speeds[1] - prev[1])) + abs(speeds[2] - prev[2])
+            prev = speeds
+            if keep_trace and length % trace_every == 0:
+                trace.append(_norm(px, py))
+            if terminated or length == max_steps:
+                break
+            if length < act_steps:
+                obs = self._obs()
+        self.steps = length
+        values = self.behaviour()
+        if keep_trace:
+            trace.append(self.trace())
+        return values, accel, length, trace

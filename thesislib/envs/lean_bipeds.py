@@ -1,0 +1,395 @@
+"""Lean Bipedal-Walker and Bipedal-Kicker episodes: the same Box2D calls, far less Python.
+
+:mod:`thesislib.envs.bipeds` builds both tasks on gymnasium's ``BipedalWalker``
+class, one ``reset`` / ``step`` at a time. That is the *reference engine*
+(``engine="gymnasium"``): easy to read, and the source of every number the book
+reported before this module existed. Most of its time goes to Python around
+the physics: gymnasium's step body, ``np.clip`` on Python scalars, rebuilding
+the terrain through pybox2d's keyword layer, the reward shaping nobody uses.
+
+The classes here run a *whole episode* in one call (:meth:`LeanBiped.episode`)
+and make exactly the Box2D calls that shape the physics, with the same
+arguments and in the same order as the reference:
+
+* the world: the reference's terrain (read once per process from the reference
+  class itself, so the Walker keeps gymnasium's seeded bumps), then the hull,
+  gymnasium's random initial force (the same PCG64 draw), legs and joints;
+  gymnasium's own zero-action step; the move to the start position; the
+  Kicker's collision filters and ball; the fixed push; the settling step;
+* each step: the eight motor settings (speed and torque limit of the four
+  joints), ``World.Step(1/50, 180, 60)``, and, only when the policy will read
+  the observation, the ten lidar rays and the 24 values of gymnasium's state,
+  rounded to float32 exactly as gymnasium rounds them.
+
+What is skipped changes no simulator state: reward shaping, the per-step
+observation once the Kicker's acting phase is over (no lidar, no policy), the
+numpy round trips. Contacts still go through a listener with gymnasium's rules
+(the hull touching anything ends a Walker episode; a lower leg's contact flag
+follows its *last* begin/end event), because those flags are inputs of the
+policy and of the Walker's descriptor. ``tests/test_lean_engine.py`` checks
+that both engines give bit-identical :class:`~thesislib.evaluate.Evaluation`
+records on random, Glorot and evolved policies.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import Box2D
+import gymnasium as gym
+import numpy as np
+from Box2D import _Box2D
+from gymnasium.envs.box2d import bipedal_walker as bw
+
+from . import bipeds
+
+__all__ = ["LeanWalker", "LeanKicker", "NonFiniteAction"]
+
+_FPS = bw.FPS
+_DT = 1.0 / bw.FPS
+_VEL_ITERS, _POS_ITERS = 6 * 30, 2 * 30  # gymnasium's solver iterations
+_INIT_X = bw.TERRAIN_STEP * bw.TERRAIN_STARTPAD / 2  # gymnasium's spawn point, before our move
+_INIT_Y = bw.TERRAIN_HEIGHT + 2 * bw.LEG_H
+# Offsets of the ten lidar end points from the hull centre, as gymnasium computes them.
+_RAYS = [(math.sin(1.5 * i / 10.0) * bw.LIDAR_RANGE, math.cos(1.5 * i / 10.0) * bw.LIDAR_RANGE) for i in range(10)]
+_VX_SCALE = bw.VIEWPORT_W / bw.SCALE  # state[2] = 0.3 * vx * _VX_SCALE / FPS
+_VY_SCALE = bw.VIEWPORT_H / bw.SCALE
+_HIP, _KNEE, _TORQUE = bw.SPEED_HIP, bw.SPEED_KNEE, bw.MOTORS_TORQUE
+_TERRAIN_END_X = (bw.TERRAIN_LENGTH - bw.TERRAIN_GRASS) * bw.TERRAIN_STEP  # gymnasium ends the episode here
+
+# Raw SWIG entry points: the same C++ calls as pybox2d's properties, without the Python property layer.
+_get_pos = _Box2D.b2Body___GetPosition
+_get_vel = _Box2D.b2Body___GetLinearVelocity
+_get_angle = _Box2D.b2Body___GetAngle
+_get_omega = _Box2D.b2Body___GetAngularVelocity
+_joint_angle = _Box2D.b2RevoluteJoint___GetJointAngle
+_joint_speed = _Box2D.b2RevoluteJoint___GetJointSpeed
+_set_speed = _Box2D.b2RevoluteJoint___SetMotorSpeed
+_set_torque = _Box2D.b2RevoluteJoint___SetMaxMotorTorque
+_create_body = _Box2D.b2World___CreateBody
+_create_fixture = _Box2D.b2Body___CreateFixture
+_step = _Box2D.b2World_Step
+_raycast = _Box2D.b2World_RayCast
+
+
+class NonFiniteAction(ArithmeticError):
+    """The policy produced NaN or inf: the episode is a failed evaluation."""
+
+
+@functools.cache
+def _recipe(reference: type) -> dict:
+    """What every episode of ``reference`` shares: its terrain fixtures and gymnasium's random force.
+
+    Runs the reference class's own terrain and cloud generators on a generator
+    seeded like its ``reset`` (``terrain_seed``), then draws the initial force
+    as gymnasium's ``reset`` does right after them.
+    """
+    env = reference()
+    gym.Env.reset(env, seed=env.terrain_seed)
+    env.world = Box2D.b2World()
+    env._generate_terrain(False)
+    env._generate_clouds()
+    force = env.np_random.uniform(-bw.INITIAL_RANDOM, bw.INITIAL_RANDOM)
+    fixtures = []
+    for body in reversed(env.terrain):  # the reference reverses its list after creating the bodies
+        (f,) = body.fixtures
+        shape = Box2D.b2EdgeShape(vertices=[tuple(v) for v in f.shape.vertices])
+        fixtures.append(Box2D.b2FixtureDef(shape=shape, friction=f.friction, density=f.density,
+                                           restitution=f.restitution, categoryBits=f.filterData.categoryBits,
+                                           maskBits=f.filterData.maskBits, groupIndex=f.filterData.groupIndex))
+    ground = float(np.interp(reference.start_x, env.terrain_x, env.terrain_y))
+    return {"fixtures": fixtures, "force": force, "ground_at_start": ground}
+
+
+class _Contacts(Box2D.b2ContactListener):
+    """gymnasium's contact rules, on this episode's bodies (see the module docstring)."""
+
+    def __init__(self, hull, lower_left, lower_right):
+        super().__init__()
+        self.hull, self.lower = hull, (lower_left, lower_right)
+        self.game_over = False
+        self.ground = [False, False]
+
+    def BeginContact(self, contact):
+        a, b = contact.fixtureA.body, contact.fixtureB.body
+        if self.hull == a or self.hull == b:
+            self.game_over = True
+        for i, leg in enumerate(self.lower):
+            if leg in (a, b):
+                self.ground[i] = True
+
+    def EndContact(self, contact):
+        a, b = contact.fixtureA.body, contact.fixtureB.body
+        for i, leg in enumerate(self.lower):
+            if leg in (a, b):
+                self.ground[i] = False
+
+
+class _Lidar(Box2D.b2RayCastCallback):
+    """gymnasium's lidar callback: the closest ground fixture (category bit 1) along the ray."""
+
+    fraction = 1.0
+
+    def ReportFixture(self, fixture, point, normal, fraction):
+        if (fixture.filterData.categoryBits & 1) == 0:
+            return -1
+        self.fraction = fraction
+        return fraction
+
+
+def _motors(joints, action) -> None:
+    """gymnasium's torque control: speed = max speed x sign(a), torque limit = 80 x min(|a|, 1)."""
+    for j, a, top in zip(joints, action, (_HIP, _KNEE, _HIP, _KNEE)):
+        _set_speed(j, float(top * (1.0 if a > 0 else -1.0 if a < 0 else 0.0)))
+        m = abs(a)
+        _set_torque(j, float(_TORQUE * (m if m < 1.0 else 1.0)))
+
+
+_ZERO = (0.0, 0.0, 0.0, 0.0)
+#: task attributes read from the reference class, so the two engines cannot drift apart
+_TASK = ("obs_dim", "act_dim", "descriptor", "max_steps", "act_steps", "start_x", "push", "position_limits",
+         "ball_start")
+
+
+class LeanBiped:
+    """Shared machinery of :class:`LeanWalker` and :class:`LeanKicker`.
+
+    The task's sizes, descriptor and start (``_TASK``) are copied from the
+    reference class (``reference``) when a subclass is defined.
+    """
+
+    reference: type = bipeds._BipedBase
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        for name in _TASK:
+            if hasattr(cls.reference, name):
+                setattr(cls, name, getattr(cls.reference, name))
+
+    def __init__(self, obs_scale: float = 1.0, normalise: bool = False):
+        self.obs_scale = float(obs_scale)
+        self.normalise = bool(normalise)
+        self._recipe = _recipe(self.reference)
+        self._static = Box2D.b2BodyDef()  # static, at the origin: the terrain's body definition
+        self._lidar = _Lidar()
+
+    # -- the world -------------------------------------------------------
+    def _build(self):
+        """A fresh world in the reference's start state, up to (not including) the settling step."""
+        world = Box2D.b2World()
+        static = self._static
+        for fd in self._recipe["fixtures"]:
+            _create_fixture(_create_body(world, static), fd)
+        hull = world.CreateDynamicBody(position=(_INIT_X, _INIT_Y), fixtures=bw.HULL_FD)
+        hull.ApplyForceToCenter((self._recipe["force"], 0), True)
+        legs, joints = [], []
+        for i in (-1, +1):
+            leg = world.CreateDynamicBody(position=(_INIT_X, _INIT_Y - bw.LEG_H / 2 - bw.LEG_DOWN), angle=i * 0.05,
+                                          fixtures=bw.LEG_FD)
+            joints.append(world.CreateJoint(bw.revoluteJointDef(
+                bodyA=hull, bodyB=leg, localAnchorA=(0, bw.LEG_DOWN), localAnchorB=(0, bw.LEG_H / 2),
+                enableMotor=True, enableLimit=True, maxMotorTorque=bw.MOTORS_TORQUE, motorSpeed=i,
+                lowerAngle=-0.8, upperAngle=1.1)))
+            legs.append(leg)
+            lower = world.CreateDynamicBody(position=(_INIT_X, _INIT_Y - bw.LEG_H * 3 / 2 - bw.LEG_DOWN),
+                                            angle=i * 0.05, fixtures=bw.LOWER_FD)
+            joints.append(world.CreateJoint(bw.revoluteJointDef(
+                bodyA=leg, bodyB=lower, localAnchorA=(0, -bw.LEG_H / 2), localAnchorB=(0, bw.LEG_H / 2),
+                enableMotor=True, enableLimit=True, maxMotorTorque=bw.MOTORS_TORQUE, motorSpeed=1,
+                lowerAngle=-1.6, upperAngle=-0.1)))
+            legs.append(lower)
+        contacts = _Contacts(hull, legs[1], legs[3])
+        world.contactListener = contacts
+        _motors(joints, _ZERO)  # gymnasium's reset ends with one zero-action step
+        _step(world, _DT, _VEL_ITERS, _POS_ITERS)
+        px, py = _get_pos(hull)
+        dx = self.start_x - px
+        dy = self._recipe["ground_at_start"] + (bipeds._START_Y - bw.TERRAIN_HEIGHT) - py
+        for body in (hull, *legs):
+            x, y = body.position
+            body.position = (x + dx, y + dy)
+            body.linearVelocity = (0.0, 0.0)
+            body.angularVelocity = 0.0
+        contacts.ground[:] = [False, False]
+        contacts.game_over = False
+        self.world, self.hull, self.legs, self.joints, self.contacts = world, hull, legs, joints, contacts
+        self._extra_build()
+        if self.push:
+            hull.ApplyForceToCenter((self.push, 0.0), True)
+        _motors(joints, _ZERO)  # the settling step; its observation is the first one the policy sees
+        _step(world, _DT, _VEL_ITERS, _POS_ITERS)
+
+    def _extra_build(self) -> None:
+        pass
+
+    def _state(self, speeds) -> list[float]:
+        """gymnasium's 24 state values (before float32 rounding); ``speeds`` are the 4 joint speeds."""
+        hull, joints, ground = self.hull, self.joints, self.contacts.ground
+        vx, vy = _get_vel(hull)
+        px, py = _get_pos(hull)
+        world, lidar = self.world, self._lidar
+        p1 = (px, py)
+        fractions = []
+        for ox, oy in _RAYS:
+            lidar.fraction = 1.0
+            _raycast(world, lidar, p1, (px + ox, py - oy))
+            fractions.append(lidar.fraction)
+        return [
+            _get_angle(hull), 2.0 * _get_omega(hull) / _FPS,
+            0.3 * vx * _VX_SCALE / _FPS, 0.3 * vy * _VY_SCALE / _FPS,
+            _joint_angle(joints[0]), speeds[0] / _HIP, _joint_angle(joints[1]) + 1.0, speeds[1] / _KNEE,
+            1.0 if ground[0] else 0.0,
+            _joint_angle(joints[2]), speeds[2] / _HIP, _joint_angle(joints[3]) + 1.0, speeds[3] / _KNEE,
+            1.0 if ground[1] else 0.0,
+            *fractions,
+        ]
+
+    def _speeds(self) -> list[float]:
+        return [_joint_speed(j) for j in self.joints]
+
+    def joint_speeds(self) -> np.ndarray:
+        """``(4,)`` hip and knee angular speeds (rad/s), as the reference reports them."""
+        return np.array(self._speeds())
+
+
+class LeanWalker(LeanBiped):
+    """Bipedal-Walker on the lean engine (same task as :class:`~thesislib.envs.bipeds.WalkerEnv`)."""
+
+    reference = bipeds.WalkerEnv
+
+    def _obs(self, speeds) -> np.ndarray:
+        x, y = _get_pos(self.hull)
+        if self.normalise:
+            (x0, x1), (y0, y1) = self.position_limits
+            x, y = (x - x0) / (x1 - x0), (y - y0) / (y1 - y0)
+        else:
+            x, y = self.obs_scale * x, self.obs_scale * y
+        return np.concatenate([np.array(self._state(speeds), dtype=np.float32), (x, y)])
+
+    def episode(self, spec, layers, keep_trace: bool = True, trace_every: int = 5):
+        """One episode of the MLP ``layers``: ``(behaviour (4,), sum |dq|, length, trace points)``.
+
+        Raises :class:`NonFiniteAction` if the policy outputs NaN or inf.
+        """
+        self._build()
+        hull, joints, contacts, world = self.hull, self.joints, self.contacts, self.world
+        lower_left, lower_right = contacts.lower
+        prev = self._speeds()
+        obs = self._obs(prev)
+        trace = [tuple(_get_pos(hull))] if keep_trace else None
+        accel, sum_y, left, right, length = 0.0, 0.0, 0, 0, 0
+        act, max_steps = spec.act, self.max_steps
+        for t in range(max_steps):
+            action = act(layers, obs)
+            if not math.isfinite(action.sum()):
+                raise NonFiniteAction
+            _motors(joints, action.tolist())
+            _step(world, _DT, _VEL_ITERS, _POS_ITERS)
+            speeds = self._speeds()
+            px, py = _get_pos(hull)
+            length = t + 1
+            sum_y += py
+            left += contacts.ground[0]
+            right += contacts.ground[1]
+            vx, vy = _get_vel(hull)
+            terminated = (contacts.game_over or px < 0 or px > _TERRAIN_END_X
+                          or (vx * vx + vy * vy <= 2.5e-7 and length > 1))
+            accel += (abs(speeds[0] - prev[0]) + abs(speeds[1] - prev[1])) + abs(speeds[2] - prev[2]) \
+                + abs(speeds[3] - prev[3])
+            prev = speeds
+            if keep_trace and length % trace_every == 0:
+                trace.append((px, py))
+            if terminated or length == max_steps:
+                break
+            obs = self._obs(speeds)
+        n = max(length, 1)
+        px = _get_pos(hull)[0]
+        values = np.array([sum_y / n, px, left / n, right / n])
+        if keep_trace:
+            trace.append(tuple(_get_pos(hull)))
+        return values, accel, length, trace
+
+
+class LeanKicker(LeanBiped):
+    """Bipedal-Kicker on the lean engine (same task as :class:`~thesislib.envs.bipeds.KickerEnv`)."""
+
+    reference = bipeds.KickerEnv
+
+    def _extra_build(self):
+        for body in (self.hull, *self.legs):
+            for f in body.fixtures:
+                f.filterData = Box2D.b2Filter(categoryBits=0x0002, maskBits=0x0005)
+        self.ball = self.world.CreateDynamicBody(
+            position=self.ball_start,
+            fixtures=Box2D.b2FixtureDef(shape=Box2D.b2CircleShape(radius=1.0 / 3.0), density=0.5, friction=0.1,
+                                        restitution=0.7, categoryBits=0x0004, maskBits=0x0003),
+            linearDamping=1.0,
+        )
+
+    def _obs(self, speeds) -> np.ndarray:
+        state = np.array(self._state(speeds), dtype=np.float32)
+        hx, hy = _get_pos(self.hull)
+        bx, by = _get_pos(self.ball)
+        vx, vy = _get_vel(self.ball)
+        extra = np.array([hx, hy, bx, by, vx, vy])
+        if self.normalise:
+            for i, (lo, hi) in enumerate(self.position_limits):
+                extra[i] = (extra[i] - lo) / (hi - lo)
+        else:
+            extra[:4] *= self.obs_scale
+        return np.concatenate([state, extra])
+
+    def episode(self, spec, layers, keep_trace: bool = True, trace_every: int = 5):
+        """One episode: ``(behaviour (2,), sum |dq|, length, trace points)``; see :meth:`LeanWalker.episode`.
+
+        The policy (and the lidar and observation it reads) runs only for the
+        first ``act_steps`` steps; afterwards the torques are zero.
+        """
+        self._build()
+        hull, ball, joints, world = self.hull, self.ball, self.joints, self.world
+        ball_x0, ball_y0 = self.ball_start
+        act_steps, max_steps = self.act_steps, self.max_steps
+        prev = self._speeds()
+        obs = self._obs(prev)
+        trace = [tuple(_get_pos(ball))] if keep_trace else None
+        max_y = float(_get_pos(ball)[1])
+        kicked = False
+        accel, length = 0.0, 0
+        act = spec.act
+        for t in range(max_steps):
+            if t < act_steps:
+                action = act(layers, obs)
+                if not math.isfinite(action.sum()):
+                    raise NonFiniteAction
+                _motors(joints, action.tolist())
+            else:
+                _motors(joints, _ZERO)
+            _step(world, _DT, _VEL_ITERS, _POS_ITERS)
+            speeds = self._speeds()
+            bx, by = _get_pos(ball)
+            vx, vy = _get_vel(ball)
+            length = t + 1
+            if by > max_y:
+                max_y = by
+            if vy > 0.1:
+                kicked = True
+            terminated = False
+            if length > act_steps:
+                landed = kicked and vy <= 0.0 and by <= ball_y0 + 1e-3
+                moved = abs(bx - ball_x0) > 1e-5
+                stopped = abs(vx) <= 0.25 and (moved or math.hypot(*_get_vel(hull)) <= 0.05)
+                terminated = stopped or landed
+            accel += (abs(speeds[0] - prev[0]) + abs(speeds[1] - prev[1])) + abs(speeds[2] - prev[2]) \
+                + abs(speeds[3] - prev[3])
+            prev = speeds
+            if keep_trace and length % trace_every == 0:
+                trace.append((bx, by))
+            if terminated or length == max_steps:
+                break
+            if length < act_steps:
+                obs = self._obs(speeds)
+        values = np.array([max_y, float(_get_pos(ball)[0])])
+        if keep_trace:
+            trace.append(tuple(_get_pos(ball)))
+        return values, accel, length, trace
