@@ -44,7 +44,7 @@ from gymnasium.envs.box2d import bipedal_walker as bw
 
 from . import bipeds
 
-__all__ = ["LeanWalker", "LeanKicker", "NonFiniteAction"]
+__all__ = ["LeanWalker", "LeanKicker", "NonFiniteAction", "forward"]
 
 _FPS = bw.FPS
 _DT = 1.0 / bw.FPS
@@ -71,6 +71,23 @@ _create_body = _Box2D.b2World___CreateBody
 _create_fixture = _Box2D.b2Body___CreateFixture
 _step = _Box2D.b2World_Step
 _raycast = _Box2D.b2World_RayCast
+_x, _y = _Box2D.b2Vec2_x_get, _Box2D.b2Vec2_y_get
+
+
+def _xy(vec) -> tuple[float, float]:
+    return _x(vec), _y(vec)
+
+
+def forward(spec, layers):
+    """``obs (obs_dim,) -> action (act_dim,)`` for the MLP ``layers``: :meth:`MLPSpec.act`, unrolled.
+
+    The same numpy operations in the same order, so the same bits, without the loop.
+    """
+    if len(layers) == 3:
+        (W0, b0), (W1, b1), (W2, b2) = layers
+        tanh = np.tanh
+        return lambda obs: tanh(tanh(obs @ W0 + b0) @ W1 + b1) @ W2 + b2
+    return lambda obs: spec.act(layers, obs)
 
 
 class NonFiniteAction(ArithmeticError):
@@ -99,7 +116,14 @@ def _recipe(reference: type) -> dict:
                                            restitution=f.restitution, categoryBits=f.filterData.categoryBits,
                                            maskBits=f.filterData.maskBits, groupIndex=f.filterData.groupIndex))
     ground = float(np.interp(reference.start_x, env.terrain_x, env.terrain_y))
-    return {"fixtures": fixtures, "force": force, "ground_at_start": ground}
+    # The lidar only ever reports ground fixtures (category bit 1): the terrain. A world holding the
+    # terrain alone, never stepped, gives every ray the same closest hit as the episode's world, with
+    # one callback per hit edge instead of one per leg and ball as well.
+    lidar_world = Box2D.b2World()
+    static = Box2D.b2BodyDef()
+    for fd in fixtures:
+        _create_fixture(_create_body(lidar_world, static), fd)
+    return {"fixtures": fixtures, "force": force, "ground_at_start": ground, "lidar_world": lidar_world}
 
 
 class _Contacts(Box2D.b2ContactListener):
@@ -127,23 +151,37 @@ class _Contacts(Box2D.b2ContactListener):
 
 
 class _Lidar(Box2D.b2RayCastCallback):
-    """gymnasium's lidar callback: the closest ground fixture (category bit 1) along the ray."""
+    """gymnasium's lidar callback, on the terrain-only world (see ``_recipe``): the closest edge along the ray."""
 
     fraction = 1.0
 
     def ReportFixture(self, fixture, point, normal, fraction):
-        if (fixture.filterData.categoryBits & 1) == 0:
-            return -1
         self.fraction = fraction
         return fraction
 
 
+def _sign(a: float) -> float:
+    return 1.0 if a > 0 else -1.0 if a < 0 else 0.0
+
+
+def _limit(a: float) -> float:
+    """gymnasium's torque limit: 80 x clip(|a|, 0, 1)."""
+    m = abs(a)
+    return _TORQUE * (m if m < 1.0 else 1.0)
+
+
 def _motors(joints, action) -> None:
-    """gymnasium's torque control: speed = max speed x sign(a), torque limit = 80 x min(|a|, 1)."""
-    for j, a, top in zip(joints, action, (_HIP, _KNEE, _HIP, _KNEE)):
-        _set_speed(j, float(top * (1.0 if a > 0 else -1.0 if a < 0 else 0.0)))
-        m = abs(a)
-        _set_torque(j, float(_TORQUE * (m if m < 1.0 else 1.0)))
+    """gymnasium's torque control, joint by joint: speed = max speed x sign(a), then the torque limit."""
+    j0, j1, j2, j3 = joints
+    a0, a1, a2, a3 = action
+    _set_speed(j0, _HIP * _sign(a0))
+    _set_torque(j0, _limit(a0))
+    _set_speed(j1, _KNEE * _sign(a1))
+    _set_torque(j1, _limit(a1))
+    _set_speed(j2, _HIP * _sign(a2))
+    _set_torque(j2, _limit(a2))
+    _set_speed(j3, _KNEE * _sign(a3))
+    _set_torque(j3, _limit(a3))
 
 
 _ZERO = (0.0, 0.0, 0.0, 0.0)
@@ -203,7 +241,7 @@ class LeanBiped:
         world.contactListener = contacts
         _motors(joints, _ZERO)  # gymnasium's reset ends with one zero-action step
         _step(world, _DT, _VEL_ITERS, _POS_ITERS)
-        px, py = _get_pos(hull)
+        px, py = _xy(_get_pos(hull))
         dx = self.start_x - px
         dy = self._recipe["ground_at_start"] + (bipeds._START_Y - bw.TERRAIN_HEIGHT) - py
         for body in (hull, *legs):
@@ -223,27 +261,27 @@ class LeanBiped:
     def _extra_build(self) -> None:
         pass
 
-    def _state(self, speeds) -> list[float]:
-        """gymnasium's 24 state values (before float32 rounding); ``speeds`` are the 4 joint speeds."""
-        hull, joints, ground = self.hull, self.joints, self.contacts.ground
-        vx, vy = _get_vel(hull)
-        px, py = _get_pos(hull)
-        world, lidar = self.world, self._lidar
+    def _state(self, speeds) -> np.ndarray:
+        """gymnasium's 24 state values, rounded to float32; ``speeds`` are the 4 joint speeds."""
+        hull, (j0, j1, j2, j3), ground = self.hull, self.joints, self.contacts.ground
+        vel, pos = _get_vel(hull), _get_pos(hull)
+        px, py = _x(pos), _y(pos)
+        world, lidar = self._recipe["lidar_world"], self._lidar
         p1 = (px, py)
         fractions = []
         for ox, oy in _RAYS:
             lidar.fraction = 1.0
             _raycast(world, lidar, p1, (px + ox, py - oy))
             fractions.append(lidar.fraction)
-        return [
+        return np.array([
             _get_angle(hull), 2.0 * _get_omega(hull) / _FPS,
-            0.3 * vx * _VX_SCALE / _FPS, 0.3 * vy * _VY_SCALE / _FPS,
-            _joint_angle(joints[0]), speeds[0] / _HIP, _joint_angle(joints[1]) + 1.0, speeds[1] / _KNEE,
+            0.3 * _x(vel) * _VX_SCALE / _FPS, 0.3 * _y(vel) * _VY_SCALE / _FPS,
+            _joint_angle(j0), speeds[0] / _HIP, _joint_angle(j1) + 1.0, speeds[1] / _KNEE,
             1.0 if ground[0] else 0.0,
-            _joint_angle(joints[2]), speeds[2] / _HIP, _joint_angle(joints[3]) + 1.0, speeds[3] / _KNEE,
+            _joint_angle(j2), speeds[2] / _HIP, _joint_angle(j3) + 1.0, speeds[3] / _KNEE,
             1.0 if ground[1] else 0.0,
             *fractions,
-        ]
+        ], dtype=np.float32)
 
     def _speeds(self) -> list[float]:
         return [_joint_speed(j) for j in self.joints]
@@ -259,13 +297,13 @@ class LeanWalker(LeanBiped):
     reference = bipeds.WalkerEnv
 
     def _obs(self, speeds) -> np.ndarray:
-        x, y = _get_pos(self.hull)
+        x, y = _xy(_get_pos(self.hull))
         if self.normalise:
             (x0, x1), (y0, y1) = self.position_limits
             x, y = (x - x0) / (x1 - x0), (y - y0) / (y1 - y0)
         else:
             x, y = self.obs_scale * x, self.obs_scale * y
-        return np.concatenate([np.array(self._state(speeds), dtype=np.float32), (x, y)])
+        return np.concatenate([self._state(speeds), (x, y)])
 
     def episode(self, spec, layers, keep_trace: bool = True, trace_every: int = 5):
         """One episode of the MLP ``layers``: ``(behaviour (4,), sum |dq|, length, trace points)``.
@@ -277,22 +315,24 @@ class LeanWalker(LeanBiped):
         lower_left, lower_right = contacts.lower
         prev = self._speeds()
         obs = self._obs(prev)
-        trace = [tuple(_get_pos(hull))] if keep_trace else None
+        trace = [_xy(_get_pos(hull))] if keep_trace else None
         accel, sum_y, left, right, length = 0.0, 0.0, 0, 0, 0
-        act, max_steps = spec.act, self.max_steps
+        policy, max_steps = forward(spec, layers), self.max_steps
         for t in range(max_steps):
-            action = act(layers, obs)
+            action = policy(obs)
             if not math.isfinite(action.sum()):
                 raise NonFiniteAction
             _motors(joints, action.tolist())
             _step(world, _DT, _VEL_ITERS, _POS_ITERS)
             speeds = self._speeds()
-            px, py = _get_pos(hull)
+            pos = _get_pos(hull)
+            px, py = _x(pos), _y(pos)
             length = t + 1
             sum_y += py
             left += contacts.ground[0]
             right += contacts.ground[1]
-            vx, vy = _get_vel(hull)
+            vel = _get_vel(hull)
+            vx, vy = _x(vel), _y(vel)
             terminated = (contacts.game_over or px < 0 or px > _TERRAIN_END_X
                           or (vx * vx + vy * vy <= 2.5e-7 and length > 1))
             accel += (abs(speeds[0] - prev[0]) + abs(speeds[1] - prev[1])) + abs(speeds[2] - prev[2]) \
@@ -304,10 +344,10 @@ class LeanWalker(LeanBiped):
                 break
             obs = self._obs(speeds)
         n = max(length, 1)
-        px = _get_pos(hull)[0]
+        px, py = _xy(_get_pos(hull))
         values = np.array([sum_y / n, px, left / n, right / n])
         if keep_trace:
-            trace.append(tuple(_get_pos(hull)))
+            trace.append((px, py))
         return values, accel, length, trace
 
 
@@ -328,11 +368,8 @@ class LeanKicker(LeanBiped):
         )
 
     def _obs(self, speeds) -> np.ndarray:
-        state = np.array(self._state(speeds), dtype=np.float32)
-        hx, hy = _get_pos(self.hull)
-        bx, by = _get_pos(self.ball)
-        vx, vy = _get_vel(self.ball)
-        extra = np.array([hx, hy, bx, by, vx, vy])
+        state = self._state(speeds)
+        extra = np.array([*_xy(_get_pos(self.hull)), *_xy(_get_pos(self.ball)), *_xy(_get_vel(self.ball))])
         if self.normalise:
             for i, (lo, hi) in enumerate(self.position_limits):
                 extra[i] = (extra[i] - lo) / (hi - lo)
@@ -352,23 +389,27 @@ class LeanKicker(LeanBiped):
         act_steps, max_steps = self.act_steps, self.max_steps
         prev = self._speeds()
         obs = self._obs(prev)
-        trace = [tuple(_get_pos(ball))] if keep_trace else None
-        max_y = float(_get_pos(ball)[1])
+        trace = [_xy(_get_pos(ball))] if keep_trace else None
+        max_y = _y(_get_pos(ball))
         kicked = False
         accel, length = 0.0, 0
-        act = spec.act
+        policy = forward(spec, layers)
         for t in range(max_steps):
             if t < act_steps:
-                action = act(layers, obs)
+                action = policy(obs)
                 if not math.isfinite(action.sum()):
                     raise NonFiniteAction
                 _motors(joints, action.tolist())
             else:
+                if t == act_steps:
+                    # From here on nothing reads the contact flags (they only feed the observation),
+                    # and a listener changes no physics: drop it, and its per-contact Python calls.
+                    world.contactListener = None
                 _motors(joints, _ZERO)
             _step(world, _DT, _VEL_ITERS, _POS_ITERS)
             speeds = self._speeds()
-            bx, by = _get_pos(ball)
-            vx, vy = _get_vel(ball)
+            pos, vel = _get_pos(ball), _get_vel(ball)
+            bx, by, vx, vy = _x(pos), _y(pos), _x(vel), _y(vel)
             length = t + 1
             if by > max_y:
                 max_y = by
@@ -378,7 +419,7 @@ class LeanKicker(LeanBiped):
             if length > act_steps:
                 landed = kicked and vy <= 0.0 and by <= ball_y0 + 1e-3
                 moved = abs(bx - ball_x0) > 1e-5
-                stopped = abs(vx) <= 0.25 and (moved or math.hypot(*_get_vel(hull)) <= 0.05)
+                stopped = abs(vx) <= 0.25 and (moved or math.hypot(*_xy(_get_vel(hull))) <= 0.05)
                 terminated = stopped or landed
             accel += (abs(speeds[0] - prev[0]) + abs(speeds[1] - prev[1])) + abs(speeds[2] - prev[2]) \
                 + abs(speeds[3] - prev[3])
@@ -389,7 +430,8 @@ class LeanKicker(LeanBiped):
                 break
             if length < act_steps:
                 obs = self._obs(speeds)
-        values = np.array([max_y, float(_get_pos(ball)[0])])
+        bx, by = _xy(_get_pos(ball))
+        values = np.array([max_y, bx])
         if keep_trace:
-            trace.append(tuple(_get_pos(ball)))
+            trace.append((bx, by))
         return values, accel, length, trace
