@@ -160,28 +160,19 @@ class _Lidar(Box2D.b2RayCastCallback):
         return fraction
 
 
-def _sign(a: float) -> float:
-    return 1.0 if a > 0 else -1.0 if a < 0 else 0.0
-
-
-def _limit(a: float) -> float:
-    """gymnasium's torque limit: 80 x clip(|a|, 0, 1)."""
-    m = abs(a)
-    return _TORQUE * (m if m < 1.0 else 1.0)
-
-
 def _motors(joints, action) -> None:
-    """gymnasium's torque control, joint by joint: speed = max speed x sign(a), then the torque limit."""
+    """gymnasium's torque control, joint by joint: speed = max speed x sign(a), torque limit = 80 x clip(|a|, 0, 1)."""
     j0, j1, j2, j3 = joints
     a0, a1, a2, a3 = action
-    _set_speed(j0, _HIP * _sign(a0))
-    _set_torque(j0, _limit(a0))
-    _set_speed(j1, _KNEE * _sign(a1))
-    _set_torque(j1, _limit(a1))
-    _set_speed(j2, _HIP * _sign(a2))
-    _set_torque(j2, _limit(a2))
-    _set_speed(j3, _KNEE * _sign(a3))
-    _set_torque(j3, _limit(a3))
+    m0, m1, m2, m3 = abs(a0), abs(a1), abs(a2), abs(a3)
+    _set_speed(j0, _HIP * (1.0 if a0 > 0 else -1.0 if a0 < 0 else 0.0))
+    _set_torque(j0, _TORQUE * (m0 if m0 < 1.0 else 1.0))
+    _set_speed(j1, _KNEE * (1.0 if a1 > 0 else -1.0 if a1 < 0 else 0.0))
+    _set_torque(j1, _TORQUE * (m1 if m1 < 1.0 else 1.0))
+    _set_speed(j2, _HIP * (1.0 if a2 > 0 else -1.0 if a2 < 0 else 0.0))
+    _set_torque(j2, _TORQUE * (m2 if m2 < 1.0 else 1.0))
+    _set_speed(j3, _KNEE * (1.0 if a3 > 0 else -1.0 if a3 < 0 else 0.0))
+    _set_torque(j3, _TORQUE * (m3 if m3 < 1.0 else 1.0))
 
 
 _ZERO = (0.0, 0.0, 0.0, 0.0)
@@ -283,8 +274,9 @@ class LeanBiped:
             *fractions,
         ], dtype=np.float32)
 
-    def _speeds(self) -> list[float]:
-        return [_joint_speed(j) for j in self.joints]
+    def _speeds(self) -> tuple[float, float, float, float]:
+        j0, j1, j2, j3 = self.joints
+        return _joint_speed(j0), _joint_speed(j1), _joint_speed(j2), _joint_speed(j3)
 
     def joint_speeds(self) -> np.ndarray:
         """``(4,)`` hip and knee angular speeds (rad/s), as the reference reports them."""

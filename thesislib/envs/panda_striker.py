@@ -126,6 +126,7 @@ class PandaStrikerEnv(gym.Env):
     def _obs(self) -> np.ndarray:
         p, c = self._p, self.client
         q, dq = self._joints()
+        self._dq = dq  # what joint_speeds() reports until the next step: read once, not twice
         hand = p.getLinkState(self.robot, _HAND, physicsClientId=c)
         pos, vel = p.getBasePositionAndOrientation(self.ball, physicsClientId=c)[0], \
             p.getBaseVelocity(self.ball, physicsClientId=c)[0]
@@ -153,8 +154,8 @@ class PandaStrikerEnv(gym.Env):
         return obs, 0.0, bool(terminated), False, {}
 
     def joint_speeds(self) -> np.ndarray:
-        """``(7,)`` the arm's joint velocities (rad/s)."""
-        return self._joints()[1]
+        """``(7,)`` the arm's joint velocities (rad/s), as read for the last observation."""
+        return self._dq
 
     def trace(self) -> tuple[float, float]:
         """The point drawn in trajectory plots: the ball position (m)."""
