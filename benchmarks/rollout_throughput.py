@@ -1,47 +1,45 @@
-"""Rollout throughput of the chapter 4-5 environments, and parallel speed-up, in one run.
+"""Rollout throughput of the chapter 4-5 environments, side by side in one run.
 
-1. Steps per second of Bipedal-Walker episodes through ``thesislib.evaluate``
-   (MLP policy, descriptor and fitness bookkeeping included) against gymnasium's
+1. Episodes per second on one core, lean engine against the gymnasium engine
+   (today's reference), with the same policies: U(-1, 1), Glorot, and the elites
+   of a short MAP-Elites run (what the search actually evaluates: longer
+   episodes, kicks, walking). Rounds alternate the engines; each engine's best
+   round counts, so a burst of load on a shared machine hits both alike.
+2. Bipedal-Walker steps per second, lean engine against gymnasium's raw
    ``BipedalWalker-v3`` stepped directly with the same policies (its 24-value
-   observation feeds the same MLP, the two absolute-position inputs set to 0),
-   each episode capped at the length it had in ours, so both amortise resets alike.
-2. Episodes per second for each of the four environments (in process).
-3. Speed-up of 2 workers over 1 with a process pool and with a Dask LocalCluster.
+   observation feeds the same MLP, the two absolute-position inputs set to 0).
+   Like for like: every policy gets one reset and exactly as many steps on both
+   sides (the length its lean episode had; gymnasium's walker is stepped on
+   after it falls), so both sides amortise the same resets.
+3. Speed-up of 2 workers over 1 (lean engine, Kicker), with a process pool and
+   with a Dask LocalCluster.
+4. Where a lean Kicker episode's time goes (cProfile): Box2D's World.Step, the
+   lidar ray casts, the policy, everything else.
 
-    .venv/bin/python benchmarks/rollout_throughput.py [--policies 60]
+    .venv/bin/python benchmarks/rollout_throughput.py [--policies 40] [--rounds 3] [--skip-parallel]
 """
 
 from __future__ import annotations
 
 import argparse
 import concurrent.futures as cf
+import cProfile
+import inspect
+import multiprocessing as mp
+import os
+import pstats
 import time
 
 import gymnasium as gym
 import numpy as np
 
+from thesislib.envs import lean_bipeds
 from thesislib.envs.registry import env_info
 from thesislib.evaluate import evaluate
-from thesislib.policies import init_uniform
+from thesislib.policies import init_glorot, init_uniform
+from thesislib.qd.emitters import IsoEmitter
+from thesislib.qd.loop import MapElites
 from thesislib.seeding import make_rng
-
-
-def gym_walker_steps(params: np.ndarray, lengths: np.ndarray) -> int:
-    """Step gymnasium's walker with each policy for (at most) the length our episode had."""
-    info = env_info("walker")
-    spec = info.policy
-    env = gym.make("BipedalWalker-v3").unwrapped
-    steps = 0
-    for p, n in zip(params, lengths):
-        layers = spec.unflatten(p)
-        obs, _ = env.reset(seed=100)
-        for _ in range(int(n)):
-            a = spec.act(layers, np.concatenate([obs, (0.0, 0.0)]))
-            obs, _, terminated, truncated, _ = env.step(a)
-            steps += 1
-            if terminated or truncated:
-                break
-    return steps
 
 
 def timed(fn):
@@ -50,34 +48,75 @@ def timed(fn):
     return out, time.perf_counter() - t
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--policies", type=int, default=60)
-    args = parser.parse_args()
-    rng = make_rng(0, "benchmark-rollouts")
+def best_of(rounds: int, fns: dict) -> dict:
+    """Best wall time of each function over ``rounds`` alternating rounds."""
+    best = {k: float("inf") for k in fns}
+    for _ in range(rounds):
+        for k, fn in fns.items():
+            best[k] = min(best[k], timed(fn)[1])
+    return best
 
-    walker = env_info("walker")
-    P = init_uniform(walker.policy, args.policies, rng)
-    ours, t_ours = timed(lambda: evaluate("walker", P))
-    steps_ours = int(ours.lengths.sum())
-    steps_gym, t_gym = timed(lambda: gym_walker_steps(P, ours.lengths))
-    print(f"Walker: ours {steps_ours / t_ours:,.0f} steps/s ({steps_ours} steps), gymnasium BipedalWalker-v3 "
-          f"{steps_gym / t_gym:,.0f} steps/s ({steps_gym} steps): ratio {(steps_ours / t_ours) / (steps_gym / t_gym):.2f}")
 
+def policy_sets(name: str, n: int, rng) -> dict[str, np.ndarray]:
+    spec = env_info(name).policy
+    sets = {"U(-1,1)": init_uniform(spec, n, rng), "Glorot": init_glorot(spec, n, rng)}
+    if name != "panda":
+        me = MapElites(name, IsoEmitter(0.1), "fitness", batch_size=100, n_init=200, seed=0)
+        me.run(4)
+        elites = me.archive.elites()["params"]
+        sets["elites"] = elites[rng.permutation(len(elites))[:n]]
+    return sets
+
+
+def engines(args, rng) -> None:
+    print(f"1. Episodes/s on one core, lean vs gymnasium engine (best of {args.rounds} alternating rounds)")
     for name in ("walker", "kicker", "striker2d", "panda"):
-        info = env_info(name)
-        Q = init_uniform(info.policy, args.policies, rng)
-        evaluate(name, Q[:2])  # build the environment outside the timing
-        batch, t = timed(lambda: evaluate(name, Q))
-        print(f"{name:>10}: {len(Q) / t:7.1f} episodes/s, mean length {batch.lengths.mean():.0f} steps")
+        for label, P in policy_sets(name, args.policies, rng).items():
+            fns = {e: (lambda e=e: evaluate(name, P, engine=e, trace=False)) for e in ("gymnasium", "lean")}
+            evaluate(name, P[:2], engine="gymnasium"), evaluate(name, P[:2])  # build both outside the timing
+            lengths = evaluate(name, P, trace=False).lengths
+            t = best_of(args.rounds, fns)
+            print(f"   {name:>9} {label:>8}: lean {len(P) / t['lean']:7.1f} ep/s, gymnasium {len(P) / t['gymnasium']:7.1f}"
+                  f" ep/s: {t['gymnasium'] / t['lean']:.2f}x  (mean length {lengths.mean():.0f} steps)")
 
+
+def gym_walker_steps(params: np.ndarray, lengths: np.ndarray) -> int:
+    """gymnasium's raw walker: per policy one reset and exactly ``lengths[i]`` steps."""
+    spec = env_info("walker").policy
+    env = gym.make("BipedalWalker-v3").unwrapped
+    steps = 0
+    for p, n in zip(params, lengths):
+        layers = spec.unflatten(p)
+        obs, _ = env.reset(seed=100)
+        for _ in range(int(n)):
+            obs, *_ = env.step(spec.act(layers, np.concatenate([obs, (0.0, 0.0)])))
+            steps += 1
+    return steps
+
+
+def versus_gymnasium(args, rng) -> None:
+    print("2. Walker steps/s, lean engine vs gymnasium's raw BipedalWalker-v3 (same policies, resets and steps)")
+    spec = env_info("walker").policy
+    for label, P in (("U(-1,1)", init_uniform(spec, args.policies, rng)), ("Glorot", init_glorot(spec, args.policies, rng))):
+        lengths = evaluate("walker", P, trace=False).lengths
+        steps = int(lengths.sum())
+        t = best_of(args.rounds, {"lean": lambda: evaluate("walker", P, trace=False),
+                                  "gym": lambda: gym_walker_steps(P, lengths)})
+        print(f"   {label:>8}: lean {steps / t['lean']:8,.0f} steps/s, BipedalWalker-v3 {steps / t['gym']:8,.0f} steps/s"
+              f" ({steps} steps, {len(P)} resets each): {t['gym'] / t['lean']:.2f}x")
+
+
+def parallel(args, rng) -> None:
+    print("3. Two workers against one (lean engine, Kicker)")
     name = "kicker"
-    Q = init_uniform(env_info(name).policy, 4 * args.policies, rng)
-    with cf.ProcessPoolExecutor(1) as one, cf.ProcessPoolExecutor(2) as two:
+    spec = env_info(name).policy
+    Q = np.concatenate([init_uniform(spec, 2 * args.policies, rng), init_glorot(spec, 2 * args.policies, rng)])
+    ctx = mp.get_context("spawn")
+    with cf.ProcessPoolExecutor(1, mp_context=ctx) as one, cf.ProcessPoolExecutor(2, mp_context=ctx) as two:
         evaluate(name, Q[:4], executor=one), evaluate(name, Q[:4], executor=two)  # warm the workers
-        _, t1 = timed(lambda: evaluate(name, Q, executor=one))
-        _, t2 = timed(lambda: evaluate(name, Q, executor=two))
-    print(f"process pool, {len(Q)} {name} episodes: 2 workers {t1 / t2:.2f}x faster than 1")
+        t = best_of(args.rounds, {1: lambda: evaluate(name, Q, executor=one, trace=False),
+                                  2: lambda: evaluate(name, Q, executor=two, trace=False)})
+    print(f"   process pool, {len(Q)} episodes: 2 workers {t[1] / t[2]:.2f}x faster than 1")
     from distributed import Client, LocalCluster
 
     times = {}
@@ -85,8 +124,48 @@ def main() -> None:
         with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
                 Client(cluster) as client:
             evaluate(name, Q[:4], executor=client)
-            _, times[n] = timed(lambda: evaluate(name, Q, executor=client, chunksize=max(1, len(Q) // (4 * n))))
-    print(f"dask LocalCluster, {len(Q)} {name} episodes: 2 workers {times[1] / times[2]:.2f}x faster than 1")
+            times[n] = best_of(args.rounds, {n: lambda: evaluate(name, Q, executor=client, trace=False,
+                                                                   chunksize=max(1, len(Q) // (8 * n)))})[n]
+    print(f"   dask LocalCluster, {len(Q)} episodes: 2 workers {times[1] / times[2]:.2f}x faster than 1")
+
+
+def profile_split(args, rng) -> None:
+    print("4. Where a lean Kicker episode's time goes (cProfile, U(-1,1) and Glorot policies)")
+    spec = env_info("kicker").policy
+    P = np.concatenate([init_uniform(spec, args.policies, rng), init_glorot(spec, args.policies, rng)])
+    evaluate("kicker", P[:2])
+    prof = cProfile.Profile()
+    prof.runcall(evaluate, "kicker", P, trace=False)
+    stats = pstats.Stats(prof).stats
+    total = sum(v[2] for v in stats.values())  # tottime summed = the profiled wall time
+
+    def share(pred):
+        return sum(v[2] for k, v in stats.items() if pred(k)) / total
+
+    step = share(lambda k: k[2] == "<built-in method Box2D._Box2D.b2World_Step>")
+    lidar = share(lambda k: k[2] in ("<built-in method Box2D._Box2D.b2World_RayCast>", "ReportFixture"))
+    # the unrolled MLP is the lambda that lean_bipeds.forward returns (numpy's ufuncs count inside it)
+    src, first = inspect.getsourcelines(lean_bipeds.forward)
+    line = first + next(i for i, text in enumerate(src) if "return lambda obs: tanh" in text)
+    policy = share(lambda k: k[0] == lean_bipeds.__file__ and k[1] == line)
+    print(f"   World.Step {step:.0%}, lidar {lidar:.0%}, policy {policy:.0%}, everything else {1 - step - lidar - policy:.0%}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--policies", type=int, default=40, help="policies per set (default 40)")
+    parser.add_argument("--rounds", type=int, default=3, help="alternating timing rounds (default 3)")
+    parser.add_argument("--skip-parallel", action="store_true", help="leave out the 2-worker speed-ups")
+    args = parser.parse_args()
+    rng = make_rng(0, "benchmark-rollouts")
+    cpus = sorted(os.sched_getaffinity(0))
+    os.sched_setaffinity(0, {cpus[-1]})  # parts 1, 2 and 4 on one core
+    engines(args, rng)
+    versus_gymnasium(args, rng)
+    profile_split(args, rng)
+    os.sched_setaffinity(0, set(cpus))
+    if not args.skip_parallel:
+        parallel(args, rng)
 
 
 if __name__ == "__main__":

@@ -311,10 +311,11 @@ class LeanWalker(LeanBiped):
         accel, sum_y, left, right, length = 0.0, 0.0, 0, 0, 0
         policy, max_steps = forward(spec, layers), self.max_steps
         for t in range(max_steps):
-            action = policy(obs)
-            if not math.isfinite(action.sum()):
+            action = policy(obs).tolist()
+            a0, a1, a2, a3 = action
+            if not math.isfinite(a0 + a1 + a2 + a3):  # the reference's action.sum(): the same left-to-right sum
                 raise NonFiniteAction
-            _motors(joints, action.tolist())
+            _motors(joints, action)
             _step(world, _DT, _VEL_ITERS, _POS_ITERS)
             speeds = self._speeds()
             pos = _get_pos(hull)
@@ -360,14 +361,14 @@ class LeanKicker(LeanBiped):
         )
 
     def _obs(self, speeds) -> np.ndarray:
-        state = self._state(speeds)
-        extra = np.array([*_xy(_get_pos(self.hull)), *_xy(_get_pos(self.ball)), *_xy(_get_vel(self.ball))])
+        extra = [*_xy(_get_pos(self.hull)), *_xy(_get_pos(self.ball)), *_xy(_get_vel(self.ball))]
         if self.normalise:
             for i, (lo, hi) in enumerate(self.position_limits):
                 extra[i] = (extra[i] - lo) / (hi - lo)
         else:
-            extra[:4] *= self.obs_scale
-        return np.concatenate([state, extra])
+            s = self.obs_scale
+            extra[:4] = [s * v for v in extra[:4]]
+        return np.concatenate([self._state(speeds), extra])
 
     def episode(self, spec, layers, keep_trace: bool = True, trace_every: int = 5):
         """One episode: ``(behaviour (2,), sum |dq|, length, trace points)``; see :meth:`LeanWalker.episode`.
@@ -388,10 +389,11 @@ class LeanKicker(LeanBiped):
         policy = forward(spec, layers)
         for t in range(max_steps):
             if t < act_steps:
-                action = policy(obs)
-                if not math.isfinite(action.sum()):
+                action = policy(obs).tolist()
+                a0, a1, a2, a3 = action
+                if not math.isfinite(a0 + a1 + a2 + a3):
                     raise NonFiniteAction
-                _motors(joints, action.tolist())
+                _motors(joints, action)
             else:
                 if t == act_steps:
                     # From here on nothing reads the contact flags (they only feed the observation),

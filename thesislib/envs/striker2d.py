@@ -162,10 +162,9 @@ class LeanStriker2D(Striker2DEnv):
         accel, length = 0.0, 0
         for t in range(max_steps):
             if t < act_steps:
-                action = act(layers, obs)
-                if not math.isfinite(action.sum()):
+                u, v, w = act(layers, obs).tolist()
+                if not math.isfinite(u + v + w):  # the reference's action.sum(): the same left-to-right sum
                     raise NonFiniteAction
-                u, v, w = action.tolist()
                 # np.clip to [-1, 1], then the scales (10, 10, 1)
                 u = (-1.0 if u < -1.0 else 1.0 if u > 1.0 else u) * 10.0
                 v = (-1.0 if v < -1.0 else 1.0 if v > 1.0 else v) * 10.0

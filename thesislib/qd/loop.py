@@ -77,7 +77,7 @@ class MapElites:
         """Evaluate ``n_init`` random policies and fill the archive (iteration 0)."""
         init = init_uniform if self.init == "uniform" else init_glorot
         params = init(self.info.policy, self.n_init, self.rng)
-        return self._tell(params, None, evaluate(self.info.name, params, self.executor))
+        return self._tell(params, None, evaluate(self.info.name, params, self.executor, trace=False))
 
     def step(self) -> IterationLog:
         """One iteration: ask the emitter for a batch, evaluate it, add it."""
@@ -85,7 +85,7 @@ class MapElites:
             self.initialise()
         self.iteration += 1
         params, parents = self.emitter.ask(self.archive, self.batch_size, self.rng)
-        return self._tell(params, parents, evaluate(self.info.name, params, self.executor))
+        return self._tell(params, parents, evaluate(self.info.name, params, self.executor, trace=False))
 
     def run(self, n_iterations: int, callback=None) -> list[IterationLog]:
         """Run ``n_iterations`` more iterations (initialising first if needed)."""

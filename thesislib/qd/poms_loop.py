@@ -199,7 +199,7 @@ class PoMS:
         init = init_glorot if self.config.operator == "ps-glorot" else init_uniform
         params = init(self.spec, self.config.n_init, self.rng)
         t1 = time.perf_counter()
-        batch = evaluate(self.config.env, params, self.executor)
+        batch = evaluate(self.config.env, params, self.executor, trace=False)
         t2 = time.perf_counter()
         self.archive.add(params, batch.cells, batch.descriptors, batch.fitness, 0)
         self.evaluations += len(batch)
@@ -267,7 +267,7 @@ class PoMS:
         rows = select_parents(self.archive, cfg.batch_size, self.rng)
         children, latent = self._children(rows, mutator)
         t1 = time.perf_counter()
-        batch = evaluate(cfg.env, children, self.executor)
+        batch = evaluate(cfg.env, children, self.executor, trace=False)
         t2 = time.perf_counter()
         before = self.archive.size
         parent_ids = self.archive.ids[rows] if not cfg.operator.startswith("ps-") else None
