@@ -112,8 +112,8 @@ def test_simulator_errors_are_counted_failures(batches, monkeypatch):
     def broken(self, action):
         raise RuntimeError("Box2D assertion")
 
-    monkeypatch.setattr(striker2d.Striker2DEnv, "step", broken)
-    out = evaluate("striker2d", batches["striker2d"][:2])
+    monkeypatch.setattr(striker2d.Striker2DEnv, "step", broken)  # the stepped engine (the lean one: test_lean_engine)
+    out = evaluate("striker2d", batches["striker2d"][:2], engine="gymnasium")
     assert out.n_failed == 2 and "Box2D assertion" in out[0].reason
 
 
