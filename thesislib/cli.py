@@ -17,6 +17,14 @@ spread), and the baselines ``mape-iso``, ``mape-isolinedd``, ``dde``,
 Defaults follow the thesis' Table 5.1 for the environment; ``--scale``
 shrinks the budget (``smoke``, ``book``) or keeps the thesis' (``full``).
 
+Faults: a lost process-pool worker is replaced and its chunks re-run
+(:mod:`thesislib.pool`); Ctrl-C or SIGTERM stops a run at once, without
+touching its last complete checkpoint, and prints the ``--resume`` command; a
+checkpoint that cannot be written, or is damaged, is a one-line error naming
+the file; an unreachable ``--scheduler`` is one after ``--connect-timeout``
+seconds. ``chapter5 --run`` goes on past a run that fails, lists the failures
+at the end (exit code 1), and a second call retries them.
+
 ``chapter5`` lists the runs behind notebook 04 (:func:`thesislib.qd.experiment.chapter5_jobs`) as
 ``poms`` command lines, each with its own folder (:func:`thesislib.qd.runs.run_name`), ready for a
 cluster's job array or GNU parallel; with ``--run`` it runs them one after another, resuming any
@@ -27,6 +35,8 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
+import signal
 import sys
 from pathlib import Path
 
@@ -50,45 +60,95 @@ def _config(args):
     return config, args.loops or budget.loops
 
 
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM during a run."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+class SchedulerUnreachable(ValueError):
+    """``--scheduler`` did not answer within ``--connect-timeout``."""
+
+
+@contextlib.contextmanager
+def _stop_on_signals():
+    """SIGINT and SIGTERM raise :class:`Interrupted` in the main thread (the handlers are restored after)."""
+    def stop(signum, frame):
+        raise Interrupted(signum)
+
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 @contextlib.contextmanager
 def _executor(args):
     """The evaluation executor of ``--scheduler`` / ``--workers`` (None: serial), closed on exit."""
     if args.scheduler:
         from distributed import Client
 
-        executor = Client(args.scheduler)
+        try:
+            executor = Client(args.scheduler, timeout=args.connect_timeout)
+        except (OSError, TimeoutError) as err:
+            raise SchedulerUnreachable(f"no Dask scheduler answered at {args.scheduler} within "
+                                       f"{args.connect_timeout:g} s ({type(err).__name__})") from None
     elif args.workers and args.workers > 1:
         from .qd.experiment import process_pool
 
-        executor = process_pool(args.workers)  # spawn: forking after torch ran can deadlock the workers
+        executor = process_pool(args.workers)  # spawn, restarted if a worker dies (thesislib.pool)
     else:
         executor = None
     try:
         yield executor
+    except BaseException:
+        if executor is not None and not hasattr(executor, "close"):  # abandon the batch: cancel what is queued
+            executor.shutdown(wait=True, cancel_futures=True)
+            executor = None
+        raise
     finally:
         if executor is not None:
             (executor.close if hasattr(executor, "close") else executor.shutdown)()
 
 
+def _checkpoint_line(folder: Path) -> str:
+    """Which loop the checkpoint in ``folder`` holds, as the user should read it."""
+    try:
+        state = json.loads((folder / "state.json").read_text(encoding="utf-8"))
+        return f"the checkpoint in {folder} holds loop {state['loop']} of {state['target_loops']}"
+    except (OSError, ValueError, KeyError):
+        return f"{folder} holds no checkpoint yet"
+
+
 def cmd_poms(args) -> int:
+    from .pool import WorkerLost
     from .qd.poms_loop import CheckpointError, PoMS
 
     out = Path(args.out)
     try:
-        if not args.resume:
-            config, loops = _config(args)
-            if (out / "state.json").exists():
-                print(f"thesislib: {out} already holds a checkpoint; use --resume to continue it", file=sys.stderr)
-                return 2
-        with _executor(args) as executor:
-            if args.resume:
-                run = PoMS.resume(out, executor)
-                loops = args.loops or run.target_loops
-            else:
-                run = PoMS(config, executor)
-                run.meta["scale"] = args.scale
-            run.run(loops, checkpoint_dir=out, progress=True)
-    except (CheckpointError, ValueError) as err:
+        with _stop_on_signals():
+            if not args.resume:
+                config, loops = _config(args)
+                if (out / "state.json").exists():
+                    print(f"thesislib: {out} already holds a checkpoint; use --resume to continue it", file=sys.stderr)
+                    return 2
+            with _executor(args) as executor:
+                if args.resume:
+                    run = PoMS.resume(out, executor)
+                    loops = args.loops or run.target_loops
+                else:
+                    run = PoMS(config, executor)
+                    run.meta["scale"] = args.scale
+                run.run(loops, checkpoint_dir=out, progress=True)
+    except Interrupted as stop:
+        print(f"\nthesislib: stopped by {stop}; {_checkpoint_line(out)}. Continue with:\n"
+              f"  python -m thesislib poms --out {out} --resume", file=sys.stderr)
+        return 128 + stop.signum
+    except (CheckpointError, ValueError, WorkerLost) as err:
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
     last = run.log[-1]
@@ -107,6 +167,8 @@ def _command_line(config, scale: str, folder: Path) -> str:
 
 
 def cmd_chapter5(args) -> int:
+    from .pool import WorkerLost
+    from .qd.checkpoints import one_line
     from .qd.experiment import chapter5_jobs, chapter5_plan, search_budget
     from .qd.poms_loop import CheckpointError, PoMS
     from .qd.runs import run_name
@@ -121,31 +183,49 @@ def cmd_chapter5(args) -> int:
         for config, _ in jobs:
             print(_command_line(config, scale, root / run_name(config)))
         return 0
+    failed: list[str] = []
+    current = None
     try:
-        with _executor(args) as executor:
+        with _stop_on_signals(), _executor(args) as executor:
             for k, (config, loops) in enumerate(jobs, 1):
-                folder = root / run_name(config)
-                if (folder / "state.json").exists():
-                    run = PoMS.resume(folder, executor, expect=config)
-                    if run.config != config:
-                        raise CheckpointError(f"{folder} holds a run with another configuration than chapter 5's "
-                                              f"at {scale} scale; move it away or use another --out")
-                else:
-                    run = PoMS(config, executor)
-                    run.meta["scale"] = scale
-                if run.loop < loops:
-                    run.run(loops, checkpoint_dir=folder, progress=True)
+                folder = current = root / run_name(config)
+                try:
+                    if (folder / "state.json").exists():
+                        run = PoMS.resume(folder, executor, expect=config)
+                        if run.config != config:
+                            raise CheckpointError(f"{folder} holds a run with another configuration than chapter 5's "
+                                                  f"at {scale} scale; move it away or use another --out")
+                    else:
+                        run = PoMS(config, executor)
+                        run.meta["scale"] = scale
+                    if run.loop < loops:
+                        run.run(loops, checkpoint_dir=folder, progress=True)
+                except (Exception, WorkerLost) as err:  # this run's own fault: record it, run the others
+                    failed.append(f"{run_name(config)}: {one_line(err)}")
+                    print(f"[{k}/{len(jobs)}] {run_name(config)}: FAILED ({one_line(err)})", file=sys.stderr, flush=True)
+                    continue
                 print(f"[{k}/{len(jobs)}] {run_name(config)}: {run.log[-1]['evaluations']} evaluations, "
                       f"{100 * run.log[-1]['coverage']:.2f} % coverage", flush=True)
-    except (CheckpointError, ValueError) as err:
+    except Interrupted as stop:
+        print(f"\nthesislib: stopped by {stop} during {current.name if current else 'the start'}; "
+              f"{_checkpoint_line(current) if current else 'no run started'}. Continue all runs with the same "
+              f"command (finished runs are skipped, unfinished ones resumed).", file=sys.stderr)
+        return 128 + stop.signum
+    except ValueError as err:  # before any run: an unreachable scheduler, a bad option
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
+    if failed:
+        print(f"thesislib: {len(failed)} of {len(jobs)} runs failed (the others are done); run the same command "
+              f"again to retry them:\n  " + "\n  ".join(failed), file=sys.stderr)
+        return 1
     return 0
 
 
 def _add_executor_args(p) -> None:
     p.add_argument("--workers", type=int, default=1, help="process-pool workers for the evaluations")
     p.add_argument("--scheduler", default=None, help="a Dask scheduler address (instead of --workers)")
+    p.add_argument("--connect-timeout", type=float, default=10.0,
+                   help="seconds to wait for --scheduler before giving up (default 10)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -35,6 +35,7 @@ import numpy as np
 
 from .envs.lean_bipeds import NonFiniteAction
 from .envs.registry import ENGINES, env_info, make_env
+from .pool import maybe_die
 
 __all__ = ["Evaluation", "EvaluationBatch", "rollout", "evaluate"]
 
@@ -80,6 +81,8 @@ class EvaluationBatch:
 
     env: str
     items: list[Evaluation]
+    #: times the process pool lost a worker and was restarted during this batch (see :mod:`thesislib.pool`)
+    restarts: int = 0
 
     def __len__(self) -> int:
         return len(self.items)
@@ -190,6 +193,7 @@ def _drop_cached(env) -> None:
 
 def _run_chunk(name: str, params: np.ndarray, engine: str = "lean", trace: bool = True) -> list[Evaluation]:
     """Worker: evaluate a ``(b, P)`` chunk with this process's environment for ``name`` on ``engine``."""
+    maybe_die()  # fault injection for the test suite; nothing unless THESISLIB_FAULT_KILL_WORKER is set
     info = env_info(name)
     out = []
     for p in params:
@@ -256,12 +260,53 @@ def evaluate(env: str, params, executor=None, chunksize: int | None = None, prog
             if bar is not None:
                 bar.update(len(chunk))
     else:
-        futures = {pool.submit(_run_chunk, info.name, chunk, engine, trace): i for i, chunk in enumerate(chunks)}
-        for fut in cf.as_completed(futures):
-            i = futures[fut]
-            results[i] = fut.result()
-            if bar is not None:
-                bar.update(len(chunks[i]))
+        restarts = _run_on_pool(pool, info.name, chunks, engine, trace, results, bar)
     if bar is not None:
         bar.close()
-    return EvaluationBatch(info.name, [e for chunk in results for e in chunk])
+    return EvaluationBatch(info.name, [e for chunk in results for e in chunk],
+                           restarts if pool is not None else 0)
+
+
+def _run_on_pool(pool, name: str, chunks, engine: str, trace: bool, results: list, bar) -> int:
+    """Run ``chunks`` on ``pool`` into ``results``; re-run the chunks a lost worker took (see :mod:`thesislib.pool`).
+
+    Returns the number of pool restarts this batch needed.
+    """
+    from concurrent.futures.process import BrokenProcessPool
+
+    from .pool import WorkerLost
+
+    todo = list(range(len(chunks)))
+    restarts = 0
+    while todo:
+        futures = {}
+        try:
+            for i in todo:  # a pool broken by an earlier batch fails here already
+                futures[pool.submit(_run_chunk, name, chunks[i], engine, trace)] = i
+            for fut in cf.as_completed(futures):
+                i = futures[fut]
+                results[i] = fut.result()
+                if bar is not None:
+                    bar.update(len(chunks[i]))
+            return restarts
+        except BrokenProcessPool:
+            # Chunks that finished before the worker died keep their results; the rest run again.
+            for fut, i in futures.items():
+                if results[i] is None and fut.done() and not fut.cancelled() and fut.exception() is None:
+                    results[i] = fut.result()
+            todo = [i for i in todo if results[i] is None]
+            if not hasattr(pool, "restart"):
+                raise WorkerLost(f"a worker of the process pool died while evaluating on {name}; a plain "
+                                 f"ProcessPoolExecutor cannot recover: use thesislib.pool.WorkerPool, which "
+                                 f"restarts its workers") from None
+            if restarts >= pool.max_restarts:
+                raise WorkerLost(f"process-pool workers died {restarts + 1} times in one batch on {name} "
+                                 f"(max_restarts={pool.max_restarts}); giving up (out of memory?)") from None
+            pool.restart()
+            restarts += 1
+        except Exception as err:
+            if type(err).__name__ == "KilledWorker":  # Dask gave up on a task after its allowed failures
+                raise WorkerLost(f"the Dask cluster lost a worker on every try of a task on {name}: "
+                                 f"{str(err).splitlines()[0]}") from None
+            raise
+    return restarts

@@ -220,8 +220,12 @@ class GridArchive:
         arrays = {k: v.copy() for k, v in self.elites().items()}
         fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
         os.close(fd)
-        np.savez(tmp, header=np.array(json.dumps(self._header())), **arrays)
-        os.replace(tmp, path)
+        try:
+            np.savez(tmp, header=np.array(json.dumps(self._header())), **arrays)
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):  # the write failed (a full disk...): leave no partial file behind
+                os.unlink(tmp)
         return path
 
     @classmethod

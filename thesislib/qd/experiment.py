@@ -204,13 +204,14 @@ def run_searches(jobs, executor: cf.Executor | None = None) -> list[dict]:
     return list(map(_run_search, jobs) if executor is None else executor.map(_run_search, jobs))
 
 
-def process_pool(workers: int = 2) -> cf.ProcessPoolExecutor:
-    """A process pool that starts its workers with ``spawn`` (safe after torch has run in this process).
+def process_pool(workers: int = 2) -> cf.Executor:
+    """A process pool that starts its workers with ``spawn`` (safe after torch has run in this process),
+    and that :func:`~thesislib.evaluate.evaluate` restarts if a worker dies (:class:`thesislib.pool.WorkerPool`).
 
     Runs set their own torch thread count while they run (``PomsConfig.torch_threads``, default 1):
     with one thread per core instead, two Kicker PoMS runs side by side on two cores spent 66 % of
     their time outside rollouts instead of 7-8 % and took 2.5x as long
     (``benchmarks/poms_time_split.py``)."""
-    import multiprocessing
+    from ..pool import WorkerPool
 
-    return cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    return WorkerPool(workers)

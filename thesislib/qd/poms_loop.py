@@ -17,6 +17,7 @@ uninterrupted run with the same seed.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import time
@@ -32,7 +33,8 @@ from ..evaluate import evaluate
 from ..manifold import TrainConfig, make_model, train
 from ..policies import init_glorot, init_uniform
 from ..seeding import make_rng, seed_sequence
-from .archive import GridArchive
+from .archive import ArchiveError, GridArchive
+from .checkpoints import CheckpointError, atomic_write_text, damaged, deferred_interrupts, one_line, read_state
 from .emitters import iso_line, select_parents
 from .mixing import MIXINGS, Mixing
 from .poms import SCALINGS, LatentMutation
@@ -46,10 +48,6 @@ OPERATORS = ("poms", "mape-iso", "mape-isolinedd", "dde", "ps-uniform", "ps-glor
 #: DDE's arms: fractions of (reconstructive crossover, iso+line, iso) children (Gaier et al. 2020)
 DDE_ARMS = np.array([(0, 0, 1), (.25, 0, .75), (.5, 0, .5), (.75, 0, .25), (1, 0, 0), (0, .25, .75), (0, .5, .5),
                      (0, .75, .25), (0, 1, 0)])
-
-
-class CheckpointError(ValueError):
-    """A checkpoint that is missing, or belongs to another method, environment or version."""
 
 
 @dataclass(frozen=True)
@@ -124,13 +122,6 @@ def _rng_state(rng: np.random.Generator) -> dict:
 
 def _set_rng_state(rng: np.random.Generator, state: dict) -> None:
     rng.bit_generator.state = state
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w", encoding="utf-8") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
 
 
 class PoMS:
@@ -341,16 +332,56 @@ class PoMS:
 
     # -- checkpoints ---------------------------------------------------------
     def save_checkpoint(self, folder) -> Path:
+        """Write this loop's checkpoint into ``folder`` (see :mod:`thesislib.qd.checkpoints`).
+
+        New files first, ``state.json`` last and atomically, the previous loop's files deleted after:
+        if anything fails, the previous checkpoint stays whole, and a :class:`CheckpointError` names
+        the folder. SIGINT / SIGTERM wait until the checkpoint is complete.
+        """
         folder = Path(folder)
-        folder.mkdir(parents=True, exist_ok=True)
         tag = f"loop-{self.loop:04d}"
-        self.archive.save(folder / f"{tag}.npz")
-        if self.config.uses_model and self.config.manifold != "pca":
-            fd, tmp = tempfile.mkstemp(dir=folder, suffix=".pt")
-            os.close(fd)
-            torch.save(self.model.state_dict(), tmp)
-            os.replace(tmp, folder / f"{tag}.pt")
-        state = {
+        written: list[Path] = []
+        with deferred_interrupts():
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+                written.append(folder / f"{tag}.npz")
+                self.archive.save(written[-1])
+                if self.config.uses_model and self.config.manifold != "pca":
+                    fd, tmp = tempfile.mkstemp(dir=folder, suffix=".pt")
+                    os.close(fd)
+                    try:
+                        torch.save(self.model.state_dict(), tmp)
+                        written.append(folder / f"{tag}.pt")
+                        os.replace(tmp, written[-1])
+                    finally:
+                        if os.path.exists(tmp):
+                            os.unlink(tmp)
+                atomic_write_text(folder / "state.json", json.dumps(self._state(tag)))
+            except OSError as err:
+                previous = self._previous_tag(folder)
+                for path in written:  # files of the checkpoint that could not be completed
+                    if path.name.split(".")[0] != previous:
+                        with contextlib.suppress(OSError):
+                            path.unlink()
+                kept = (f"the checkpoint of loop {int(previous.split('-')[-1])} there is intact" if previous
+                        else "there is no earlier checkpoint there")
+                raise CheckpointError(f"could not write the checkpoint of loop {self.loop} into {folder}: "
+                                      f"{err.strerror or one_line(err)}; {kept}") from None
+            for old in folder.glob("loop-*"):
+                if not old.name.startswith(tag):
+                    with contextlib.suppress(OSError):
+                        old.unlink()
+        return folder
+
+    @staticmethod
+    def _previous_tag(folder: Path) -> str | None:
+        try:
+            return read_state(folder / "state.json").get("tag")
+        except CheckpointError:
+            return None
+
+    def _state(self, tag: str) -> dict:
+        return {
             "version": CHECKPOINT_VERSION, "method": self.config.method, "env": self.config.env,
             "config": self.config.to_dict(), "tag": tag, "loop": self.loop, "target_loops": self.target_loops, "iteration": self.iteration,
             "evaluations": self.evaluations, "rng": _rng_state(self.rng), "archive_rng": _rng_state(self.archive.rng),
@@ -360,34 +391,48 @@ class PoMS:
             "pca": None if not (self.config.uses_model and self.config.manifold == "pca") else {
                 "mean": self.model.mean.tolist(), "components": self.model.components.tolist()},
         }
-        _atomic_write_text(folder / "state.json", json.dumps(state))
-        for old in folder.glob("loop-*"):
-            if not old.name.startswith(tag):
-                old.unlink()
-        return folder
 
     @classmethod
     def resume(cls, folder, executor=None, expect: PomsConfig | None = None) -> "PoMS":
         """Continue the run checkpointed in ``folder``; ``expect`` must match its method and environment."""
         folder = Path(folder)
         path = folder / "state.json"
-        if not path.exists():
-            raise CheckpointError(f"no checkpoint to resume in {folder} (state.json is missing)")
-        state = json.loads(path.read_text(encoding="utf-8"))
+        state = read_state(path)
         if state.get("version") != CHECKPOINT_VERSION:
             raise CheckpointError(f"{path}: checkpoint version {state.get('version')!r}, this thesislib "
                                   f"reads version {CHECKPOINT_VERSION}")
-        config = PomsConfig.from_dict(state["config"])
+        try:
+            config = PomsConfig.from_dict(state["config"])
+        except (KeyError, TypeError, ValueError) as err:
+            raise damaged(path, err) from None
         if expect is not None and (expect.method != state["method"] or expect.env != state["env"]):
             raise CheckpointError(f"{path} is a {state['method']} run on {state['env']}, not "
                                   f"{expect.method} on {expect.env}")
         run = cls(config, executor)
-        run.archive = GridArchive.load(folder / f"{state['tag']}.npz", env=config.env, rng=run.archive.rng)
+        npz = folder / f"{state['tag']}.npz"
+        try:
+            run.archive = GridArchive.load(npz, env=config.env, rng=run.archive.rng)
+        except FileNotFoundError:
+            raise CheckpointError(f"{npz} is missing: {path} names it as the archive of loop {state['loop']}") from None
+        except ArchiveError:
+            raise
+        except Exception as err:  # a truncated zip, a missing array, bad JSON in its header...
+            raise damaged(npz, err) from None
         if state["pca"] is not None:
             run.model.mean = np.array(state["pca"]["mean"])
             run.model.components = np.array(state["pca"]["components"])
         elif config.uses_model:
-            run.model.load_state_dict(torch.load(folder / f"{state['tag']}.pt", weights_only=True))
+            pt = folder / f"{state['tag']}.pt"
+            try:
+                weights = torch.load(pt, weights_only=True)
+            except FileNotFoundError:
+                raise CheckpointError(f"{pt} is missing: {path} names it as the model of loop {state['loop']}") from None
+            except Exception as err:  # a truncated zip archive, a foreign pickle...
+                raise damaged(pt, err) from None
+            try:
+                run.model.load_state_dict(weights)
+            except (RuntimeError, KeyError, TypeError) as err:
+                raise damaged(pt, err) from None
         run.dde_counts, run.dde_values = np.array(state["dde"]["counts"]), np.array(state["dde"]["values"])
         _set_rng_state(run.rng, state["rng"])
         _set_rng_state(run.archive.rng, state["archive_rng"])

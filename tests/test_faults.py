@@ -1,0 +1,266 @@
+"""Long runs survive faults: a lost worker, an interrupt, a checkpoint that cannot be written or read.
+
+Every fault is driven from inside the test, never by a timer: a worker dies on a
+marker file (:data:`thesislib.pool.FAULT_MARKER_VARIABLE`), a signal is raised
+at a chosen evaluation, a write fails on the call the test picks.
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import signal
+
+import numpy as np
+import pytest
+
+from thesislib import cli
+from thesislib.envs.registry import env_info
+from thesislib.evaluate import evaluate
+from thesislib.manifold import TrainConfig
+from thesislib.policies import init_uniform
+from thesislib.pool import FAULT_MARKER_VARIABLE, WorkerLost, WorkerPool
+from thesislib.qd import poms_loop
+from thesislib.qd.poms_loop import CheckpointError, PoMS, PomsConfig
+from thesislib.seeding import make_rng
+
+TINY = dict(env="striker2d", latent=4, hidden=16, sigma=0.1, n_init=24, batch_size=8, iterations_per_loop=2,
+            train=TrainConfig(lr=1e-3, max_epochs=5, min_epochs=2, window=2))
+CLI_RUN = ["--env", "striker2d", "--scale", "smoke", "--seed", "1"]
+
+
+def _same_archive(a, b) -> None:
+    ea, eb = a.elites(), b.elites()
+    for key in ea:
+        np.testing.assert_array_equal(ea[key], eb[key], err_msg=key)
+
+
+@pytest.fixture
+def kill_marker(tmp_path, monkeypatch):
+    """``arm(n)``: the next ``n`` chunks started by a worker process kill that worker."""
+    marker = tmp_path / "kill-worker"
+    monkeypatch.setenv(FAULT_MARKER_VARIABLE, str(marker))
+
+    def arm(n: int = 1) -> None:
+        marker.write_text(str(n))
+
+    arm.marker = marker
+    return arm
+
+
+# -- a lost worker ------------------------------------------------------------------------------
+def test_a_batch_survives_a_killed_pool_worker(kill_marker):
+    P = init_uniform(env_info("striker2d").policy, 24, make_rng(0, "faults"))
+    undisturbed = evaluate("striker2d", P)
+    with WorkerPool(2) as pool:
+        kill_marker(1)
+        batch = evaluate("striker2d", P, executor=pool)
+        assert not kill_marker.marker.exists()  # the marker was used: a worker really died
+        assert batch.restarts == 1 and pool.restarts == 1
+        assert all(a.same_as(b) for a, b in zip(undisturbed.items, batch.items))
+
+
+def test_a_pool_that_keeps_losing_workers_gives_up_with_one_line(kill_marker):
+    P = init_uniform(env_info("striker2d").policy, 16, make_rng(1, "faults"))
+    with WorkerPool(2, max_restarts=2) as pool:
+        kill_marker(10)
+        with pytest.raises(WorkerLost, match=r"died 3 times in one batch on striker2d \(max_restarts=2\)") as info:
+            evaluate("striker2d", P, executor=pool)
+        assert "\n" not in str(info.value)
+        kill_marker.marker.unlink(missing_ok=True)
+        assert evaluate("striker2d", P, executor=pool).n_failed == 0  # the next batch restarts and works
+
+
+def test_a_plain_process_pool_says_what_to_use_instead(kill_marker):
+    import concurrent.futures as cf
+    import multiprocessing
+
+    P = init_uniform(env_info("striker2d").policy, 8, make_rng(2, "faults"))
+    with cf.ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        kill_marker(1)
+        with pytest.raises(WorkerLost, match="use thesislib.pool.WorkerPool"):
+            evaluate("striker2d", P, executor=pool)
+
+
+def test_a_poms_run_with_a_killed_worker_equals_an_undisturbed_run(kill_marker):
+    cfg = PomsConfig(**TINY, seed=4)
+    undisturbed = PoMS(cfg).run(1)
+    with WorkerPool(2) as pool:
+        kill_marker(2)  # two deaths: in two batches (two restarts), or at once in one (one restart)
+        disturbed = PoMS(cfg, pool).run(1)
+        assert not kill_marker.marker.exists() and 1 <= pool.restarts <= 2
+    _same_archive(undisturbed.archive, disturbed.archive)
+    assert json.dumps(undisturbed.log) == json.dumps(disturbed.log)
+
+
+def test_a_dask_cluster_reschedules_a_killed_worker(kill_marker):
+    from distributed import Client, LocalCluster
+
+    P = init_uniform(env_info("striker2d").policy, 24, make_rng(3, "faults"))
+    undisturbed = evaluate("striker2d", P)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        kill_marker(1)
+        batch = evaluate("striker2d", P, executor=client, chunksize=3)
+        assert not kill_marker.marker.exists()
+    assert all(a.same_as(b) for a, b in zip(undisturbed.items, batch.items))
+
+
+# -- interrupts -----------------------------------------------------------------------------------
+def _interrupt_at(monkeypatch, signum: int, call: int) -> None:
+    """Deliver ``signum`` to this process during the ``call``-th batch evaluation of a run."""
+    real = poms_loop.evaluate
+    count = {"n": 0}
+
+    def evaluate_then_signal(*args, **kwargs):
+        count["n"] += 1
+        if count["n"] == call:
+            signal.raise_signal(signum)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(poms_loop, "evaluate", evaluate_then_signal)
+
+
+@pytest.mark.parametrize("signum, workers", [(signal.SIGINT, 1), (signal.SIGTERM, 1), (signal.SIGTERM, 2)])
+def test_an_interrupted_cli_run_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch, capsys, signum, workers):
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    assert cli.main(["poms", *CLI_RUN, "--out", str(whole)]) == 0
+    # smoke: 1 initial batch, then 2 loops x 2 iterations; batch 4 is inside loop 2
+    _interrupt_at(monkeypatch, signum, call=4)
+    assert cli.main(["poms", *CLI_RUN, "--workers", str(workers), "--out", str(cut)]) == 128 + signum
+    err = capsys.readouterr().err
+    assert f"stopped by {signal.Signals(signum).name}; the checkpoint in {cut} holds loop 1 of 2" in err
+    assert f"python -m thesislib poms --out {cut} --resume" in err
+    assert sorted(p.name for p in cut.iterdir()) == ["loop-0001.npz", "loop-0001.pt", "state.json"]
+    monkeypatch.undo()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handlers restored
+    assert cli.main(["poms", "--out", str(cut), "--resume", "--workers", str(workers)]) == 0
+    a, b = PoMS.resume(whole), PoMS.resume(cut)
+    _same_archive(a.archive, b.archive)
+    assert [e["size"] for e in a.log] == [e["size"] for e in b.log]
+
+
+def test_a_signal_during_a_checkpoint_write_waits_for_it(tmp_path, monkeypatch):
+    run = PoMS(PomsConfig(**TINY, seed=5)).run(1, checkpoint_dir=tmp_path)
+    real = poms_loop.atomic_write_text
+
+    def write_with_signal(path, text):
+        signal.raise_signal(signal.SIGINT)  # arrives after the archive and weights, before state.json
+        real(path, text)
+
+    monkeypatch.setattr(poms_loop, "atomic_write_text", write_with_signal)
+    run.loop += 1
+    with pytest.raises(KeyboardInterrupt):
+        run.save_checkpoint(tmp_path)
+    assert json.loads((tmp_path / "state.json").read_text())["tag"] == "loop-0002"  # written whole first
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["loop-0002.npz", "loop-0002.pt", "state.json"]
+
+
+# -- checkpoint writes that fail ------------------------------------------------------------------
+@pytest.mark.parametrize("failing", ["archive", "weights", "state"])
+def test_a_checkpoint_that_cannot_be_written_keeps_the_previous_one(tmp_path, monkeypatch, capsys, failing):
+    """The folder turns read-only (or the disk fills up) after the first checkpoint. The suite may
+    run as root, for whom chmod does not block writes, so the failure is raised where the file would
+    be written, with the errno a read-only folder gives."""
+    out = tmp_path / "run"
+    first = PoMS(PomsConfig(**TINY, seed=6)).run(0, checkpoint_dir=out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    def refuse(*args, **kwargs):
+        raise PermissionError(errno.EACCES, "Permission denied", str(out))
+
+    target = {"archive": (poms_loop.GridArchive, "save"), "weights": (poms_loop.torch, "save"),
+              "state": (poms_loop, "atomic_write_text")}[failing]
+    monkeypatch.setattr(*target, refuse)
+    with pytest.raises(CheckpointError) as info:
+        first.run(1, checkpoint_dir=out)
+    message = str(info.value)
+    assert f"could not write the checkpoint of loop 1 into {out}: Permission denied" in message
+    assert "the checkpoint of loop 0 there is intact" in message and "\n" not in message
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing half-written is left
+    monkeypatch.undo()
+    assert PoMS.resume(out).loop == 0
+
+
+def test_the_cli_reports_a_failed_checkpoint_write_in_one_line(tmp_path, monkeypatch, capsys):
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(poms_loop, "atomic_write_text", full)
+    assert cli.main(["poms", *CLI_RUN, "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("thesislib: could not write the checkpoint of loop 0 into ")
+    assert err[-1].endswith("No space left on device; there is no earlier checkpoint there")
+
+
+# -- damaged checkpoints --------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["state.json", "loop-0001.npz", "loop-0001.pt"])
+def test_a_truncated_checkpoint_file_is_a_one_line_error_naming_it(tmp_path, capsys, name):
+    out = tmp_path / "run"
+    assert cli.main(["poms", *CLI_RUN, "--loops", "1", "--out", str(out)]) == 0
+    path = out / name
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    capsys.readouterr()
+    assert cli.main(["poms", "--out", str(out), "--resume"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"thesislib: {path} is damaged or truncated (")
+
+
+def test_a_missing_archive_is_named(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert cli.main(["poms", *CLI_RUN, "--loops", "1", "--out", str(out)]) == 0
+    (out / "loop-0001.npz").unlink()
+    assert cli.main(["poms", "--out", str(out), "--resume"]) == 2
+    assert f"{out / 'loop-0001.npz'} is missing" in capsys.readouterr().err
+
+
+# -- an unreachable scheduler ---------------------------------------------------------------------
+def test_an_unreachable_scheduler_is_a_one_line_error_within_the_timeout(tmp_path, capsys):
+    import socket
+    import time
+
+    with socket.socket() as s:  # a port that nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    t = time.perf_counter()
+    rc = cli.main(["poms", *CLI_RUN, "--scheduler", f"tcp://127.0.0.1:{port}", "--connect-timeout", "2",
+                   "--out", str(tmp_path / "r")])
+    elapsed = time.perf_counter() - t
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1
+    assert err[0].startswith(f"thesislib: no Dask scheduler answered at tcp://127.0.0.1:{port} within 2 s")
+    assert elapsed < 2 + 5  # the connect timeout, plus Dask's own start-up
+
+
+# -- chapter5 --run ---------------------------------------------------------------------------------
+def test_chapter5_goes_on_past_a_failed_run_and_a_second_call_retries_it(tmp_path, monkeypatch, capsys):
+    from thesislib.qd import experiment
+
+    budget = experiment.search_budget("smoke")
+    jobs = [(experiment.search_config("striker2d", m, 0, budget), budget.loops)
+            for m in ("mape-iso", "ps-uniform", "mape-isolinedd")]
+    monkeypatch.setattr(experiment, "chapter5_jobs", lambda budget, plan: jobs)
+    real = PoMS.run_loop
+    state = {"broken": True}
+
+    def run_loop(self):
+        if self.config.operator == "ps-uniform" and state["broken"]:
+            raise RuntimeError("simulated: this run's node ran out of memory")
+        return real(self)
+
+    monkeypatch.setattr(PoMS, "run_loop", run_loop)
+    args = ["chapter5", "--scale", "smoke", "--out", str(tmp_path), "--run"]
+    assert cli.main(args) == 1
+    captured = capsys.readouterr()
+    assert "1 of 3 runs failed (the others are done)" in captured.err
+    assert "ps-uniform" in captured.err and "simulated: this run's node ran out of memory" in captured.err
+    assert captured.out.count("evaluations") == 2
+    state["broken"] = False
+    assert cli.main(args) == 0
+    out = capsys.readouterr().out
+    assert out.count("evaluations") == 3
+    for config, loops in jobs:
+        from thesislib.qd.runs import run_name
+
+        assert PoMS.resume(tmp_path / run_name(config)).loop == loops

@@ -1,0 +1,100 @@
+"""A process pool that survives a lost worker.
+
+A long search sends thousands of batches to its workers, and on a reader's
+machine a worker can die: the kernel's OOM killer, a simulator that segfaults,
+a stray ``kill``. A plain ``concurrent.futures.ProcessPoolExecutor`` is then
+broken for good (``BrokenProcessPool``), and the whole run stops.
+:class:`WorkerPool` is a process pool that :func:`thesislib.evaluate.evaluate`
+can *restart*: it rebuilds the workers and re-runs the chunks the dead worker
+took with it. Episodes are deterministic, so the batch's results are the ones an
+undisturbed pool would have given. Each restart is counted
+(:attr:`WorkerPool.restarts`, and ``EvaluationBatch.restarts`` per batch); a
+batch that loses workers more than ``max_restarts`` times stops with
+:class:`WorkerLost`, one line naming what happened.
+
+Workers start with ``spawn`` (forking after torch has run can deadlock them) and
+ignore SIGINT, so Ctrl-C reaches the main process alone, which stops the run
+cleanly (:mod:`thesislib.cli`). A Dask cluster needs none of this: its
+scheduler re-runs the tasks of a lost worker by itself.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+import signal
+
+__all__ = ["WorkerPool", "WorkerLost", "FAULT_MARKER_VARIABLE"]
+
+#: Fault injection for the test suite: the path of a marker file holding a count. A worker that starts a
+#: chunk while the file exists claims it, writes the count minus one back (if any is left) and exits
+#: at once, as if killed. Unset (the default), nothing happens.
+FAULT_MARKER_VARIABLE = "THESISLIB_FAULT_KILL_WORKER"
+
+
+class WorkerLost(RuntimeError):
+    """Workers kept dying: the batch could not be finished."""
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def maybe_die() -> None:
+    """The fault-injection hook (see :data:`FAULT_MARKER_VARIABLE`); a no-op in the main process."""
+    marker = os.environ.get(FAULT_MARKER_VARIABLE)
+    if not marker or multiprocessing.parent_process() is None:
+        return
+    claimed = f"{marker}.{os.getpid()}"
+    try:
+        os.rename(marker, claimed)  # atomic: one worker wins each marker
+    except OSError:
+        return
+    with open(claimed, encoding="utf-8") as fh:
+        left = int(fh.read().strip() or 1) - 1
+    if left > 0:
+        with open(claimed, "w", encoding="utf-8") as fh:
+            fh.write(str(left))
+        os.rename(claimed, marker)
+    else:
+        os.unlink(claimed)
+    os._exit(70)
+
+
+class WorkerPool(cf.Executor):
+    """A ``spawn`` process pool with :meth:`restart` (see the module docstring).
+
+    Args:
+        workers: number of worker processes.
+        max_restarts: restarts allowed within one batch before :class:`WorkerLost`.
+    """
+
+    def __init__(self, workers: int = 2, max_restarts: int = 3):
+        if int(workers) < 1:
+            raise ValueError(f"workers must be a positive integer; got {workers!r}")
+        if int(max_restarts) < 0:
+            raise ValueError(f"max_restarts must be 0 or more; got {max_restarts!r}")
+        self._max_workers = int(workers)  # the name ProcessPoolExecutor uses; evaluate() sizes chunks by it
+        self.max_restarts = int(max_restarts)
+        self.restarts = 0
+        self._pool = self._new()
+
+    def _new(self) -> cf.ProcessPoolExecutor:
+        return cf.ProcessPoolExecutor(self._max_workers, mp_context=multiprocessing.get_context("spawn"),
+                                      initializer=_ignore_sigint)
+
+    def submit(self, fn, /, *args, **kwargs) -> cf.Future:
+        return self._pool.submit(fn, *args, **kwargs)
+
+    def map(self, fn, *iterables, timeout=None, chunksize=1):
+        return self._pool.map(fn, *iterables, timeout=timeout, chunksize=chunksize)
+
+    def restart(self) -> None:
+        """Replace the (broken) workers by fresh ones."""
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool = self._new()
+        self.restarts += 1
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self._pool.shutdown(wait=wait, cancel_futures=cancel_futures)
