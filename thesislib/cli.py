@@ -128,6 +128,10 @@ def cmd_poms(args) -> int:
     from .pool import WorkerLost
     from .qd.poms_loop import CheckpointError, PoMS
 
+    if args.loops is not None and args.loops < 1:
+        print(f"thesislib: --loops must be a positive integer (the total number of loops); got {args.loops}",
+              file=sys.stderr)
+        return 2
     out = Path(args.out)
     try:
         with _stop_on_signals():

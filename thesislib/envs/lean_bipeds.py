@@ -23,7 +23,12 @@ arguments and in the same order as the reference:
 
 What is skipped changes no simulator state: reward shaping, the per-step
 observation once the Kicker's acting phase is over (no lidar, no policy), the
-numpy round trips. Contacts still go through a listener with gymnasium's rules
+numpy round trips. Ray casts read the world without changing it, and
+gymnasium's lidar keeps only ground fixtures (category bit 1: the terrain's
+edges; the walker's parts and the ball have other bits), so the rays are cast
+into a second world that holds the same terrain alone, built once per
+process: the closest hit is the same edge at the same fraction, with one Python
+callback per edge hit instead of one per leg as well. Contacts still go through a listener with gymnasium's rules
 (the hull touching anything ends a Walker episode; a lower leg's contact flag
 follows its *last* begin/end event), because those flags are inputs of the
 policy and of the Walker's descriptor. ``tests/test_lean_engine.py`` checks
@@ -115,6 +120,8 @@ def _recipe(reference: type) -> dict:
         fixtures.append(Box2D.b2FixtureDef(shape=shape, friction=f.friction, density=f.density,
                                            restitution=f.restitution, categoryBits=f.filterData.categoryBits,
                                            maskBits=f.filterData.maskBits, groupIndex=f.filterData.groupIndex))
+    if not all(fd.filter.categoryBits & 1 for fd in fixtures):
+        raise RuntimeError(f"{reference.__name__}: a terrain fixture is not in gymnasium's ground category")
     ground = float(np.interp(reference.start_x, env.terrain_x, env.terrain_y))
     # The lidar only ever reports ground fixtures (category bit 1): the terrain. A world holding the
     # terrain alone, never stepped, gives every ray the same closest hit as the episode's world, with
