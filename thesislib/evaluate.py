@@ -10,6 +10,10 @@ work goes wherever ``executor`` sends it:
 * a Dask ``distributed.Client`` (a ``LocalCluster`` or a scheduler address),
   through its ``concurrent.futures`` interface.
 
+If a worker of a :class:`thesislib.pool.WorkerPool` dies mid-batch, the pool is
+restarted and the lost chunks run again (:attr:`EvaluationBatch.restarts`
+counts it); a Dask cluster re-runs a lost worker's tasks by itself.
+
 Episodes are deterministic, so the results do not depend on the executor or
 on how the batch is split. ``engine="lean"`` (the default) runs each episode in
 one call of the environment's lean runner, ``engine="gymnasium"`` steps the
