@@ -15,6 +15,9 @@
    with a Dask LocalCluster.
 4. Where a lean Kicker episode's time goes (cProfile): Box2D's World.Step, the
    lidar ray casts, the policy, everything else.
+5. The evaluation engine's own cost: ``evaluate()`` in process against the bare
+   episode calls it makes, and the bytes a worker sends back per episode with and
+   without trajectories (what the search loops ask for: none).
 
     .venv/bin/python benchmarks/rollout_throughput.py [--policies 40] [--rounds 3] [--skip-parallel]
 """
@@ -151,6 +154,29 @@ def profile_split(args, rng) -> None:
     print(f"   World.Step {step:.0%}, lidar {lidar:.0%}, policy {policy:.0%}, everything else {1 - step - lidar - policy:.0%}")
 
 
+def engine_overhead(args, rng) -> None:
+    import pickle
+
+    from thesislib.envs.registry import make_env
+    from thesislib.evaluate import _run_chunk
+
+    print("5. The evaluation engine's own cost (Kicker, lean engine)")
+    info = env_info("kicker")
+    spec = info.policy
+    P = np.concatenate([init_uniform(spec, args.policies, rng), init_glorot(spec, args.policies, rng)])
+    env = make_env("kicker", "lean")
+
+    def bare():
+        for p in P:
+            env.episode(spec, spec.unflatten(p), False)
+
+    t = best_of(args.rounds, {"bare": bare, "evaluate": lambda: evaluate("kicker", P, trace=False)})
+    sizes = {tr: len(pickle.dumps(_run_chunk("kicker", P, "lean", tr))) / len(P) for tr in (True, False)}
+    print(f"   evaluate() takes {t['evaluate'] / t['bare'] - 1:+.1%} over the bare episodes; a worker sends back "
+          f"{sizes[True]:.0f} bytes per episode with trajectories, {sizes[False]:.0f} without "
+          f"(the parameters it receives: {P[0].nbytes} bytes)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policies", type=int, default=40, help="policies per set (default 40)")
@@ -163,6 +189,7 @@ def main() -> None:
     engines(args, rng)
     versus_gymnasium(args, rng)
     profile_split(args, rng)
+    engine_overhead(args, rng)
     os.sched_setaffinity(0, set(cpus))
     if not args.skip_parallel:
         parallel(args, rng)

@@ -37,14 +37,25 @@ def _same_archive(a, b) -> None:
 
 @pytest.fixture
 def kill_marker(tmp_path, monkeypatch):
-    """``arm(n)``: the next ``n`` chunks started by a worker process kill that worker."""
-    marker = tmp_path / "kill-worker"
-    monkeypatch.setenv(FAULT_MARKER_VARIABLE, str(marker))
+    """``arm(n)``: the next ``n`` chunks started by worker processes kill their worker (one each)."""
+    prefix = tmp_path / "kill-worker"
+    monkeypatch.setenv(FAULT_MARKER_VARIABLE, str(prefix))
 
     def arm(n: int = 1) -> None:
-        marker.write_text(str(n))
+        for k in range(n):
+            (tmp_path / f"kill-worker.{k}").write_text("")
 
-    arm.marker = marker
+    def left() -> int:
+        return len([p for p in tmp_path.glob("kill-worker.*") if p.suffix[1:].isdigit()])
+
+    def crash_on(value: float) -> None:  # every worker that gets this policy dies
+        (tmp_path / "kill-worker.policy").write_text(repr(value))
+
+    def disarm() -> None:
+        for p in tmp_path.glob("kill-worker.*"):
+            p.unlink()
+
+    arm.left, arm.crash_on, arm.disarm = left, crash_on, disarm
     return arm
 
 
@@ -55,7 +66,7 @@ def test_a_batch_survives_a_killed_pool_worker(kill_marker):
     with WorkerPool(2) as pool:
         kill_marker(1)
         batch = evaluate("striker2d", P, executor=pool)
-        assert not kill_marker.marker.exists()  # the marker was used: a worker really died
+        assert kill_marker.left() == 0  # the marker was used: a worker really died
         assert batch.restarts == 1 and pool.restarts == 1
         assert all(a.same_as(b) for a, b in zip(undisturbed.items, batch.items))
 
@@ -63,12 +74,25 @@ def test_a_batch_survives_a_killed_pool_worker(kill_marker):
 def test_a_pool_that_keeps_losing_workers_gives_up_with_one_line(kill_marker):
     P = init_uniform(env_info("striker2d").policy, 16, make_rng(1, "faults"))
     with WorkerPool(2, max_restarts=2) as pool:
-        kill_marker(10)
-        with pytest.raises(WorkerLost, match=r"died 3 times in one batch on striker2d \(max_restarts=2\)") as info:
+        kill_marker(40)  # every chunk, every policy: something other than one policy is wrong
+        with pytest.raises(WorkerLost, match=r"3 policies killed their process-pool worker twice each in one "
+                                             r"batch on striker2d \(max_restarts=2\)") as info:
             evaluate("striker2d", P, executor=pool)
         assert "\n" not in str(info.value)
-        kill_marker.marker.unlink(missing_ok=True)
-        assert evaluate("striker2d", P, executor=pool).n_failed == 0  # the next batch restarts and works
+        kill_marker.disarm()
+        assert evaluate("striker2d", P, executor=pool).n_failed == 0  # the next batch restarts the pool and works
+
+
+def test_a_policy_that_always_kills_its_worker_becomes_a_failed_evaluation(kill_marker):
+    P = init_uniform(env_info("striker2d").policy, 12, make_rng(4, "faults"))
+    undisturbed = evaluate("striker2d", P)
+    kill_marker.crash_on(float(P[5, 0]))
+    with WorkerPool(2) as pool:
+        batch = evaluate("striker2d", P, executor=pool)
+    assert batch.ok.tolist() == [i != 5 for i in range(12)]
+    assert batch[5].reason == "worker process died evaluating this policy (twice)" and batch.cells[5] == -1
+    assert all(a.same_as(b) for i, (a, b) in enumerate(zip(undisturbed.items, batch.items)) if i != 5)
+    assert batch.restarts == 4  # two for the chunk, two for the policy on its own
 
 
 def test_a_plain_process_pool_says_what_to_use_instead(kill_marker):
@@ -88,7 +112,7 @@ def test_a_poms_run_with_a_killed_worker_equals_an_undisturbed_run(kill_marker):
     with WorkerPool(2) as pool:
         kill_marker(2)  # two deaths: in two batches (two restarts), or at once in one (one restart)
         disturbed = PoMS(cfg, pool).run(1)
-        assert not kill_marker.marker.exists() and 1 <= pool.restarts <= 2
+        assert kill_marker.left() == 0 and 1 <= pool.restarts <= 2
     _same_archive(undisturbed.archive, disturbed.archive)
     assert json.dumps(undisturbed.log) == json.dumps(disturbed.log)
 
@@ -98,12 +122,18 @@ def test_a_dask_cluster_reschedules_a_killed_worker(kill_marker):
 
     P = init_uniform(env_info("striker2d").policy, 24, make_rng(3, "faults"))
     undisturbed = evaluate("striker2d", P)
+    cfg = PomsConfig(**TINY, seed=7)
+    undisturbed_run = PoMS(cfg).run(1)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
         kill_marker(1)
         batch = evaluate("striker2d", P, executor=client, chunksize=3)
-        assert not kill_marker.marker.exists()
+        assert kill_marker.left() == 0
+        kill_marker(1)
+        disturbed_run = PoMS(cfg, client).run(1)
+        assert kill_marker.left() == 0
     assert all(a.same_as(b) for a, b in zip(undisturbed.items, batch.items))
+    _same_archive(undisturbed_run.archive, disturbed_run.archive)
 
 
 # -- interrupts -----------------------------------------------------------------------------------
@@ -134,10 +164,26 @@ def test_an_interrupted_cli_run_resumes_to_the_uninterrupted_result(tmp_path, mo
     assert sorted(p.name for p in cut.iterdir()) == ["loop-0001.npz", "loop-0001.pt", "state.json"]
     monkeypatch.undo()
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handlers restored
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
     assert cli.main(["poms", "--out", str(cut), "--resume", "--workers", str(workers)]) == 0
     a, b = PoMS.resume(whole), PoMS.resume(cut)
     _same_archive(a.archive, b.archive)
     assert [e["size"] for e in a.log] == [e["size"] for e in b.log]
+
+
+def test_an_interrupted_run_on_a_dask_cluster_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch, capsys):
+    from distributed import LocalCluster
+
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    assert cli.main(["poms", *CLI_RUN, "--out", str(whole)]) == 0
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        dask = ["--scheduler", cluster.scheduler_address]
+        _interrupt_at(monkeypatch, signal.SIGINT, call=4)
+        assert cli.main(["poms", *CLI_RUN, *dask, "--out", str(cut)]) == 130
+        assert f"the checkpoint in {cut} holds loop 1 of 2" in capsys.readouterr().err
+        monkeypatch.undo()
+        assert cli.main(["poms", "--out", str(cut), "--resume", *dask]) == 0
+    _same_archive(PoMS.resume(whole).archive, PoMS.resume(cut).archive)
 
 
 def test_a_signal_during_a_checkpoint_write_waits_for_it(tmp_path, monkeypatch):
@@ -157,7 +203,7 @@ def test_a_signal_during_a_checkpoint_write_waits_for_it(tmp_path, monkeypatch):
 
 
 # -- checkpoint writes that fail ------------------------------------------------------------------
-@pytest.mark.parametrize("failing", ["archive", "weights", "state"])
+@pytest.mark.parametrize("failing", ["archive", "weights", "state", "weights-full"])
 def test_a_checkpoint_that_cannot_be_written_keeps_the_previous_one(tmp_path, monkeypatch, capsys, failing):
     """The folder turns read-only (or the disk fills up) after the first checkpoint. The suite may
     run as root, for whom chmod does not block writes, so the failure is raised where the file would
@@ -169,13 +215,18 @@ def test_a_checkpoint_that_cannot_be_written_keeps_the_previous_one(tmp_path, mo
     def refuse(*args, **kwargs):
         raise PermissionError(errno.EACCES, "Permission denied", str(out))
 
-    target = {"archive": (poms_loop.GridArchive, "save"), "weights": (poms_loop.torch, "save"),
-              "state": (poms_loop, "atomic_write_text")}[failing]
-    monkeypatch.setattr(*target, refuse)
+    def torch_full(*args, **kwargs):  # how torch.save reports a full disk: a RuntimeError, not an OSError
+        raise RuntimeError("[enforce fail at inline_container.cc:595] . unexpected pos 64 vs 0")
+
+    target = {"archive": (poms_loop.GridArchive, "save", refuse), "weights": (poms_loop.torch, "save", refuse),
+              "state": (poms_loop, "atomic_write_text", refuse),
+              "weights-full": (poms_loop.torch, "save", torch_full)}[failing]
+    monkeypatch.setattr(*target)
     with pytest.raises(CheckpointError) as info:
         first.run(1, checkpoint_dir=out)
     message = str(info.value)
-    assert f"could not write the checkpoint of loop 1 into {out}: Permission denied" in message
+    reason = "RuntimeError: [enforce fail" if failing == "weights-full" else "Permission denied"
+    assert f"could not write the checkpoint of loop 1 into {out}: {reason}" in message
     assert "the checkpoint of loop 0 there is intact" in message and "\n" not in message
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing half-written is left
     monkeypatch.undo()
@@ -207,6 +258,19 @@ def test_a_truncated_checkpoint_file_is_a_one_line_error_naming_it(tmp_path, cap
     assert len(err) == 1 and err[0].startswith(f"thesislib: {path} is damaged or truncated (")
 
 
+def test_a_state_json_without_a_field_is_a_one_line_error_naming_it(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert cli.main(["poms", *CLI_RUN, "--loops", "1", "--out", str(out)]) == 0
+    state = json.loads((out / "state.json").read_text())
+    del state["rng"]
+    (out / "state.json").write_text(json.dumps(state))
+    capsys.readouterr()
+    assert cli.main(["poms", "--out", str(out), "--resume"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"thesislib: {out / 'state.json'} is damaged or truncated (KeyError: 'rng'); delete the run's "
+                   f"folder to start it again, or restore the file"]
+
+
 def test_a_missing_archive_is_named(tmp_path, capsys):
     out = tmp_path / "run"
     assert cli.main(["poms", *CLI_RUN, "--loops", "1", "--out", str(out)]) == 0
@@ -219,6 +283,8 @@ def test_a_missing_archive_is_named(tmp_path, capsys):
 def test_an_unreachable_scheduler_is_a_one_line_error_within_the_timeout(tmp_path, capsys):
     import socket
     import time
+
+    import distributed  # noqa: F401  (imported before the clock starts)
 
     with socket.socket() as s:  # a port that nobody listens on
         s.bind(("127.0.0.1", 0))

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import math
+import threading
 from collections import Counter
 from dataclasses import dataclass
 
@@ -44,7 +45,16 @@ from .pool import maybe_die
 __all__ = ["Evaluation", "EvaluationBatch", "rollout", "evaluate"]
 
 _TRACE_EVERY = 5
-_CACHE: dict[tuple[str, str], object] = {}  # one environment per process, name and engine
+# One environment per thread, name and engine: a Dask worker may run several threads, and two episodes
+# must never share a simulator.
+_LOCAL = threading.local()
+
+
+def _cache() -> dict:
+    cache = getattr(_LOCAL, "envs", None)
+    if cache is None:
+        cache = _LOCAL.envs = {}
+    return cache
 _NO_TRACE = np.zeros((0, 2))
 
 
@@ -74,6 +84,7 @@ class Evaluation:
     def same_as(self, other: "Evaluation") -> bool:
         """Exact equality of every field (for determinism checks)."""
         return (self.cell == other.cell and self.length == other.length and self.ok == other.ok
+                and self.reason == other.reason
                 and np.array_equal(self.descriptor, other.descriptor, equal_nan=True)
                 and (self.fitness == other.fitness or (np.isnan(self.fitness) and np.isnan(other.fitness)))
                 and np.array_equal(self.trace, other.trace))
@@ -190,20 +201,22 @@ def _lean_rollout(env, info, spec, layers, k: int, keep: bool) -> Evaluation:
 
 
 def _drop_cached(env) -> None:
-    for key, cached in list(_CACHE.items()):
+    cache = _cache()
+    for key, cached in list(cache.items()):
         if cached is env:
-            del _CACHE[key]
+            del cache[key]
 
 
 def _run_chunk(name: str, params: np.ndarray, engine: str = "lean", trace: bool = True) -> list[Evaluation]:
     """Worker: evaluate a ``(b, P)`` chunk with this process's environment for ``name`` on ``engine``."""
-    maybe_die()  # fault injection for the test suite; nothing unless THESISLIB_FAULT_KILL_WORKER is set
+    maybe_die(params)  # fault injection for the test suite; nothing unless THESISLIB_FAULT_KILL_WORKER is set
     info = env_info(name)
     out = []
     for p in params:
-        env = _CACHE.get((name, engine))
+        cache = _cache()
+        env = cache.get((name, engine))
         if env is None:
-            env = _CACHE[(name, engine)] = make_env(name, engine)
+            env = cache[(name, engine)] = make_env(name, engine)
         out.append(rollout(env, info, p, trace))
     return out
 
@@ -272,18 +285,23 @@ def evaluate(env: str, params, executor=None, chunksize: int | None = None, prog
 
 
 def _run_on_pool(pool, name: str, chunks, engine: str, trace: bool, results: list, bar) -> int:
-    """Run ``chunks`` on ``pool`` into ``results``; re-run the chunks a lost worker took (see :mod:`thesislib.pool`).
+    """Run ``chunks`` on ``pool`` into ``results``; re-run what a lost worker took (see :mod:`thesislib.pool`).
 
-    Returns the number of pool restarts this batch needed.
+    A first loss restarts the pool and re-runs the lost chunks. A second one in the same batch may be
+    a policy that crashes its worker every time (episodes are deterministic): the lost policies then
+    run one at a time, so a worker that dies points at its policy. Such a policy gets a second try;
+    if it kills a worker again it becomes a failed evaluation. More than ``max_restarts`` such
+    policies in one batch is :class:`~thesislib.pool.WorkerLost`. Returns the pool restarts.
     """
     from concurrent.futures.process import BrokenProcessPool
 
+    from .envs.registry import env_class
     from .pool import WorkerLost
 
     todo = list(range(len(chunks)))
     restarts = 0
     while todo:
-        futures = {}
+        futures: dict = {}
         try:
             for i in todo:  # a pool broken by an earlier batch fails here already
                 futures[pool.submit(_run_chunk, name, chunks[i], engine, trace)] = i
@@ -294,23 +312,46 @@ def _run_on_pool(pool, name: str, chunks, engine: str, trace: bool, results: lis
                     bar.update(len(chunks[i]))
             return restarts
         except BrokenProcessPool:
-            # Chunks that finished before the worker died keep their results; the rest run again.
-            for fut, i in futures.items():
+            for fut, i in futures.items():  # chunks that finished before the worker died keep their results
                 if results[i] is None and fut.done() and not fut.cancelled() and fut.exception() is None:
                     results[i] = fut.result()
+                    if bar is not None:
+                        bar.update(len(chunks[i]))
             todo = [i for i in todo if results[i] is None]
             if not hasattr(pool, "restart"):
                 raise WorkerLost(f"a worker of the process pool died while evaluating on {name}; a plain "
                                  f"ProcessPoolExecutor cannot recover: use thesislib.pool.WorkerPool, which "
                                  f"restarts its workers") from None
-            if restarts >= pool.max_restarts:
-                raise WorkerLost(f"process-pool workers died {restarts + 1} times in one batch on {name} "
-                                 f"(max_restarts={pool.max_restarts}); giving up (out of memory?)") from None
             pool.restart()
             restarts += 1
-        except Exception as err:
+            if restarts >= 2:
+                break
+        except BaseException as err:
+            for fut in futures:  # leave nothing of an abandoned batch running
+                fut.cancel()
             if type(err).__name__ == "KilledWorker":  # Dask gave up on a task after its allowed failures
                 raise WorkerLost(f"the Dask cluster lost a worker on every try of a task on {name}: "
                                  f"{str(err).splitlines()[0]}") from None
             raise
+    k = len(env_class(name).descriptor.bins)
+    blamed = 0
+    for i in todo:  # one policy at a time: a worker that dies now names its policy
+        out = []
+        for p in chunks[i]:
+            for _attempt in (1, 2):
+                try:
+                    out.extend(pool.submit(_run_chunk, name, p[None, :], engine, trace).result())
+                    break
+                except BrokenProcessPool:
+                    pool.restart()
+                    restarts += 1
+            else:
+                blamed += 1
+                if blamed > pool.max_restarts:
+                    raise WorkerLost(f"{blamed} policies killed their process-pool worker twice each in one batch "
+                                     f"on {name} (max_restarts={pool.max_restarts}); giving up (out of memory?)")
+                out.append(_failed("worker process died evaluating this policy (twice)", k))
+        results[i] = out
+        if bar is not None:
+            bar.update(len(chunks[i]))
     return restarts

@@ -8,9 +8,11 @@ broken for good (``BrokenProcessPool``), and the whole run stops.
 can *restart*: it rebuilds the workers and re-runs the chunks the dead worker
 took with it. Episodes are deterministic, so the batch's results are the ones an
 undisturbed pool would have given. Each restart is counted
-(:attr:`WorkerPool.restarts`, and ``EvaluationBatch.restarts`` per batch); a
-batch that loses workers more than ``max_restarts`` times stops with
-:class:`WorkerLost`, one line naming what happened.
+(:attr:`WorkerPool.restarts`, and ``EvaluationBatch.restarts`` per batch). A
+second loss in one batch may be a policy that crashes its simulator every time:
+the lost policies then run one at a time, and one that kills its worker twice
+becomes a failed evaluation; a batch with more than ``max_restarts`` such
+policies stops with :class:`WorkerLost`, one line naming what happened.
 
 Workers start with ``spawn`` (forking after torch has run can deadlock them) and
 ignore SIGINT, so Ctrl-C reaches the main process alone, which stops the run
@@ -27,9 +29,10 @@ import signal
 
 __all__ = ["WorkerPool", "WorkerLost", "FAULT_MARKER_VARIABLE"]
 
-#: Fault injection for the test suite: the path of a marker file holding a count. A worker that starts a
-#: chunk while the file exists claims it, writes the count minus one back (if any is left) and exits
-#: at once, as if killed. Unset (the default), nothing happens.
+#: Fault injection for the test suite: a path prefix ``P``. A worker that starts a chunk claims one
+#: file ``P.<k>`` (by deleting it: atomic, so each file kills exactly one worker) and exits at once, as
+#: if killed. A file ``P.policy`` holding a number kills every worker that gets a policy whose first
+#: parameter equals it, every time (a policy that crashes the simulator). Unset: nothing happens.
 FAULT_MARKER_VARIABLE = "THESISLIB_FAULT_KILL_WORKER"
 
 
@@ -41,25 +44,28 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def maybe_die() -> None:
+def maybe_die(params) -> None:
     """The fault-injection hook (see :data:`FAULT_MARKER_VARIABLE`); a no-op in the main process."""
-    marker = os.environ.get(FAULT_MARKER_VARIABLE)
-    if not marker or multiprocessing.parent_process() is None:
+    prefix = os.environ.get(FAULT_MARKER_VARIABLE)
+    if not prefix or multiprocessing.parent_process() is None:
         return
-    claimed = f"{marker}.{os.getpid()}"
+    folder, stem = os.path.split(prefix)
     try:
-        os.rename(marker, claimed)  # atomic: one worker wins each marker
+        names = sorted(os.listdir(folder or "."))
     except OSError:
         return
-    with open(claimed, encoding="utf-8") as fh:
-        left = int(fh.read().strip() or 1) - 1
-    if left > 0:
-        with open(claimed, "w", encoding="utf-8") as fh:
-            fh.write(str(left))
-        os.rename(claimed, marker)
-    else:
-        os.unlink(claimed)
-    os._exit(70)
+    for name in names:
+        if name == f"{stem}.policy":
+            with open(os.path.join(folder, name), encoding="utf-8") as fh:
+                value = float(fh.read())
+            if any(float(p[0]) == value for p in params):
+                os._exit(70)
+        elif name.startswith(f"{stem}.") and name[len(stem) + 1:].isdigit():
+            try:
+                os.unlink(os.path.join(folder, name))
+            except OSError:
+                continue  # another worker claimed it first
+            os._exit(70)
 
 
 class WorkerPool(cf.Executor):

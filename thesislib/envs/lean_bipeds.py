@@ -351,6 +351,10 @@ class LeanWalker(LeanBiped):
         return values, accel, length, trace
 
 
+if LeanWalker.act_steps != LeanWalker.max_steps:  # its episode loop lets the policy act on every step
+    raise RuntimeError("LeanWalker assumes the Walker's policy acts for the whole episode")
+
+
 class LeanKicker(LeanBiped):
     """Bipedal-Kicker on the lean engine (same task as :class:`~thesislib.envs.bipeds.KickerEnv`)."""
 

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ..envs.descriptors import GridDescriptor
+from .checkpoints import fsync_file
 
 __all__ = ["ADD_CONDITIONS", "GridArchive", "ArchiveError"]
 
@@ -222,6 +223,7 @@ class GridArchive:
         os.close(fd)
         try:
             np.savez(tmp, header=np.array(json.dumps(self._header())), **arrays)
+            fsync_file(tmp)
             os.replace(tmp, path)
         finally:
             if os.path.exists(tmp):  # the write failed (a full disk...): leave no partial file behind

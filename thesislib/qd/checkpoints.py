@@ -22,7 +22,8 @@ import tempfile
 import threading
 from pathlib import Path
 
-__all__ = ["CheckpointError", "atomic_write_text", "deferred_interrupts", "read_state", "damaged", "one_line"]
+__all__ = ["CheckpointError", "atomic_write_text", "deferred_interrupts", "read_state", "damaged", "one_line",
+           "fsync_file", "fsync_folder"]
 
 
 class CheckpointError(ValueError):
@@ -50,6 +51,7 @@ def atomic_write_text(path: Path, text: str) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
+        fsync_folder(path.parent)
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
@@ -71,19 +73,44 @@ def read_state(path: Path) -> dict:
 
 @contextlib.contextmanager
 def deferred_interrupts():
-    """Hold SIGINT and SIGTERM until the block is done, then deliver them (main thread only)."""
+    """Hold SIGINT and SIGTERM until the block is done, then deliver them (main thread only).
+
+    A signal that arrived is delivered even if the block failed: the user's interrupt wins.
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     pending: list[int] = []
     handlers = {}
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        handlers[sig] = signal.getsignal(sig)
-        signal.signal(sig, lambda signum, frame: pending.append(signum))
     try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            handlers[sig] = signal.signal(sig, lambda signum, frame: pending.append(signum))
         yield
     finally:
         for sig, handler in handlers.items():
             signal.signal(sig, signal.SIG_DFL if handler is None else handler)
-    if pending:
-        signal.raise_signal(pending[0])
+        if pending:
+            signal.raise_signal(pending[0])
+
+
+def fsync_file(path) -> None:
+    """Flush a written file to the disk (so a crash of the machine cannot leave it empty)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def fsync_folder(folder) -> None:
+    """Flush a folder's entries (renames, new files) to the disk, where the platform allows it."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)

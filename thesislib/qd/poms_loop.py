@@ -34,7 +34,8 @@ from ..manifold import TrainConfig, make_model, train
 from ..policies import init_glorot, init_uniform
 from ..seeding import make_rng, seed_sequence
 from .archive import ArchiveError, GridArchive
-from .checkpoints import CheckpointError, atomic_write_text, damaged, deferred_interrupts, one_line, read_state
+from .checkpoints import (CheckpointError, atomic_write_text, damaged, deferred_interrupts, fsync_file, fsync_folder,
+                          one_line, read_state)
 from .emitters import iso_line, select_parents
 from .mixing import MIXINGS, Mixing
 from .poms import SCALINGS, LatentMutation
@@ -351,13 +352,14 @@ class PoMS:
                     os.close(fd)
                     try:
                         torch.save(self.model.state_dict(), tmp)
+                        fsync_file(tmp)
                         written.append(folder / f"{tag}.pt")
                         os.replace(tmp, written[-1])
                     finally:
                         if os.path.exists(tmp):
                             os.unlink(tmp)
                 atomic_write_text(folder / "state.json", json.dumps(self._state(tag)))
-            except OSError as err:
+            except (OSError, RuntimeError) as err:  # torch.save reports a full disk as a RuntimeError
                 previous = self._previous_tag(folder)
                 for path in written:  # files of the checkpoint that could not be completed
                     if path.name.split(".")[0] != previous:
@@ -365,8 +367,10 @@ class PoMS:
                             path.unlink()
                 kept = (f"the checkpoint of loop {int(previous.split('-')[-1])} there is intact" if previous
                         else "there is no earlier checkpoint there")
+                reason = getattr(err, "strerror", None) or one_line(err)
                 raise CheckpointError(f"could not write the checkpoint of loop {self.loop} into {folder}: "
-                                      f"{err.strerror or one_line(err)}; {kept}") from None
+                                      f"{reason}; {kept}") from None
+            fsync_folder(folder)  # the new files are on the disk before the old ones go
             for old in folder.glob("loop-*"):
                 if not old.name.startswith(tag):
                     with contextlib.suppress(OSError):
@@ -398,13 +402,19 @@ class PoMS:
         folder = Path(folder)
         path = folder / "state.json"
         state = read_state(path)
+        try:
+            return cls._restore(folder, path, state, executor, expect)
+        except (CheckpointError, ArchiveError):
+            raise
+        except (KeyError, TypeError, ValueError, IndexError) as err:  # a field missing or of the wrong kind
+            raise damaged(path, err) from None
+
+    @classmethod
+    def _restore(cls, folder: Path, path: Path, state: dict, executor, expect) -> "PoMS":
         if state.get("version") != CHECKPOINT_VERSION:
             raise CheckpointError(f"{path}: checkpoint version {state.get('version')!r}, this thesislib "
                                   f"reads version {CHECKPOINT_VERSION}")
-        try:
-            config = PomsConfig.from_dict(state["config"])
-        except (KeyError, TypeError, ValueError) as err:
-            raise damaged(path, err) from None
+        config = PomsConfig.from_dict(state["config"])
         if expect is not None and (expect.method != state["method"] or expect.env != state["env"]):
             raise CheckpointError(f"{path} is a {state['method']} run on {state['env']}, not "
                                   f"{expect.method} on {expect.env}")
