@@ -11,13 +11,13 @@
    Like for like: every policy gets one reset and exactly as many steps on both
    sides (the length its lean episode had; gymnasium's walker is stepped on
    after it falls), so both sides amortise the same resets.
-3. Speed-up of 2 workers over 1 (lean engine, Kicker), with a process pool and
-   with a Dask LocalCluster.
-4. Where a lean Kicker episode's time goes (cProfile): Box2D's World.Step, the
+3. Where a lean Kicker episode's time goes (cProfile): Box2D's World.Step, the
    lidar ray casts, the policy, everything else.
-5. The evaluation engine's own cost: ``evaluate()`` in process against the bare
+4. The evaluation engine's own cost: ``evaluate()`` in process against the bare
    episode calls it makes, and the bytes a worker sends back per episode with and
    without trajectories (what the search loops ask for: none).
+5. Speed-up of 2 workers over 1 (lean engine, Kicker), with a process pool and
+   with a Dask LocalCluster.
 
     .venv/bin/python benchmarks/rollout_throughput.py [--policies 40] [--rounds 3] [--skip-parallel]
 """
@@ -110,13 +110,13 @@ def versus_gymnasium(args, rng) -> None:
 
 
 def parallel(args, rng) -> None:
-    print("3. Two workers against one (lean engine, Kicker)")
+    print("5. Two workers against one (lean engine, Kicker)")
     name = "kicker"
     spec = env_info(name).policy
     Q = np.concatenate([init_uniform(spec, 2 * args.policies, rng), init_glorot(spec, 2 * args.policies, rng)])
     ctx = mp.get_context("spawn")
     with cf.ProcessPoolExecutor(1, mp_context=ctx) as one, cf.ProcessPoolExecutor(2, mp_context=ctx) as two:
-        evaluate(name, Q[:4], executor=one), evaluate(name, Q[:4], executor=two)  # warm the workers
+        evaluate(name, Q, executor=one), evaluate(name, Q, executor=two)  # warm the workers up
         t = best_of(args.rounds, {1: lambda: evaluate(name, Q, executor=one, trace=False),
                                   2: lambda: evaluate(name, Q, executor=two, trace=False)})
     print(f"   process pool, {len(Q)} episodes: 2 workers {t[1] / t[2]:.2f}x faster than 1")
@@ -126,14 +126,14 @@ def parallel(args, rng) -> None:
     for n in (1, 2):
         with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
                 Client(cluster) as client:
-            evaluate(name, Q[:4], executor=client)
+            evaluate(name, Q, executor=client)  # warm the workers up
             times[n] = best_of(args.rounds, {n: lambda: evaluate(name, Q, executor=client, trace=False,
                                                                    chunksize=max(1, len(Q) // (8 * n)))})[n]
     print(f"   dask LocalCluster, {len(Q)} episodes: 2 workers {times[1] / times[2]:.2f}x faster than 1")
 
 
 def profile_split(args, rng) -> None:
-    print("4. Where a lean Kicker episode's time goes (cProfile, U(-1,1) and Glorot policies)")
+    print("3. Where a lean Kicker episode's time goes (cProfile, U(-1,1) and Glorot policies)")
     spec = env_info("kicker").policy
     P = np.concatenate([init_uniform(spec, args.policies, rng), init_glorot(spec, args.policies, rng)])
     evaluate("kicker", P[:2])
@@ -160,7 +160,7 @@ def engine_overhead(args, rng) -> None:
     from thesislib.envs.registry import make_env
     from thesislib.evaluate import _run_chunk
 
-    print("5. The evaluation engine's own cost (Kicker, lean engine)")
+    print("4. The evaluation engine's own cost (Kicker, lean engine)")
     info = env_info("kicker")
     spec = info.policy
     P = np.concatenate([init_uniform(spec, args.policies, rng), init_glorot(spec, args.policies, rng)])
@@ -185,7 +185,7 @@ def main() -> None:
     args = parser.parse_args()
     rng = make_rng(0, "benchmark-rollouts")
     cpus = sorted(os.sched_getaffinity(0))
-    os.sched_setaffinity(0, {cpus[-1]})  # parts 1, 2 and 4 on one core
+    os.sched_setaffinity(0, {cpus[-1]})  # parts 1 to 4 on one core
     engines(args, rng)
     versus_gymnasium(args, rng)
     profile_split(args, rng)

@@ -229,7 +229,7 @@ def _as_executor(executor):
     except ImportError:  # pragma: no cover
         Client = ()
     if Client and isinstance(executor, Client):
-        return executor.get_executor()
+        return executor.get_executor(pure=False)  # every batch is computed anew, as on a process pool
     raise TypeError(
         f"executor must be None, a concurrent.futures.Executor or a dask distributed.Client; "
         f"got {type(executor).__name__}"
