@@ -171,7 +171,7 @@ def engine_overhead(args, rng) -> None:
             env.episode(spec, spec.unflatten(p), False)
 
     t = best_of(args.rounds, {"bare": bare, "evaluate": lambda: evaluate("kicker", P, trace=False)})
-    sizes = {tr: len(pickle.dumps(_run_chunk("kicker", P, "lean", tr))) / len(P) for tr in (True, False)}
+    sizes = {tr: len(pickle.dumps(_run_chunk(info, P, "lean", tr))) / len(P) for tr in (True, False)}
     print(f"   evaluate() takes {t['evaluate'] / t['bare'] - 1:+.1%} over the bare episodes; a worker sends back "
           f"{sizes[True]:.0f} bytes per episode with trajectories, {sizes[False]:.0f} without "
           f"(the parameters it receives: {P[0].nbytes} bytes)")

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .envs.lean_bipeds import NonFiniteAction
-from .envs.registry import ENGINES, env_info, make_env
+from .envs.registry import ENGINES, EnvInfo, env_info, instantiate
 from .pool import maybe_die
 
 __all__ = ["Evaluation", "EvaluationBatch", "rollout", "evaluate"]
@@ -207,16 +207,20 @@ def _drop_cached(env) -> None:
             del cache[key]
 
 
-def _run_chunk(name: str, params: np.ndarray, engine: str = "lean", trace: bool = True) -> list[Evaluation]:
-    """Worker: evaluate a ``(b, P)`` chunk with this process's environment for ``name`` on ``engine``."""
+def _run_chunk(info: EnvInfo, params: np.ndarray, engine: str = "lean", trace: bool = True) -> list[Evaluation]:
+    """Worker: evaluate a ``(b, P)`` chunk with this thread's environment for ``info`` on ``engine``.
+
+    The worker gets the :class:`EnvInfo` itself, not a name, so environments registered in the main
+    process only (:func:`~thesislib.envs.registry.register_env`) work here too.
+    """
     maybe_die(params)  # fault injection for the test suite; nothing unless THESISLIB_FAULT_KILL_WORKER is set
-    info = env_info(name)
+    key = (info.name, info.factory, info.lean, repr(sorted(info.kwargs.items())), engine)
     out = []
     for p in params:
         cache = _cache()
-        env = cache.get((name, engine))
+        env = cache.get(key)
         if env is None:
-            env = cache[(name, engine)] = make_env(name, engine)
+            env = cache[key] = instantiate(info, engine)
         out.append(rollout(env, info, p, trace))
     return out
 
@@ -273,18 +277,18 @@ def evaluate(env: str, params, executor=None, chunksize: int | None = None, prog
     results: list[list[Evaluation]] = [None] * len(chunks)  # type: ignore[list-item]
     if pool is None:
         for i, chunk in enumerate(chunks):
-            results[i] = _run_chunk(info.name, chunk, engine, trace)
+            results[i] = _run_chunk(info, chunk, engine, trace)
             if bar is not None:
                 bar.update(len(chunk))
     else:
-        restarts = _run_on_pool(pool, info.name, chunks, engine, trace, results, bar)
+        restarts = _run_on_pool(pool, info, chunks, engine, trace, results, bar)
     if bar is not None:
         bar.close()
     return EvaluationBatch(info.name, [e for chunk in results for e in chunk],
                            restarts if pool is not None else 0)
 
 
-def _run_on_pool(pool, name: str, chunks, engine: str, trace: bool, results: list, bar) -> int:
+def _run_on_pool(pool, info: EnvInfo, chunks, engine: str, trace: bool, results: list, bar) -> int:
     """Run ``chunks`` on ``pool`` into ``results``; re-run what a lost worker took (see :mod:`thesislib.pool`).
 
     A first loss restarts the pool and re-runs the lost chunks. A second one in the same batch may be
@@ -295,16 +299,17 @@ def _run_on_pool(pool, name: str, chunks, engine: str, trace: bool, results: lis
     """
     from concurrent.futures.process import BrokenProcessPool
 
-    from .envs.registry import env_class
+    from .envs.registry import class_of
     from .pool import WorkerLost
 
+    name = info.name
     todo = list(range(len(chunks)))
     restarts = 0
     while todo:
         futures: dict = {}
         try:
             for i in todo:  # a pool broken by an earlier batch fails here already
-                futures[pool.submit(_run_chunk, name, chunks[i], engine, trace)] = i
+                futures[pool.submit(_run_chunk, info, chunks[i], engine, trace)] = i
             for fut in cf.as_completed(futures):
                 i = futures[fut]
                 results[i] = fut.result()
@@ -333,14 +338,14 @@ def _run_on_pool(pool, name: str, chunks, engine: str, trace: bool, results: lis
                 raise WorkerLost(f"the Dask cluster lost a worker on every try of a task on {name}: "
                                  f"{str(err).splitlines()[0]}") from None
             raise
-    k = len(env_class(name).descriptor.bins)
+    k = len(class_of(info).descriptor.bins)
     blamed = 0
     for i in todo:  # one policy at a time: a worker that dies now names its policy
         out = []
         for p in chunks[i]:
             for _attempt in (1, 2):
                 try:
-                    out.extend(pool.submit(_run_chunk, name, p[None, :], engine, trace).result())
+                    out.extend(pool.submit(_run_chunk, info, p[None, :], engine, trace).result())
                     break
                 except BrokenProcessPool:
                     pool.restart()

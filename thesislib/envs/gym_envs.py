@@ -82,7 +82,7 @@ def _register_part2() -> None:
     from .registry import ENVIRONMENTS
 
     for info in ENVIRONMENTS.values():
-        if info.gym_id not in gym.registry:
+        if info.gym_id and info.gym_id not in gym.registry:
             gym.register(id=info.gym_id, entry_point=_factory(info.name), max_episode_steps=None)
 
 

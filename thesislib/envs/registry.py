@@ -32,7 +32,8 @@ from dataclasses import dataclass, field
 
 from ..policies import MLPSpec
 
-__all__ = ["EnvInfo", "ENVIRONMENTS", "ENGINES", "env_info", "env_class", "make_env"]
+__all__ = ["EnvInfo", "ENVIRONMENTS", "ENGINES", "env_info", "env_class", "make_env", "register_env",
+           "unregister_env", "instantiate", "class_of"]
 
 ENGINES = ("lean", "gymnasium")
 
@@ -42,8 +43,8 @@ class EnvInfo:
     """What the evaluation engine needs to know about an environment."""
 
     name: str
-    gym_id: str
-    factory: str
+    gym_id: str  # "" for an environment registered with register_env (no gymnasium id)
+    factory: str  # "package.module:Class"
     kwargs: dict = field(default_factory=dict)
     dt: float = 0.02
     obs_dim: int = 0
@@ -57,21 +58,21 @@ class EnvInfo:
 
 
 ENVIRONMENTS: dict[str, EnvInfo] = {
-    "walker": EnvInfo("walker", "thesislib/BipedalWalker-v0", "bipeds:WalkerEnv", {}, 1 / 50, 26, 4,
-                      "lean_bipeds:LeanWalker"),
-    "walker-mixed": EnvInfo("walker-mixed", "thesislib/BipedalWalkerMixed-v0", "bipeds:WalkerEnv",
-                            {"obs_scale": 100.0}, 1 / 50, 26, 4, "lean_bipeds:LeanWalker"),
-    "walker-normal": EnvInfo("walker-normal", "thesislib/BipedalWalkerNormal-v0", "bipeds:WalkerEnv",
-                             {"normalise": True}, 1 / 50, 26, 4, "lean_bipeds:LeanWalker"),
-    "kicker": EnvInfo("kicker", "thesislib/BipedalKicker-v0", "bipeds:KickerEnv", {}, 1 / 50, 30, 4,
-                      "lean_bipeds:LeanKicker"),
-    "kicker-mixed": EnvInfo("kicker-mixed", "thesislib/BipedalKickerMixed-v0", "bipeds:KickerEnv",
-                            {"obs_scale": 100.0}, 1 / 50, 30, 4, "lean_bipeds:LeanKicker"),
-    "kicker-normal": EnvInfo("kicker-normal", "thesislib/BipedalKickerNormal-v0", "bipeds:KickerEnv",
-                             {"normalise": True}, 1 / 50, 30, 4, "lean_bipeds:LeanKicker"),
-    "striker2d": EnvInfo("striker2d", "thesislib/Striker2D-v0", "striker2d:Striker2DEnv", {}, 1 / 25, 14, 3,
-                         "striker2d:LeanStriker2D"),
-    "panda": EnvInfo("panda", "thesislib/PandaStriker-v0", "panda_striker:PandaStrikerEnv", {}, 0.0165, 24, 7),
+    "walker": EnvInfo("walker", "thesislib/BipedalWalker-v0", "thesislib.envs.bipeds:WalkerEnv", {}, 1 / 50, 26, 4,
+                      "thesislib.envs.lean_bipeds:LeanWalker"),
+    "walker-mixed": EnvInfo("walker-mixed", "thesislib/BipedalWalkerMixed-v0", "thesislib.envs.bipeds:WalkerEnv",
+                            {"obs_scale": 100.0}, 1 / 50, 26, 4, "thesislib.envs.lean_bipeds:LeanWalker"),
+    "walker-normal": EnvInfo("walker-normal", "thesislib/BipedalWalkerNormal-v0", "thesislib.envs.bipeds:WalkerEnv",
+                             {"normalise": True}, 1 / 50, 26, 4, "thesislib.envs.lean_bipeds:LeanWalker"),
+    "kicker": EnvInfo("kicker", "thesislib/BipedalKicker-v0", "thesislib.envs.bipeds:KickerEnv", {}, 1 / 50, 30, 4,
+                      "thesislib.envs.lean_bipeds:LeanKicker"),
+    "kicker-mixed": EnvInfo("kicker-mixed", "thesislib/BipedalKickerMixed-v0", "thesislib.envs.bipeds:KickerEnv",
+                            {"obs_scale": 100.0}, 1 / 50, 30, 4, "thesislib.envs.lean_bipeds:LeanKicker"),
+    "kicker-normal": EnvInfo("kicker-normal", "thesislib/BipedalKickerNormal-v0", "thesislib.envs.bipeds:KickerEnv",
+                             {"normalise": True}, 1 / 50, 30, 4, "thesislib.envs.lean_bipeds:LeanKicker"),
+    "striker2d": EnvInfo("striker2d", "thesislib/Striker2D-v0", "thesislib.envs.striker2d:Striker2DEnv", {}, 1 / 25, 14, 3,
+                         "thesislib.envs.striker2d:LeanStriker2D"),
+    "panda": EnvInfo("panda", "thesislib/PandaStriker-v0", "thesislib.envs.panda_striker:PandaStrikerEnv", {}, 0.0165, 24, 7),
 }
 
 
@@ -79,11 +80,11 @@ def env_info(name: str) -> EnvInfo:
     """The :class:`EnvInfo` of ``name``; an unknown name is an error listing the valid ones."""
     if name in ENVIRONMENTS:
         return ENVIRONMENTS[name]
-    by_id = {e.gym_id: e for e in ENVIRONMENTS.values()}
+    by_id = {e.gym_id: e for e in ENVIRONMENTS.values() if e.gym_id}
     if name in by_id:
         return by_id[name]
     raise ValueError(f"unknown environment {name!r}; valid names: {', '.join(ENVIRONMENTS)} "
-                     f"(or their gymnasium ids: {', '.join(by_id)})")
+                     f"(or their gymnasium ids: {', '.join(by_id)}; your own: register_env)")
 
 
 def _check_engine(engine: str) -> str:
@@ -92,16 +93,90 @@ def _check_engine(engine: str) -> str:
     return engine
 
 
-def env_class(name: str, engine: str = "gymnasium"):
-    """The environment class of ``name`` (its ``descriptor``, ``obs_dim``... without building one)."""
+def _import(factory: str, field: str = "factory"):
+    """The class named by ``"package.module:Class"``, or a ValueError naming ``field``."""
     import importlib
 
-    info = env_info(name)
+    module, sep, cls = str(factory).partition(":")
+    if not sep or not module or not cls.isidentifier():
+        raise ValueError(f"{field} must be 'package.module:Class'; got {factory!r}")
+    try:
+        mod = importlib.import_module(module)
+    except ImportError as err:
+        raise ValueError(f"{field} {factory!r}: cannot import {module!r} ({type(err).__name__}: {err})") from None
+    try:
+        return getattr(mod, cls)
+    except AttributeError:
+        raise ValueError(f"{field} {factory!r}: module {module!r} has no {cls!r}") from None
+
+
+def env_class(name: str, engine: str = "gymnasium"):
+    """The environment class of ``name`` (its ``descriptor``, ``obs_dim``... without building one)."""
+    return class_of(env_info(name), engine)
+
+
+def class_of(info: EnvInfo, engine: str = "gymnasium"):
+    """The class that ``info`` names for ``engine`` (the lean one if it has one and ``engine="lean"``)."""
     factory = info.lean if _check_engine(engine) == "lean" and info.lean else info.factory
-    module, cls = factory.split(":")
-    return getattr(importlib.import_module(f"thesislib.envs.{module}"), cls)
+    return _import(factory)
+
+
+def instantiate(info: EnvInfo, engine: str = "gymnasium"):
+    """A fresh environment from its :class:`EnvInfo` alone (what a pool or Dask worker does: no registry)."""
+    return class_of(info, engine)(**info.kwargs)
 
 
 def make_env(name: str, engine: str = "gymnasium"):
     """A fresh environment for ``name`` (short name or gymnasium id) on ``engine`` (see the module docstring)."""
-    return env_class(name, engine)(**env_info(name).kwargs)
+    return instantiate(env_info(name), engine)
+
+
+def register_env(name: str, factory: str, *, lean: str | None = None, dt: float | None = None,
+                 replace: bool = False, **kwargs) -> EnvInfo:
+    """Make your own environment a name that evaluation, MAP-Elites and PoMS accept.
+
+    Args:
+        name: the new name (letters, digits, ``-``, ``_``, ``.``).
+        factory: ``"package.module:Class"`` of a class with the members of
+            :class:`~thesislib.envs.protocol.QDEnvironment`; sizes and descriptor are read from it.
+        lean: optionally ``"package.module:Class"`` of a one-call episode runner for the same task
+            (:class:`~thesislib.envs.protocol.EpisodeRunner`), used by ``engine="lean"``.
+        dt: seconds per step, for the energy fitness (default: the class's ``dt``).
+        replace: allow replacing an environment registered before under ``name``.
+        **kwargs: passed to the class on construction (must be picklable to reach workers).
+
+    Raises:
+        ValueError: a bad name, a name taken, a factory that cannot be imported, a class that lacks
+            members of the protocol, or no valid ``dt``.
+    """
+    from .protocol import missing_members
+
+    if not isinstance(name, str) or not name or not all(c.isalnum() or c in "-_." for c in name):
+        raise ValueError(f"name must be a non-empty string of letters, digits, '-', '_' or '.'; got {name!r}")
+    if name in ENVIRONMENTS and not replace:
+        raise ValueError(f"environment {name!r} is already registered ({ENVIRONMENTS[name].factory}); "
+                         f"pass replace=True to replace it")
+    cls = _import(factory)
+    missing = missing_members(cls)
+    if missing:
+        raise ValueError(f"factory {factory!r}: {cls.__name__} lacks {', '.join(missing)} of "
+                         f"thesislib.envs.protocol.QDEnvironment")
+    if lean is not None and not callable(getattr(_import(lean, "lean"), "episode", None)):
+        raise ValueError(f"lean {lean!r}: the class has no episode() method (thesislib.envs.protocol.EpisodeRunner)")
+    step = getattr(cls, "dt", None) if dt is None else dt
+    if not isinstance(step, (int, float)) or isinstance(step, bool) or not step > 0:
+        raise ValueError(f"dt (seconds per step) must be a positive number, as an argument or a class attribute "
+                         f"of {cls.__name__}; got {step!r}")
+    info = EnvInfo(name, "", str(factory), dict(kwargs), float(step), int(cls.obs_dim), int(cls.act_dim), lean)
+    ENVIRONMENTS[name] = info
+    return info
+
+
+def unregister_env(name: str) -> None:
+    """Forget an environment registered with :func:`register_env` (the built-in ones stay)."""
+    if name in _BUILTIN:
+        raise ValueError(f"{name!r} is one of thesislib's own environments; it cannot be unregistered")
+    ENVIRONMENTS.pop(name, None)
+
+
+_BUILTIN = frozenset(ENVIRONMENTS)
