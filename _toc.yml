@@ -14,6 +14,9 @@ parts:
     chapters:
       - file: notebooks/03_parameter_manifolds
       - file: notebooks/04_policy_manifold_search
+  - caption: Using the library
+    chapters:
+      - file: notebooks/05_your_own_problem
   - caption: Back matter
     chapters:
       - file: book/reproduction

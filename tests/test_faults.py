@@ -137,6 +137,28 @@ def test_a_dask_cluster_reschedules_a_killed_worker(kill_marker):
 
 
 # -- interrupts -----------------------------------------------------------------------------------
+@pytest.fixture
+def default_signals():
+    """SIGINT and SIGTERM with Python's default handlers, whatever this test process inherited (a
+    background job of a non-interactive shell starts with SIGINT ignored); restored afterwards."""
+    before = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    yield
+    for sig, handler in before.items():
+        signal.signal(sig, handler)
+
+
+def test_an_ignored_sigint_stays_ignored(tmp_path, monkeypatch):
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        _interrupt_at(monkeypatch, signal.SIGINT, call=4)
+        assert cli.main(["poms", *CLI_RUN, "--out", str(tmp_path / "r")]) == 0  # ran to the end
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
 def _interrupt_at(monkeypatch, signum: int, call: int) -> None:
     """Deliver ``signum`` to this process during the ``call``-th batch evaluation of a run."""
     real = poms_loop.evaluate
@@ -152,7 +174,8 @@ def _interrupt_at(monkeypatch, signum: int, call: int) -> None:
 
 
 @pytest.mark.parametrize("signum, workers", [(signal.SIGINT, 1), (signal.SIGTERM, 1), (signal.SIGTERM, 2)])
-def test_an_interrupted_cli_run_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch, capsys, signum, workers):
+def test_an_interrupted_cli_run_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch, capsys, signum, workers,
+                                                                   default_signals):
     whole, cut = tmp_path / "whole", tmp_path / "cut"
     assert cli.main(["poms", *CLI_RUN, "--out", str(whole)]) == 0
     # smoke: 1 initial batch, then 2 loops x 2 iterations; batch 4 is inside loop 2
@@ -171,7 +194,8 @@ def test_an_interrupted_cli_run_resumes_to_the_uninterrupted_result(tmp_path, mo
     assert [e["size"] for e in a.log] == [e["size"] for e in b.log]
 
 
-def test_an_interrupted_run_on_a_dask_cluster_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch, capsys):
+def test_an_interrupted_run_on_a_dask_cluster_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch, capsys,
+                                                                                   default_signals):
     from distributed import LocalCluster
 
     whole, cut = tmp_path / "whole", tmp_path / "cut"
@@ -186,7 +210,7 @@ def test_an_interrupted_run_on_a_dask_cluster_resumes_to_the_uninterrupted_resul
     _same_archive(PoMS.resume(whole).archive, PoMS.resume(cut).archive)
 
 
-def test_a_signal_during_a_checkpoint_write_waits_for_it(tmp_path, monkeypatch):
+def test_a_signal_during_a_checkpoint_write_waits_for_it(tmp_path, monkeypatch, default_signals):
     run = PoMS(PomsConfig(**TINY, seed=5)).run(1, checkpoint_dir=tmp_path)
     real = poms_loop.atomic_write_text
 

@@ -74,11 +74,15 @@ class SchedulerUnreachable(ValueError):
 
 @contextlib.contextmanager
 def _stop_on_signals():
-    """SIGINT and SIGTERM raise :class:`Interrupted` in the main thread (the handlers are restored after)."""
+    """SIGINT and SIGTERM raise :class:`Interrupted` in the main thread (the handlers are restored after).
+
+    A signal the process was started ignoring (SIGINT for a background job of a script, say) stays ignored.
+    """
     def stop(signum, frame):
         raise Interrupted(signum)
 
-    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)
+                if signal.getsignal(sig) is not signal.SIG_IGN}
     try:
         yield
     finally:

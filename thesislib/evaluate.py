@@ -354,7 +354,8 @@ def _run_on_pool(pool, info: EnvInfo, chunks, engine: str, trace: bool, results:
                 blamed += 1
                 if blamed > pool.max_restarts:
                     raise WorkerLost(f"{blamed} policies killed their process-pool worker twice each in one batch "
-                                     f"on {name} (max_restarts={pool.max_restarts}); giving up (out of memory?)")
+                                     f"on {name} (max_restarts={pool.max_restarts}); giving up (out of memory? or "
+                                     f"workers that cannot start: a script needs `if __name__ == '__main__':`)")
                 out.append(_failed("worker process died evaluating this policy (twice)", k))
         results[i] = out
         if bar is not None:

@@ -84,7 +84,8 @@ def deferred_interrupts():
     handlers = {}
     try:
         for sig in (signal.SIGINT, signal.SIGTERM):
-            handlers[sig] = signal.signal(sig, lambda signum, frame: pending.append(signum))
+            if signal.getsignal(sig) is not signal.SIG_IGN:  # an ignored signal stays ignored
+                handlers[sig] = signal.signal(sig, lambda signum, frame: pending.append(signum))
         yield
     finally:
         for sig, handler in handlers.items():
