@@ -100,3 +100,19 @@ def test_builtin_sizes_agree_with_their_classes():
             continue  # importing pybullet here costs seconds; test_part2_envs checks its sizes
         cls = class_of(info)
         assert (cls.obs_dim, cls.act_dim) == (info.obs_dim, info.act_dim), info.name
+
+
+def test_the_readme_example_runs(tmp_path, repo):
+    import re
+    import subprocess
+    import sys
+
+    readme = (repo / "README.md").read_text(encoding="utf-8")
+    block = re.search(r"```python\n(from thesislib\.envs\.registry import register_env\n.*?)```", readme, re.S)
+    assert block, "the README's own-environment example is missing"
+    assert len(block.group(1).strip().splitlines()) < 30
+    script = tmp_path / "example.py"
+    script.write_text(block.group(1), encoding="utf-8")
+    proc = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert re.fullmatch(r"MAP-Elites \d+\.\d%, PoMS \d+\.\d% of the cells\n", proc.stdout), proc.stdout

@@ -12,7 +12,8 @@ The puck (unit mass) starts at rest in the centre of a 2 x 2 table with walls.
 For the first ``act_steps`` steps the policy sets the force on it (each
 component clipped to [-1, 1]); then it slides, slowed by friction, bouncing off
 the walls, until it stops. Observation (4): position and velocity. The
-behaviour is where it stops: a 20 x 20 grid over the table.
+behaviour is where it stops: a 50 x 50 grid over the table (random policies
+reach about a sixth of it; the edges and corners take search).
 """
 
 from __future__ import annotations
@@ -29,12 +30,12 @@ __all__ = ["SlidingPuck"]
 
 
 class SlidingPuck(gym.Env):
-    """Push for ``act_steps`` steps, then slide: 4-D observation, 2-D force, 400-cell descriptor."""
+    """Push for ``act_steps`` steps, then slide: 4-D observation, 2-D force, 2,500-cell descriptor."""
 
     obs_dim, act_dim = 4, 2
     max_steps, act_steps = 300, 20
     dt = 0.05  # seconds per step
-    descriptor = GridDescriptor(names=("final x", "final y"), lows=(-1.0, -1.0), highs=(1.0, 1.0), bins=(20, 20))
+    descriptor = GridDescriptor(names=("final x", "final y"), lows=(-1.0, -1.0), highs=(1.0, 1.0), bins=(50, 50))
 
     def __init__(self, friction: float = 0.8, restitution: float = 0.6):
         if not friction > 0:
