@@ -95,6 +95,11 @@ def forward(spec, layers):
     return lambda obs: spec.act(layers, obs)
 
 
+def _abs_change(speeds, prev) -> float:
+    """``sum_j |speeds_j - prev_j|`` over 4 joints, summed left to right as numpy sums 4 values (the reference)."""
+    return ((abs(speeds[0] - prev[0]) + abs(speeds[1] - prev[1])) + abs(speeds[2] - prev[2])) + abs(speeds[3] - prev[3])
+
+
 class NonFiniteAction(ArithmeticError):
     """The policy produced NaN or inf: the episode is a failed evaluation."""
 
@@ -335,8 +340,7 @@ class LeanWalker(LeanBiped):
             vx, vy = _x(vel), _y(vel)
             terminated = (contacts.game_over or px < 0 or px > _TERRAIN_END_X
                           or (vx * vx + vy * vy <= 2.5e-7 and length > 1))
-            accel += (abs(speeds[0] - prev[0]) + abs(speeds[1] - prev[1])) + abs(speeds[2] - prev[2]) \
-                + abs(speeds[3] - prev[3])
+            accel += _abs_change(speeds, prev)
             prev = speeds
             if keep_trace and length % trace_every == 0:
                 trace.append((px, py))
@@ -426,8 +430,7 @@ class LeanKicker(LeanBiped):
                 moved = abs(bx - ball_x0) > 1e-5
                 stopped = abs(vx) <= 0.25 and (moved or math.hypot(*_xy(_get_vel(hull))) <= 0.05)
                 terminated = stopped or landed
-            accel += (abs(speeds[0] - prev[0]) + abs(speeds[1] - prev[1])) + abs(speeds[2] - prev[2]) \
-                + abs(speeds[3] - prev[3])
+            accel += _abs_change(speeds, prev)
             prev = speeds
             if keep_trace and length % trace_every == 0:
                 trace.append((bx, by))
