@@ -157,8 +157,7 @@ def rollout(env, info, params: np.ndarray, trace: bool = True) -> Evaluation:
         obs, _ = env.reset()
         prev = env.joint_speeds()
         accel = 0.0
-        keep = trace
-        trace = [env.trace()]
+        points = [env.trace()]
         act_steps, max_steps = env.act_steps, env.max_steps
         zero = np.zeros(spec.act_dim)
         length = 0
@@ -171,16 +170,16 @@ def rollout(env, info, params: np.ndarray, trace: bool = True) -> Evaluation:
             accel += float(np.abs(speeds - prev).sum())
             prev = speeds
             length = t + 1
-            if keep and length % _TRACE_EVERY == 0:
-                trace.append(env.trace())
+            if trace and length % _TRACE_EVERY == 0:
+                points.append(env.trace())
             if terminated or truncated:
                 break
         values = env.behaviour()
         if not np.all(np.isfinite(values)):
             return _failed("non-finite behaviour descriptor", k)
-        trace.append(env.trace())
+        points.append(env.trace())
         return Evaluation(env.descriptor.index(values), values, -accel / info.dt, length, True, None,
-                          np.asarray(trace, dtype=np.float64) if keep else _NO_TRACE)
+                          np.asarray(points, dtype=np.float64) if trace else _NO_TRACE)
     except Exception as exc:  # a crashing simulator is one failed evaluation, not a failed batch
         _drop_cached(env)  # its state may be broken: build a fresh one next time
         return _failed(f"simulator error: {type(exc).__name__}: {exc}", k)
