@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import signal
 import sys
 from pathlib import Path
@@ -121,10 +120,12 @@ def _executor(args):
 
 def _checkpoint_line(folder: Path) -> str:
     """Which loop the checkpoint in ``folder`` holds, as the user should read it."""
+    from .qd.checkpoints import read_state
+
     try:
-        state = json.loads((folder / "state.json").read_text(encoding="utf-8"))
+        state = read_state(folder / "state.json")
         return f"the checkpoint in {folder} holds loop {state['loop']} of {state['target_loops']}"
-    except (OSError, ValueError, KeyError):
+    except (ValueError, KeyError):  # CheckpointError is a ValueError
         return f"{folder} holds no checkpoint yet"
 
 
@@ -175,7 +176,6 @@ def _command_line(config, scale: str, folder: Path) -> str:
 
 
 def cmd_chapter5(args) -> int:
-    from .pool import WorkerLost
     from .qd.checkpoints import one_line
     from .qd.experiment import chapter5_jobs, chapter5_plan, search_budget
     from .qd.poms_loop import CheckpointError, PoMS
@@ -208,7 +208,7 @@ def cmd_chapter5(args) -> int:
                         run.meta["scale"] = scale
                     if run.loop < loops:
                         run.run(loops, checkpoint_dir=folder, progress=True)
-                except (Exception, WorkerLost) as err:  # this run's own fault: record it, run the others
+                except Exception as err:  # this run's own fault (WorkerLost included): record it, run the others
                     failed.append(f"{run_name(config)}: {one_line(err)}")
                     print(f"[{k}/{len(jobs)}] {run_name(config)}: FAILED ({one_line(err)})", file=sys.stderr, flush=True)
                     continue

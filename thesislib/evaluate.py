@@ -144,59 +144,52 @@ def rollout(env, info, params: np.ndarray, trace: bool = True) -> Evaluation:
     """Run one episode of the MLP policy ``params`` (P,) on ``env``; never raises for bad physics.
 
     ``env`` is either engine's environment (:func:`~thesislib.envs.registry.make_env`): one with an
-    ``episode`` method runs the episode in one call, any other is stepped here.
+    ``episode`` method runs the episode in one call, any other is stepped here (:func:`_stepped_episode`).
+    Both then go through the same failure rules.
     """
     spec = info.policy
     k = len(env.descriptor.bins)
     if not np.all(np.isfinite(params)):
         return _failed("non-finite parameters", k)
     layers = spec.unflatten(params)
-    if hasattr(env, "episode"):
-        return _lean_rollout(env, info, spec, layers, k, trace)
+    run = env.episode if hasattr(env, "episode") else lambda *args: _stepped_episode(env, *args)
     try:
-        obs, _ = env.reset()
-        prev = env.joint_speeds()
-        accel = 0.0
-        points = [env.trace()]
-        act_steps, max_steps = env.act_steps, env.max_steps
-        zero = np.zeros(spec.act_dim)
-        length = 0
-        for t in range(max_steps):
-            action = spec.act(layers, obs) if t < act_steps else zero
-            if not math.isfinite(action.sum()):
-                return _failed("non-finite action", k)
-            obs, _, terminated, truncated, _ = env.step(action)
-            speeds = env.joint_speeds()
-            accel += float(np.abs(speeds - prev).sum())
-            prev = speeds
-            length = t + 1
-            if trace and length % _TRACE_EVERY == 0:
-                points.append(env.trace())
-            if terminated or truncated:
-                break
-        values = env.behaviour()
-        if not np.all(np.isfinite(values)):
-            return _failed("non-finite behaviour descriptor", k)
-        points.append(env.trace())
-        return Evaluation(env.descriptor.index(values), values, -accel / info.dt, length, True, None,
-                          np.asarray(points, dtype=np.float64) if trace else _NO_TRACE)
-    except Exception as exc:  # a crashing simulator is one failed evaluation, not a failed batch
-        _drop_cached(env)  # its state may be broken: build a fresh one next time
-        return _failed(f"simulator error: {type(exc).__name__}: {exc}", k)
-
-
-def _lean_rollout(env, info, spec, layers, k: int, keep: bool) -> Evaluation:
-    try:
-        values, accel, length, trace = env.episode(spec, layers, keep, _TRACE_EVERY)
+        values, accel, length, points = run(spec, layers, trace, _TRACE_EVERY)
     except NonFiniteAction:
         return _failed("non-finite action", k)
     except Exception as exc:  # a crashing simulator is one failed evaluation, not a failed batch
-        _drop_cached(env)
+        _drop_cached(env)  # its state may be broken: build a fresh one next time
         return _failed(f"simulator error: {type(exc).__name__}: {exc}", k)
     if not np.all(np.isfinite(values)):
         return _failed("non-finite behaviour descriptor", k)
     return Evaluation(env.descriptor.index(values), values, -accel / info.dt, length, True, None,
-                      np.asarray(trace, dtype=np.float64) if keep else _NO_TRACE)
+                      np.asarray(points, dtype=np.float64) if trace else _NO_TRACE)
+
+
+def _stepped_episode(env, spec, layers, keep_trace: bool, trace_every: int):
+    """The reference engine: step ``env`` with the MLP; the same ``(values, accel, length, points)`` as ``episode``."""
+    obs, _ = env.reset()
+    prev = env.joint_speeds()
+    accel = 0.0
+    points = [env.trace()]
+    zero = np.zeros(spec.act_dim)
+    length = 0
+    for t in range(env.max_steps):
+        action = spec.act(layers, obs) if t < env.act_steps else zero
+        if not math.isfinite(action.sum()):
+            raise NonFiniteAction
+        obs, _, terminated, truncated, _ = env.step(action)
+        speeds = env.joint_speeds()
+        accel += float(np.abs(speeds - prev).sum())
+        prev = speeds
+        length = t + 1
+        if keep_trace and length % trace_every == 0:
+            points.append(env.trace())
+        if terminated or truncated:
+            break
+    values = env.behaviour()
+    points.append(env.trace())
+    return values, accel, length, points
 
 
 def _drop_cached(env) -> None:

@@ -290,10 +290,6 @@ class LeanBiped:
         j0, j1, j2, j3 = self.joints
         return _joint_speed(j0), _joint_speed(j1), _joint_speed(j2), _joint_speed(j3)
 
-    def joint_speeds(self) -> np.ndarray:
-        """``(4,)`` hip and knee angular speeds (rad/s), as the reference reports them."""
-        return np.array(self._speeds())
-
 
 class LeanWalker(LeanBiped):
     """Bipedal-Walker on the lean engine (same task as :class:`~thesislib.envs.bipeds.WalkerEnv`)."""
