@@ -2,9 +2,9 @@
 
 Runs book-scale PoMS on the Bipedal-Kicker (chapter 5's budget: 600 random policies + 2 loops x 5
 iterations x 200 children, AE retrained after each loop), two seeds side by side on a 2-worker
-process pool (``thesislib.qd.experiment.process_pool``), as notebook 04 runs them, twice:
+process pool (``thesislib.pool.process_pool``), as notebook 04 runs them, twice:
 
-1. with ``torch_threads=1`` (the default of :class:`~thesislib.qd.poms_loop.PomsConfig`), and
+1. with ``torch_threads=1`` (the default of :class:`~thesislib.qd.config.RunConfig`), and
 2. with ``torch_threads=2``, one per core: torch's own default, which the notebook had before,
    where two runs training side by side oversubscribe the two cores.
 
@@ -20,7 +20,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from thesislib.qd.experiment import process_pool, run_searches, search_budget, search_config
+from thesislib.pool import process_pool
+from thesislib.qd.chapter5_plan import run_config, run_searches, search_budget
 
 
 def measure(jobs) -> tuple[float, list[dict]]:
@@ -40,7 +41,7 @@ def main() -> None:
     walls = {}
     for threads in (1, 2):
         name = f"torch_threads={threads}"
-        jobs = [(search_config(args.env, "poms", s, budget, torch_threads=threads), budget.loops)
+        jobs = [(run_config(args.env, "poms", s, budget, torch_threads=threads), budget.loops)
                 for s in range(args.seeds)]
         wall, results = measure(jobs)
         walls[name] = wall

@@ -20,8 +20,9 @@ from thesislib.evaluate import evaluate
 from thesislib.manifold import TrainConfig
 from thesislib.policies import init_uniform
 from thesislib.pool import FAULT_MARKER_VARIABLE, WorkerLost, WorkerPool
-from thesislib.qd import poms_loop
-from thesislib.qd.poms_loop import CheckpointError, PoMS, PomsConfig
+from thesislib.qd import checkpoints, loop as qd_loop
+from thesislib.qd import MapElites, RunConfig
+from thesislib.qd.checkpoints import CheckpointError, resume
 from thesislib.seeding import make_rng
 
 TINY = dict(env="striker2d", latent=4, hidden=16, sigma=0.1, n_init=24, batch_size=8, iterations_per_loop=2,
@@ -107,14 +108,14 @@ def test_a_plain_process_pool_says_what_to_use_instead(kill_marker):
 
 
 def test_a_poms_run_with_a_killed_worker_equals_an_undisturbed_run(kill_marker):
-    cfg = PomsConfig(**TINY, seed=4)
-    undisturbed = PoMS(cfg).run(1)
+    cfg = RunConfig(**TINY, seed=4)
+    undisturbed = MapElites.from_config(cfg).run_loops(1)
     with WorkerPool(2) as pool:
         kill_marker(2)  # two deaths: in two batches (two restarts), or at once in one (one restart)
-        disturbed = PoMS(cfg, pool).run(1)
+        disturbed = MapElites.from_config(cfg, pool).run_loops(1)
         assert kill_marker.left() == 0 and 1 <= pool.restarts <= 2
     _same_archive(undisturbed.archive, disturbed.archive)
-    assert json.dumps(undisturbed.log) == json.dumps(disturbed.log)
+    assert json.dumps([e.to_dict() for e in undisturbed.log]) == json.dumps([e.to_dict() for e in disturbed.log])
 
 
 def test_a_dask_cluster_reschedules_a_killed_worker(kill_marker):
@@ -122,15 +123,15 @@ def test_a_dask_cluster_reschedules_a_killed_worker(kill_marker):
 
     P = init_uniform(env_info("striker2d").policy, 24, make_rng(3, "faults"))
     undisturbed = evaluate("striker2d", P)
-    cfg = PomsConfig(**TINY, seed=7)
-    undisturbed_run = PoMS(cfg).run(1)
+    cfg = RunConfig(**TINY, seed=7)
+    undisturbed_run = MapElites.from_config(cfg).run_loops(1)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
         kill_marker(1)
         batch = evaluate("striker2d", P, executor=client, chunksize=3)
         assert kill_marker.left() == 0
         kill_marker(1)
-        disturbed_run = PoMS(cfg, client).run(1)
+        disturbed_run = MapElites.from_config(cfg, client).run_loops(1)
         assert kill_marker.left() == 0
     assert all(a.same_as(b) for a, b in zip(undisturbed.items, batch.items))
     _same_archive(undisturbed_run.archive, disturbed_run.archive)
@@ -161,7 +162,7 @@ def test_an_ignored_sigint_stays_ignored(tmp_path, monkeypatch):
 
 def _interrupt_at(monkeypatch, signum: int, call: int) -> None:
     """Deliver ``signum`` to this process during the ``call``-th batch evaluation of a run."""
-    real = poms_loop.evaluate
+    real = qd_loop.evaluate
     count = {"n": 0}
 
     def evaluate_then_signal(*args, **kwargs):
@@ -170,7 +171,7 @@ def _interrupt_at(monkeypatch, signum: int, call: int) -> None:
             signal.raise_signal(signum)
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(poms_loop, "evaluate", evaluate_then_signal)
+    monkeypatch.setattr(qd_loop, "evaluate", evaluate_then_signal)
 
 
 @pytest.mark.parametrize("signum, workers", [(signal.SIGINT, 1), (signal.SIGTERM, 1), (signal.SIGTERM, 2)])
@@ -189,9 +190,9 @@ def test_an_interrupted_cli_run_resumes_to_the_uninterrupted_result(tmp_path, mo
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handlers restored
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
     assert cli.main(["poms", "--out", str(cut), "--resume", "--workers", str(workers)]) == 0
-    a, b = PoMS.resume(whole), PoMS.resume(cut)
+    a, b = resume(whole), resume(cut)
     _same_archive(a.archive, b.archive)
-    assert [e["size"] for e in a.log] == [e["size"] for e in b.log]
+    assert [e.size for e in a.log] == [e.size for e in b.log]
 
 
 def test_an_interrupted_run_on_a_dask_cluster_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch, capsys,
@@ -207,18 +208,18 @@ def test_an_interrupted_run_on_a_dask_cluster_resumes_to_the_uninterrupted_resul
         assert f"the checkpoint in {cut} holds loop 1 of 2" in capsys.readouterr().err
         monkeypatch.undo()
         assert cli.main(["poms", "--out", str(cut), "--resume", *dask]) == 0
-    _same_archive(PoMS.resume(whole).archive, PoMS.resume(cut).archive)
+    _same_archive(resume(whole).archive, resume(cut).archive)
 
 
 def test_a_signal_during_a_checkpoint_write_waits_for_it(tmp_path, monkeypatch, default_signals):
-    run = PoMS(PomsConfig(**TINY, seed=5)).run(1, checkpoint_dir=tmp_path)
-    real = poms_loop.atomic_write_text
+    run = MapElites.from_config(RunConfig(**TINY, seed=5)).run_loops(1, checkpoint_dir=tmp_path)
+    real = checkpoints.atomic_write_text
 
     def write_with_signal(path, text):
         signal.raise_signal(signal.SIGINT)  # arrives after the archive and weights, before state.json
         real(path, text)
 
-    monkeypatch.setattr(poms_loop, "atomic_write_text", write_with_signal)
+    monkeypatch.setattr(checkpoints, "atomic_write_text", write_with_signal)
     run.loop += 1
     with pytest.raises(KeyboardInterrupt):
         run.save_checkpoint(tmp_path)
@@ -233,7 +234,7 @@ def test_a_checkpoint_that_cannot_be_written_keeps_the_previous_one(tmp_path, mo
     run as root, for whom chmod does not block writes, so the failure is raised where the file would
     be written, with the errno a read-only folder gives."""
     out = tmp_path / "run"
-    first = PoMS(PomsConfig(**TINY, seed=6)).run(0, checkpoint_dir=out)
+    first = MapElites.from_config(RunConfig(**TINY, seed=6)).run_loops(0, checkpoint_dir=out)
     before = {p.name: p.read_bytes() for p in out.iterdir()}
 
     def refuse(*args, **kwargs):
@@ -242,26 +243,26 @@ def test_a_checkpoint_that_cannot_be_written_keeps_the_previous_one(tmp_path, mo
     def torch_full(*args, **kwargs):  # how torch.save reports a full disk: a RuntimeError, not an OSError
         raise RuntimeError("[enforce fail at inline_container.cc:595] . unexpected pos 64 vs 0")
 
-    target = {"archive": (poms_loop.GridArchive, "save", refuse), "weights": (poms_loop.torch, "save", refuse),
-              "state": (poms_loop, "atomic_write_text", refuse),
-              "weights-full": (poms_loop.torch, "save", torch_full)}[failing]
+    target = {"archive": (qd_loop.GridArchive, "save", refuse), "weights": (qd_loop.torch, "save", refuse),
+              "state": (checkpoints, "atomic_write_text", refuse),
+              "weights-full": (qd_loop.torch, "save", torch_full)}[failing]
     monkeypatch.setattr(*target)
     with pytest.raises(CheckpointError) as info:
-        first.run(1, checkpoint_dir=out)
+        first.run_loops(1, checkpoint_dir=out)
     message = str(info.value)
     reason = "RuntimeError: [enforce fail" if failing == "weights-full" else "Permission denied"
     assert f"could not write the checkpoint of loop 1 into {out}: {reason}" in message
     assert "the checkpoint of loop 0 there is intact" in message and "\n" not in message
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing half-written is left
     monkeypatch.undo()
-    assert PoMS.resume(out).loop == 0
+    assert resume(out).loop == 0
 
 
 def test_the_cli_reports_a_failed_checkpoint_write_in_one_line(tmp_path, monkeypatch, capsys):
     def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(poms_loop, "atomic_write_text", full)
+    monkeypatch.setattr(checkpoints, "atomic_write_text", full)
     assert cli.main(["poms", *CLI_RUN, "--out", str(tmp_path / "r")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("thesislib: could not write the checkpoint of loop 0 into ")
@@ -325,21 +326,21 @@ def test_an_unreachable_scheduler_is_a_one_line_error_within_the_timeout(tmp_pat
 
 # -- chapter5 --run ---------------------------------------------------------------------------------
 def test_chapter5_goes_on_past_a_failed_run_and_a_second_call_retries_it(tmp_path, monkeypatch, capsys):
-    from thesislib.qd import experiment
+    from thesislib.qd import chapter5_plan
 
-    budget = experiment.search_budget("smoke")
-    jobs = [(experiment.search_config("striker2d", m, 0, budget), budget.loops)
+    budget = chapter5_plan.search_budget("smoke")
+    jobs = [(chapter5_plan.run_config("striker2d", m, 0, budget), budget.loops)
             for m in ("mape-iso", "ps-uniform", "mape-isolinedd")]
-    monkeypatch.setattr(experiment, "chapter5_jobs", lambda budget, plan: jobs)
-    real = PoMS.run_loop
+    monkeypatch.setattr(chapter5_plan, "chapter5_jobs", lambda budget, plan: jobs)
+    real = MapElites.run_loop
     state = {"broken": True}
 
     def run_loop(self):
-        if self.config.operator == "ps-uniform" and state["broken"]:
+        if self.config.method == "ps-uniform" and state["broken"]:
             raise RuntimeError("simulated: this run's node ran out of memory")
         return real(self)
 
-    monkeypatch.setattr(PoMS, "run_loop", run_loop)
+    monkeypatch.setattr(MapElites, "run_loop", run_loop)
     args = ["chapter5", "--scale", "smoke", "--out", str(tmp_path), "--run"]
     assert cli.main(args) == 1
     captured = capsys.readouterr()
@@ -353,4 +354,4 @@ def test_chapter5_goes_on_past_a_failed_run_and_a_second_call_retries_it(tmp_pat
     for config, loops in jobs:
         from thesislib.qd.runs import run_name
 
-        assert PoMS.resume(tmp_path / run_name(config)).loop == loops
+        assert resume(tmp_path / run_name(config)).loop == loops

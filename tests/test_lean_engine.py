@@ -16,7 +16,7 @@ from thesislib.envs.registry import env_info, make_env
 from thesislib.evaluate import evaluate
 from thesislib.policies import init_glorot, init_uniform
 from thesislib.qd.emitters import IsoEmitter
-from thesislib.qd.experiment import collection_budget
+from thesislib.qd.collection_study import collection_budget
 from thesislib.qd.loop import MapElites
 from thesislib.seeding import make_rng
 

@@ -52,9 +52,41 @@ def test_transformation_of_a_linear_decoder_is_the_squared_spectral_norm():
 def test_pca_is_a_linear_autoencoder():
     X = np.random.default_rng(2).normal(size=(30, 8)) @ np.random.default_rng(3).normal(size=(8, 38))
     pca = make_model("pca", SPEC, latent=8).fit(X)
-    np.testing.assert_allclose(pca.decode(pca.encode(X)), X, atol=1e-8)
+    x = torch.as_tensor(X)  # float64 in, float64 out
+    np.testing.assert_allclose(pca(x).numpy(), X, atol=1e-8)
+    # a torch module like the autoencoders: its Jacobian is the component matrix, its state a state_dict
+    J = decoder_jacobian(pca.decode, pca.encode(x[:3]).float())
+    np.testing.assert_allclose(J[0].numpy(), pca.components.float().numpy(), atol=1e-6)
+    again = make_model("pca", SPEC, latent=8)
+    again.load_state_dict(pca.state_dict())
+    assert torch.equal(again(x), pca(x))
     with pytest.raises(ValueError, match="exceeds"):
         make_model("pca", SPEC, latent=31).fit(X)
+
+
+def test_torch_global_generator_is_left_alone():
+    """Model initialisation and training draw from torch's global generator only inside a scope that
+    restores it (thesislib.seeding.torch_scope): a caller's torch.rand sequence is unchanged."""
+    from thesislib.qd import MapElites, RunConfig
+
+    vae = make_model("vae", SPEC, latent=4, hidden=8)  # (built by the test itself: nn.Linear's own draws)
+    torch.manual_seed(123)
+    expected = torch.rand(3)
+    torch.manual_seed(123)
+    cfg = RunConfig(env="striker2d", latent=4, hidden=16, n_init=16, batch_size=8, iterations_per_loop=1,
+                    train=TrainConfig(lr=1e-3, max_epochs=3, min_epochs=2, window=2))
+    MapElites.from_config(cfg).run_loops(1)
+    train(vae, np.zeros((8, SPEC.n_params)), TrainConfig(max_epochs=2))  # draws its sampling noise
+    assert torch.equal(torch.rand(3), expected)
+
+
+def test_training_options_are_checked():
+    with pytest.raises(ValueError, match="window must be an integer of at least 2"):
+        TrainConfig(window=1)
+    with pytest.raises(ValueError, match="test_fraction must be in"):
+        TrainConfig(test_fraction=1.0)
+    with pytest.raises(ValueError, match="lr must be positive"):
+        TrainConfig(lr=0)
 
 
 def test_latent_grid_spans_the_two_main_directions():

@@ -12,9 +12,7 @@ from thesislib.evaluate import evaluate
 from thesislib.manifold import TrainConfig
 from thesislib.policies import init_uniform
 from thesislib.pool import WorkerPool
-from thesislib.qd.emitters import IsoEmitter
-from thesislib.qd.loop import MapElites
-from thesislib.qd.poms_loop import PoMS, PomsConfig
+from thesislib.qd import IsoEmitter, MapElites, RunConfig
 from thesislib.seeding import make_rng
 
 
@@ -39,7 +37,7 @@ def test_evaluate_map_elites_and_poms_in_process_and_on_a_pool_agree(drifter):
     P = init_uniform(drifter.policy, 30, make_rng(0, "own"))
     serial = evaluate("own-drifter", P)
     assert serial.n_failed == 0 and len(set(serial.cells)) > 5
-    cfg = PomsConfig(env="own-drifter", latent=4, hidden=16, sigma=0.1, n_init=30, batch_size=10,
+    cfg = RunConfig(env="own-drifter", latent=4, hidden=16, sigma=0.1, n_init=30, batch_size=10,
                      iterations_per_loop=2, seed=1, train=TrainConfig(lr=1e-3, max_epochs=5, min_epochs=2, window=2))
 
     def map_elites(executor):
@@ -47,14 +45,14 @@ def test_evaluate_map_elites_and_poms_in_process_and_on_a_pool_agree(drifter):
         me.run(3)
         return me.archive.elites()
 
-    in_process_me, in_process_poms = map_elites(None), PoMS(cfg).run(1)
+    in_process_me, in_process_poms = map_elites(None), MapElites.from_config(cfg).run_loops(1)
     with WorkerPool(2) as pool:
         pooled = evaluate("own-drifter", P, executor=pool)
-        pooled_me, pooled_poms = map_elites(pool), PoMS(cfg, pool).run(1)
+        pooled_me, pooled_poms = map_elites(pool), MapElites.from_config(cfg, pool).run_loops(1)
     assert all(a.same_as(b) for a, b in zip(serial.items, pooled.items))
     _same(in_process_me, pooled_me)
     _same(in_process_poms.archive.elites(), pooled_poms.archive.elites())
-    assert json.dumps(in_process_poms.log) == json.dumps(pooled_poms.log)
+    assert json.dumps([e.to_dict() for e in in_process_poms.log]) == json.dumps([e.to_dict() for e in pooled_poms.log])
 
 
 def test_a_dask_cluster_evaluates_a_registered_environment(drifter):

@@ -145,3 +145,28 @@ def test_every_environment_renders_and_draws_a_rollout_strip(name, batches):
     assert frame.shape == (90, 120, 3) and frame.dtype == np.uint8 and frame.std() > 1
     frames, ev = rollout_frames(name, batches[name][0], every=10, max_frames=3, width=80, height=60)
     assert 1 <= len(frames) <= 3 and ev.ok and ev.trace.shape[1] == 2
+
+
+def test_pictures_follow_what_an_environment_offers_not_its_class_name():
+    """render_frame asks the instance (render_rgb, a Box2D world with view_limits and highlighted_bodies)."""
+    from thesislib.envs.pictures import render_frame
+
+    kicker = make_env("kicker")
+    kicker.reset()
+    orange = lambda img: int(((img[..., 0] > 200) & (img[..., 1] > 120) & (img[..., 1] < 190)  # noqa: E731
+                              & (img[..., 2] < 60)).sum())
+    assert orange(render_frame(kicker, 160, 120)) > 0  # the ball, listed by highlighted_bodies()
+    kicker.highlighted_bodies = lambda: ()
+    assert orange(render_frame(kicker, 160, 120)) == 0
+
+    class Painted:  # any object with render_rgb draws itself
+        def render_rgb(self, width, height):
+            return np.full((height, width, 3), 7, dtype=np.uint8)
+
+    assert (render_frame(Painted(), 20, 10) == 7).all() and render_frame(Painted(), 20, 10).shape == (10, 20, 3)
+
+    class Blank:
+        pass
+
+    with pytest.raises(TypeError, match="Blank cannot be drawn: give it a render_rgb"):
+        render_frame(Blank())

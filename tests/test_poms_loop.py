@@ -5,26 +5,30 @@ import pytest
 
 from thesislib.manifold import TrainConfig
 from thesislib.qd.mixing import Mixing
-from thesislib.qd.poms_loop import CheckpointError, PoMS, PomsConfig
+from thesislib.qd import MapElites, RunConfig
+from thesislib.qd.checkpoints import CheckpointError, resume
 
-TINY = dict(env="striker2d", latent=4, hidden=16, sigma=0.1, n_init=24, batch_size=8, iterations_per_loop=2,
+TINY = dict(env="striker2d", n_init=24, batch_size=8, iterations_per_loop=2,
             train=TrainConfig(lr=1e-3, max_epochs=5, min_epochs=2, window=2))
+MODEL = dict(latent=4, hidden=16)  # the methods with a manifold model
 
 
-def _same(a: PoMS, b: PoMS):
+def _same(a: MapElites, b: MapElites):
     ea, eb = a.archive.elites(), b.archive.elites()
     for k in ea:
         np.testing.assert_array_equal(ea[k], eb[k])
-    assert json.dumps(a.log) == json.dumps(b.log)
-    np.testing.assert_array_equal(a.errors, b.errors)
+    assert json.dumps([e.to_dict() for e in a.log]) == json.dumps([e.to_dict() for e in b.log])
+    if a.retraining is not None:
+        np.testing.assert_array_equal(a.retraining.errors, b.retraining.errors)
+    assert a.emitter.state_dict() == b.emitter.state_dict()
 
 
-@pytest.mark.parametrize("manifold", ["ae-fc", "pca"])
-def test_a_killed_and_resumed_run_equals_an_uninterrupted_one(tmp_path, manifold):
-    cfg = PomsConfig(**TINY, manifold=manifold, seed=3)
-    whole = PoMS(cfg).run(2)
-    first = PoMS(cfg).run(1, checkpoint_dir=tmp_path)  # "killed" after loop 1
-    resumed = PoMS.resume(tmp_path, expect=cfg).run(2, checkpoint_dir=tmp_path)
+@pytest.mark.parametrize("method", ["poms", "poms-pca", "poms-no-jacobian"])
+def test_a_killed_and_resumed_run_equals_an_uninterrupted_one(tmp_path, method):
+    cfg = RunConfig(**TINY, **MODEL, method=method, seed=3)
+    whole = MapElites.from_config(cfg).run_loops(2)
+    first = MapElites.from_config(cfg).run_loops(1, checkpoint_dir=tmp_path)  # "killed" after loop 1
+    resumed = resume(tmp_path, expect=cfg).run_loops(2, checkpoint_dir=tmp_path)
     assert resumed.loop == whole.loop == 2 and first.loop == 1
     _same(whole, resumed)
     assert sorted(p.name for p in tmp_path.iterdir())[-1] == "state.json"
@@ -32,25 +36,25 @@ def test_a_killed_and_resumed_run_equals_an_uninterrupted_one(tmp_path, manifold
 
 
 def test_logs_record_the_mixing_ratio():
-    run = PoMS(PomsConfig(**TINY, mixing="fixed", seed=1)).run(1)
-    ratios = [e["mixing_ratio"] for e in run.log[1:]]
+    run = MapElites.from_config(RunConfig(**TINY, **MODEL, mixing="fixed", seed=1)).run_loops(1)
+    ratios = [e.mixing_ratio for e in run.log[1:]]
     assert len(ratios) == 2 and all(0.0 <= r <= 1.0 for r in ratios)
     assert run.evaluations == 24 + 2 * 8
 
 
 def test_resume_errors(tmp_path):
     with pytest.raises(CheckpointError, match="no checkpoint to resume"):
-        PoMS.resume(tmp_path)
-    cfg = PomsConfig(**TINY, seed=0)
-    PoMS(cfg).run(0, checkpoint_dir=tmp_path)
-    other = PomsConfig(**{**TINY, "env": "kicker"})
+        resume(tmp_path)
+    cfg = RunConfig(**TINY, seed=0)
+    MapElites.from_config(cfg).run_loops(0, checkpoint_dir=tmp_path)
+    other = RunConfig(**{**TINY, "env": "kicker"})
     with pytest.raises(CheckpointError, match="is a poms run on striker2d, not poms on kicker"):
-        PoMS.resume(tmp_path, expect=other)
+        resume(tmp_path, expect=other)
     state = json.loads((tmp_path / "state.json").read_text())
     state["version"] = 99
     (tmp_path / "state.json").write_text(json.dumps(state))
     with pytest.raises(CheckpointError, match="version 99"):
-        PoMS.resume(tmp_path)
+        resume(tmp_path)
 
 
 def test_mixing_strategies():
@@ -68,13 +72,15 @@ def test_mixing_strategies():
     ucb = Mixing("ucb")
     ucb.decide(errors, 1.0, rng)
     ucb.update(np.ones(4, bool), np.array([1, 0, 0, 0]))
-    assert ucb.counts.sum() == 6
+    assert ucb.bandit.counts.sum() == 6
     with pytest.raises(ValueError, match="allowed: none, fixed, ucb, improvement, region"):
         Mixing("greedy")
-    with pytest.raises(ValueError, match="scaling must be one of"):
-        PomsConfig(scaling="exact")
+    with pytest.raises(ValueError, match="scaling of poms must be one of pinv, transpose; got 'exact'"):
+        RunConfig(scaling="exact")
+    with pytest.raises(ValueError, match="scaling of poms-no-jacobian must be one of none"):
+        RunConfig(method="poms-no-jacobian", scaling="pinv")
     with pytest.raises(ValueError, match="unknown environment"):
-        PomsConfig(env="hopper")
+        RunConfig(env="hopper")
 
 
 def test_command_line_runs_resumes_and_refuses_clearly(tmp_path, capsys):
@@ -92,18 +98,37 @@ def test_command_line_runs_resumes_and_refuses_clearly(tmp_path, capsys):
     assert main(["poms", "--env", "striker2d", "--scale", "huge", "--out", str(tmp_path / "x")]) == 2
 
 
-@pytest.mark.parametrize("operator", ["mape-iso", "mape-isolinedd", "dde", "ps-uniform", "ps-glorot"])
-def test_baselines_run_and_resume_exactly(tmp_path, operator):
-    cfg = PomsConfig(**TINY, operator=operator, seed=2)
-    whole = PoMS(cfg).run(2)
-    PoMS(cfg).run(1, checkpoint_dir=tmp_path)
-    resumed = PoMS.resume(tmp_path, expect=cfg).run(2)
+@pytest.mark.parametrize("method", ["mape-iso", "mape-isolinedd", "dde", "ps-uniform", "ps-glorot"])
+def test_baselines_run_and_resume_exactly(tmp_path, method):
+    cfg = RunConfig(**TINY, **(MODEL if method == "dde" else {}), method=method, seed=2)
+    whole = MapElites.from_config(cfg).run_loops(2)
+    MapElites.from_config(cfg).run_loops(1, checkpoint_dir=tmp_path)
+    resumed = resume(tmp_path, expect=cfg).run_loops(2)
     _same(whole, resumed)
-    assert whole.config.method == operator and whole.evaluations == 24 + 2 * 2 * 8
-    if operator == "dde":
-        assert whole.dde_counts.sum() == 9 + 4  # one update per iteration, chosen arm only
-    with pytest.raises(ValueError, match="operator must be one of"):
-        PomsConfig(**TINY, operator="cma-me")
+    assert whole.config.method == method and whole.evaluations == 24 + 2 * 2 * 8
+    if method == "dde":
+        assert whole.emitter.bandit.counts.sum() == 9 + 4  # one update per iteration, chosen arm only
+    with pytest.raises(ValueError, match="method 'cma-me' does not exist; allowed: poms, poms-pca"):
+        RunConfig(**TINY, method="cma-me")
+
+
+def test_configuration_fields_are_checked_against_the_method():
+    with pytest.raises(ValueError, match="method mape-iso has no manifold model, so latent must be left unset"):
+        RunConfig(method="mape-iso", latent=8)
+    with pytest.raises(ValueError, match="method ps-uniform has no mutation size, so sigma must be left unset"):
+        RunConfig(method="ps-uniform", sigma=0.1)
+    with pytest.raises(ValueError, match="does not mutate in a latent space, so mixing must be left unset"):
+        RunConfig(method="dde", mixing="ucb")
+    with pytest.raises(ValueError, match="n_init must be a positive integer; got 0"):
+        RunConfig(n_init=0)
+    with pytest.raises(ValueError, match="add_condition must be one of fitness"):
+        RunConfig(add_condition="best")
+    with pytest.raises(ValueError, match="unknown configuration fields operator"):
+        RunConfig.from_dict({**RunConfig().to_dict(), "operator": "poms"})
+    c = RunConfig(env="kicker")  # the defaults are filled in from the method and Table 5.1
+    assert (c.latent, c.sigma, c.scaling, c.mixing) == (100, 0.01, "pinv", "region")
+    assert RunConfig(env="kicker", method="mape-iso").sigma == 0.1
+    assert RunConfig.from_dict(c.to_dict()) == c
 
 
 def test_serial_pool_and_dask_give_the_same_archive():
@@ -111,12 +136,12 @@ def test_serial_pool_and_dask_give_the_same_archive():
 
     from distributed import Client, LocalCluster
 
-    cfg = PomsConfig(**TINY, seed=5)
-    serial = PoMS(cfg).run(1)
+    cfg = RunConfig(**TINY, **MODEL, seed=5)
+    serial = MapElites.from_config(cfg).run_loops(1)
     with cf.ProcessPoolExecutor(2) as pool:
-        pooled = PoMS(cfg, executor=pool).run(1)
+        pooled = MapElites.from_config(cfg, executor=pool).run_loops(1)
     with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster, Client(cluster) as c:
-        dasked = PoMS(cfg, executor=c).run(1)
+        dasked = MapElites.from_config(cfg, executor=c).run_loops(1)
     _same(serial, pooled)
     _same(serial, dasked)
     assert serial.timing["rollouts"] > 0 and serial.timing["other"] > 0
@@ -139,16 +164,16 @@ def test_statistics_helpers():
 def test_a_run_sets_its_own_torch_thread_count_and_restores_it():
     import torch
 
-    cfg = PomsConfig(**TINY, seed=4)
+    cfg = RunConfig(**TINY, **MODEL, seed=4)
     before = torch.get_num_threads()
     torch.set_num_threads(2)
     try:
-        a = PoMS(cfg).run(1)
+        a = MapElites.from_config(cfg).run_loops(1)
         assert torch.get_num_threads() == 2
         torch.set_num_threads(1)
-        b = PoMS(cfg).run(1)
+        b = MapElites.from_config(cfg).run_loops(1)
     finally:
         torch.set_num_threads(before)
     _same(a, b)
     with pytest.raises(ValueError, match="torch_threads must be a positive integer"):
-        PomsConfig(**TINY, torch_threads=0)
+        RunConfig(**TINY, torch_threads=0)

@@ -119,4 +119,60 @@ def test_emitters_and_a_short_map_elites_run_are_reproducible():
     for k in runs[0]:
         np.testing.assert_array_equal(runs[0][k], runs[1][k])
     assert me.evaluations == 32 and me.log[-1].iteration == 2
-    assert np.all(me.archive.iteration[: me.archive.size] <= 2)
+    assert np.all(me.archive.iteration <= 2)
+
+
+def test_the_archive_shows_its_filled_cells_only():
+    a = GridArchive(GRID, 2)
+    status = a.add(np.ones((3, 2)), [0, 5, 0], np.zeros((3, 2)), [1.0, 2.0, 3.0])
+    assert status.tolist() == [1, 1, 2] and a.size == 2
+    assert a.params.shape == (2, 2) and a.cells.tolist() == [0, 5] and a.fitness.tolist() == [3.0, 2.0]
+    assert all(len(v) == 2 for v in a.elites().values())
+
+
+def test_ucb1_tries_each_arm_then_exploits():
+    from thesislib.qd.bandit import UCB1
+
+    b = UCB1(3)
+    rewards = {0: 0.1, 1: 0.9, 2: 0.2}
+    pulls = []
+    for _ in range(40):
+        arm = b.select()
+        pulls.append(arm)
+        b.update(arm, rewards[arm])
+    assert set(pulls[:3]) == {0, 1, 2}  # no arm is left untried
+    assert pulls[-10:].count(1) >= 8  # and the best one dominates
+    state = b.state_dict()
+    again = UCB1(3)
+    again.load_state_dict(state)
+    assert again.select() == b.select()
+    with pytest.raises(ValueError, match="bandit state has 3 arms, this bandit 4"):
+        UCB1(4).load_state_dict(state)
+    with pytest.raises(ValueError, match="n_arms must be a positive integer"):
+        UCB1(0)
+
+
+def test_a_readers_own_emitter_plugs_into_the_loop():
+    """Any object with ask / tell (an Emitter subclass) drives MapElites; tell gets the archive's status."""
+    from thesislib.qd import Emitter
+
+    class Crossover(Emitter):
+        name = "uniform-crossover"
+
+        def __init__(self):
+            self.told = []
+
+        def ask(self, archive, n, rng):
+            a, b = (rng.choice(archive.size, n) for _ in range(2))
+            mask = rng.random((n, archive.n_params)) < 0.5
+            return np.where(mask, archive.params[a], archive.params[b]), archive.ids[a].copy()
+
+        def tell(self, status):
+            self.told.append(status.copy())
+
+    em = Crossover()
+    me = MapElites("striker2d", em, "fitness", batch_size=8, n_init=16, seed=1)
+    log = me.run(3)
+    assert len(em.told) == 3 and all(s.shape == (8,) and set(s) <= {0, 1, 2} for s in em.told)
+    assert [e.added + e.replaced for e in log[1:]] == [int((s > 0).sum()) for s in em.told]
+    assert me.method == "uniform-crossover" and np.isnan(log[-1].mixing_ratio)

@@ -13,25 +13,25 @@ import numpy as np
 import pytest
 
 from thesislib.cli import _config, build_parser, main
-from thesislib.qd.experiment import chapter5_jobs, chapter5_plan, search_budget, search_config
-from thesislib.qd.poms_loop import PoMS
+from thesislib.qd.chapter5_plan import chapter5_jobs, chapter5_plan, run_config, search_budget
+from thesislib.qd import MapElites
 from thesislib.qd.runs import RunsError, load_model, load_run, load_runs, missing_runs, run_name, runs_scale, summarise
 
 NOTEBOOK = Path(__file__).resolve().parent.parent / "notebooks" / "04_policy_manifold_search.md"
 
 
 def test_a_loaded_run_equals_the_summary_of_the_run_in_memory(tmp_path):
-    cfg = search_config("striker2d", "poms", 1, search_budget("smoke"))
-    run = PoMS(cfg)
+    cfg = run_config("striker2d", "poms", 1, search_budget("smoke"))
+    run = MapElites.from_config(cfg)
     run.meta["scale"] = "smoke"
-    run.run(2, checkpoint_dir=tmp_path)
+    run.run_loops(2, checkpoint_dir=tmp_path)
     mine, read = summarise(run), load_run(tmp_path, params=True)
     for key in ("cells", "values", "fitness"):
         np.testing.assert_array_equal(mine[key], read[key])
     assert json.dumps(mine["log"]) == json.dumps(read["log"])
     assert read["timing"] == mine["timing"] and read["timing"]["rollouts"] > 0
     assert (read["scale"], read["loops"], read["method"], read["mixing"]) == ("smoke", 2, "poms", "region")
-    np.testing.assert_array_equal(read["params"], run.archive.params[: run.archive.size])
+    np.testing.assert_array_equal(read["params"], run.archive.params)
     model, config = load_model(tmp_path)
     assert config == cfg
     for a, b in zip(model.state_dict().values(), run.model.state_dict().values()):
@@ -46,8 +46,8 @@ def test_runs_folder_errors(tmp_path):
     with pytest.raises(RunsError, match="one scale"):
         runs_scale([{"scale": "smoke"}, {"scale": "full"}])
     with pytest.raises(RunsError, match="which has no manifold model"):
-        cfg = search_config("striker2d", "mape-iso", 0, search_budget("smoke"))
-        PoMS(cfg).run(0, checkpoint_dir=tmp_path / "iso")
+        cfg = run_config("striker2d", "mape-iso", 0, search_budget("smoke"))
+        MapElites.from_config(cfg).run_loops(0, checkpoint_dir=tmp_path / "iso")
         load_model(tmp_path / "iso")
 
 
@@ -79,7 +79,7 @@ def test_the_full_plan_is_the_thesis_comparison():
 
 def test_missing_runs_names_what_is_absent():
     jobs = chapter5_jobs(search_budget("smoke"), chapter5_plan("smoke", seeds=1))
-    runs = [{"env": c.env, "method": c.method, "mixing": "region" if c.operator != "poms" else c.mixing,
+    runs = [{"env": c.env, "method": c.method, "mixing": c.mixing or "region",
              "seed": c.seed, "loops": n} for c, n in jobs[1:]]
     runs[0]["loops"] = 0  # unfinished
     assert missing_runs(runs, jobs) == [run_name(jobs[0][0]), run_name(jobs[1][0])]

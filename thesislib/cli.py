@@ -9,13 +9,13 @@
     THESISLIB_RUNS=runs/full make book                                   # notebook 04 plots those runs
 
 Every run writes a checkpoint after each loop into ``--out`` (see
-:mod:`thesislib.qd.poms_loop`); ``--resume`` continues from it. Methods:
-``poms`` (Jacobian-scaled latent mutation, region mixing), ``poms-pca`` (PCA
-instead of the AE), ``poms-no-jacobian`` (latent noise scaled by the codes'
-spread), and the baselines ``mape-iso``, ``mape-isolinedd``, ``dde``,
-``ps-uniform`` and ``ps-glorot`` (``--method``, the subcommand keeps its name).
-Defaults follow the thesis' Table 5.1 for the environment; ``--scale``
-shrinks the budget (``smoke``, ``book``) or keeps the thesis' (``full``).
+:mod:`thesislib.qd.checkpoints`); ``--resume`` continues from it. ``--method``
+is one of :data:`thesislib.qd.methods.METHODS` (the subcommand keeps its name,
+``poms``, for every method). The ``poms`` options are the fields of
+:class:`thesislib.qd.config.RunConfig` and :class:`thesislib.manifold.TrainConfig`
+(``--train-...``), with their documentation as help; an option left out takes
+the scale's budget (``--scale``: ``smoke``, ``book`` or ``full``, the thesis')
+or the method's default (Table 5.1 for the environment).
 
 Faults: a lost process-pool worker is replaced and its chunks re-run
 (:mod:`thesislib.pool`); Ctrl-C or SIGTERM stops a run at once, without
@@ -25,7 +25,7 @@ the file; an unreachable ``--scheduler`` is one after ``--connect-timeout``
 seconds. ``chapter5 --run`` goes on past a run that fails, lists the failures
 at the end (exit code 1), and a second call retries them.
 
-``chapter5`` lists the runs behind notebook 04 (:func:`thesislib.qd.experiment.chapter5_jobs`) as
+``chapter5`` lists the runs behind notebook 04 (:func:`thesislib.qd.chapter5_plan.chapter5_jobs`) as
 ``poms`` command lines, each with its own folder (:func:`thesislib.qd.runs.run_name`), ready for a
 cluster's job array or GNU parallel; with ``--run`` it runs them one after another, resuming any
 that a previous call left unfinished and skipping finished ones.
@@ -35,27 +35,48 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import signal
 import sys
+import typing
 from pathlib import Path
 
 from . import scale as _scale
 
-METHODS = ("poms", "poms-pca", "poms-no-jacobian", "mape-iso", "mape-isolinedd", "dde", "ps-uniform", "ps-glorot")
+_REQUIRED = {"env": "kicker", "method": "poms", "seed": 0}  # RunConfig fields run_config takes positionally
+_FROM_BUDGET = {"latent", "n_init", "batch_size", "iterations_per_loop", "train_lr", "train_max_epochs",
+                "train_min_epochs", "train_window"}  # what the scale's SearchBudget sets
+
+
+def _option_fields():
+    """``[(option, dest, type, field), ...]``: the ``poms`` options, one per RunConfig / TrainConfig field."""
+    from .manifold import TrainConfig
+    from .qd.config import RunConfig
+
+    out = []
+    for cls, prefix in ((RunConfig, ""), (TrainConfig, "train_")):
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            if f.name == "train" or (cls is TrainConfig and f.name == "seed"):  # a run seeds its training per loop
+                continue
+            typ = hints[f.name]
+            args = [a for a in typing.get_args(typ) if a is not type(None)]
+            typ = args[0] if args else typ
+            name = prefix + f.name
+            out.append(("--" + name.replace("_", "-"), name, typ, f))
+    return out
 
 
 def _config(args):
-    from .qd.experiment import search_budget, search_config
+    from .qd.chapter5_plan import run_config, search_budget
 
     budget = search_budget(_scale.validate(args.scale, "--scale"))
-    overrides = {"scaling": args.scaling} if args.method != "poms-no-jacobian" else {}
-    if args.latent:
-        overrides["latent"] = args.latent
-    if args.sigma:
-        overrides["sigma"] = args.sigma
-    if args.torch_threads != 1:
-        overrides["torch_threads"] = args.torch_threads
-    config = search_config(args.env, args.method, args.seed, budget, mixing=args.mixing, **overrides)
+    given = {dest: getattr(args, dest) for _, dest, _, _ in _option_fields() if getattr(args, dest) is not None}
+    train = {k[len("train_"):]: given.pop(k) for k in list(given) if k.startswith("train_")}
+    required = {k: given.pop(k, default) for k, default in _REQUIRED.items()}
+    config = run_config(required["env"], required["method"], required["seed"], budget, **given)
+    if train:
+        config = dataclasses.replace(config, train=dataclasses.replace(config.train, **train))
     return config, args.loops or budget.loops
 
 
@@ -101,7 +122,7 @@ def _executor(args):
             raise SchedulerUnreachable(f"no Dask scheduler answered at {args.scheduler} within "
                                        f"{args.connect_timeout:g} s ({type(err).__name__})") from None
     elif args.workers and args.workers > 1:
-        from .qd.experiment import process_pool
+        from .pool import process_pool
 
         executor = process_pool(args.workers)  # spawn, restarted if a worker dies (thesislib.pool)
     else:
@@ -131,7 +152,8 @@ def _checkpoint_line(folder: Path) -> str:
 
 def cmd_poms(args) -> int:
     from .pool import WorkerLost
-    from .qd.poms_loop import CheckpointError, PoMS
+    from .qd.checkpoints import CheckpointError, resume
+    from .qd.loop import MapElites
 
     if args.loops is not None and args.loops < 1:
         print(f"thesislib: --loops must be a positive integer (the total number of loops); got {args.loops}",
@@ -147,12 +169,12 @@ def cmd_poms(args) -> int:
                     return 2
             with _executor(args) as executor:
                 if args.resume:
-                    run = PoMS.resume(out, executor)
+                    run = resume(out, executor)
                     loops = args.loops or run.target_loops
                 else:
-                    run = PoMS(config, executor)
+                    run = MapElites.from_config(config, executor)
                     run.meta["scale"] = args.scale
-                run.run(loops, checkpoint_dir=out, progress=True)
+                run.run_loops(loops, checkpoint_dir=out, progress=True)
     except Interrupted as stop:
         print(f"\nthesislib: stopped by {stop}; {_checkpoint_line(out)}. Continue with:\n"
               f"  python -m thesislib poms --out {out} --resume", file=sys.stderr)
@@ -161,24 +183,33 @@ def cmd_poms(args) -> int:
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
     last = run.log[-1]
-    print(f"{run.config.method} on {run.config.env}: {last['evaluations']} evaluations, {last['size']} cells "
-          f"({100 * last['coverage']:.2f} %), checkpoint in {out}")
+    print(f"{run.config.method} on {run.config.env}: {last.evaluations} evaluations, {last.size} cells "
+          f"({100 * last.coverage:.2f} %), checkpoint in {out}")
     return 0
 
 
 def _command_line(config, scale: str, folder: Path) -> str:
+    """The ``poms`` command line that makes ``config`` at ``scale``: the options that differ from the defaults."""
+    from .qd.chapter5_plan import run_config, search_budget
+
+    base = run_config(config.env, config.method, config.seed, search_budget(scale))
     parts = ["python -m thesislib poms", f"--method {config.method}", f"--env {config.env}", f"--seed {config.seed}",
              f"--scale {scale}"]
-    if config.operator == "poms" and config.mixing != "region":
-        parts.append(f"--mixing {config.mixing}")
+    for option, dest, _, _ in _option_fields():
+        if dest in _REQUIRED:
+            continue
+        obj_new, obj_base, name = ((config.train, base.train, dest[len("train_"):]) if dest.startswith("train_")
+                                   else (config, base, dest))
+        if getattr(obj_new, name) != getattr(obj_base, name):
+            parts.append(f"{option} {getattr(obj_new, name)}")
     parts.append(f"--out {folder}")
     return " ".join(parts)
 
 
 def cmd_chapter5(args) -> int:
-    from .qd.checkpoints import one_line
-    from .qd.experiment import chapter5_jobs, chapter5_plan, search_budget
-    from .qd.poms_loop import CheckpointError, PoMS
+    from .qd.chapter5_plan import chapter5_jobs, chapter5_plan, search_budget
+    from .qd.checkpoints import CheckpointError, one_line, resume
+    from .qd.loop import MapElites
     from .qd.runs import run_name
 
     scale = _scale.validate(args.scale, "--scale")
@@ -199,21 +230,21 @@ def cmd_chapter5(args) -> int:
                 folder = current = root / run_name(config)
                 try:
                     if (folder / "state.json").exists():
-                        run = PoMS.resume(folder, executor, expect=config)
+                        run = resume(folder, executor, expect=config)
                         if run.config != config:
                             raise CheckpointError(f"{folder} holds a run with another configuration than chapter 5's "
                                                   f"at {scale} scale; move it away or use another --out")
                     else:
-                        run = PoMS(config, executor)
+                        run = MapElites.from_config(config, executor)
                         run.meta["scale"] = scale
                     if run.loop < loops:
-                        run.run(loops, checkpoint_dir=folder, progress=True)
+                        run.run_loops(loops, checkpoint_dir=folder, progress=True)
                 except Exception as err:  # this run's own fault (WorkerLost included): record it, run the others
                     failed.append(f"{run_name(config)}: {one_line(err)}")
                     print(f"[{k}/{len(jobs)}] {run_name(config)}: FAILED ({one_line(err)})", file=sys.stderr, flush=True)
                     continue
-                print(f"[{k}/{len(jobs)}] {run_name(config)}: {run.log[-1]['evaluations']} evaluations, "
-                      f"{100 * run.log[-1]['coverage']:.2f} % coverage", flush=True)
+                print(f"[{k}/{len(jobs)}] {run_name(config)}: {run.log[-1].evaluations} evaluations, "
+                      f"{100 * run.log[-1].coverage:.2f} % coverage", flush=True)
     except Interrupted as stop:
         print(f"\nthesislib: stopped by {stop} during {current.name if current else 'the start'}; "
               f"{_checkpoint_line(current) if current else 'no run started'}. Continue all runs with the same "
@@ -241,19 +272,14 @@ def build_parser() -> argparse.ArgumentParser:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("scale", help="print the current THESISLIB_SCALE")
-    p = sub.add_parser("poms", help="run (or resume) a PoMS variant with checkpoints")
-    p.add_argument("--method", choices=METHODS, default="poms")
-    p.add_argument("--env", default="kicker", help="environment name (see thesislib.envs.registry)")
-    p.add_argument("--seed", type=int, default=0)
+    p = sub.add_parser("poms", help="run (or resume) a chapter-5 method with checkpoints")
+    for option, dest, typ, f in _option_fields():
+        default = (f" (default: {_REQUIRED[dest]})" if dest in _REQUIRED
+                   else " (default: the scale's budget)" if dest in _FROM_BUDGET else "")
+        p.add_argument(option, dest=dest, type=typ, default=None, choices=f.metadata.get("choices"),
+                       help=f.metadata["help"] + default)
     p.add_argument("--scale", default=None, help="smoke, book or full (default: THESISLIB_SCALE)")
     p.add_argument("--loops", type=int, default=None, help="total loops (default: the scale's)")
-    p.add_argument("--latent", type=int, default=None)
-    p.add_argument("--sigma", type=float, default=None)
-    p.add_argument("--scaling", choices=("pinv", "transpose"), default="pinv")
-    p.add_argument("--mixing", choices=("none", "fixed", "ucb", "improvement", "region"), default="region")
-    p.add_argument("--torch-threads", type=int, default=1,
-                   help="torch threads for AE training and Jacobians (part of the run's identity: results "
-                        "depend on it; default 1, the book's)")
     _add_executor_args(p)
     p.add_argument("--out", required=True, help="results and checkpoint folder")
     p.add_argument("--resume", action="store_true", help="continue the checkpoint in --out")

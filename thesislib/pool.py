@@ -27,7 +27,7 @@ import multiprocessing
 import os
 import signal
 
-__all__ = ["WorkerPool", "WorkerLost", "FAULT_MARKER_VARIABLE"]
+__all__ = ["WorkerPool", "WorkerLost", "FAULT_MARKER_VARIABLE", "process_pool"]
 
 #: Fault injection for the test suite: a path prefix ``P``. A worker that starts a chunk claims one
 #: file ``P.<k>`` (by deleting it: atomic, so each file kills exactly one worker) and exits at once, as
@@ -104,3 +104,13 @@ class WorkerPool(cf.Executor):
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         self._pool.shutdown(wait=wait, cancel_futures=cancel_futures)
+
+
+def process_pool(workers: int = 2) -> WorkerPool:
+    """A :class:`WorkerPool` of ``workers`` processes (spawned, restarted if a worker dies).
+
+    Runs set their own torch thread count while they run (``RunConfig.torch_threads``, default 1):
+    with one thread per core instead, two Kicker PoMS runs side by side on two cores spent 66 % of
+    their time outside rollouts instead of 7-8 % and took 2.5x as long
+    (``benchmarks/poms_time_split.py``)."""
+    return WorkerPool(workers)

@@ -1,15 +1,21 @@
 """One random generator per object, derived from a run seed.
 
-Nothing in :mod:`thesislib` touches global random state. An experiment has one
+Nothing in :mod:`thesislib` changes global random state. An experiment has one
 integer *run seed*; every stochastic object (a search loop, a sampler, a
 tie-break) gets its own generator derived from that seed and a stable name, so
 adding a new random consumer never shifts the numbers another one draws::
 
     rng = make_rng(run_seed, "prior-samples", "matern52")
+
+Two torch routines draw only from torch's global generator: ``nn.Linear``'s default
+initialisation and ``randn_like`` (the VAE's sampling noise). They run inside
+:func:`torch_scope`, which seeds that generator from the run seed and restores the
+caller's state on exit, so the caller never sees it move.
 """
 
 from __future__ import annotations
 
+import contextlib
 import zlib
 
 import numpy as np
@@ -47,3 +53,23 @@ def torch_generator(run_seed: int, *names: str):
     gen = torch.Generator(device="cpu")
     gen.manual_seed(seed)
     return gen
+
+
+@contextlib.contextmanager
+def torch_scope(run_seed: int, *names: str):
+    """Run a block with torch's global CPU generator seeded like :func:`make_rng`, then restore it.
+
+    For torch code that has no ``generator`` argument (layer initialisation, ``randn_like``).
+    """
+    with seeded_torch(int(seed_sequence(run_seed, *names).generate_state(1)[0])):
+        yield
+
+
+@contextlib.contextmanager
+def seeded_torch(seed: int):
+    """:func:`torch_scope` with the integer seed given directly."""
+    import torch
+
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(int(seed))
+        yield

@@ -57,6 +57,12 @@ class _BipedBase(bw.BipedalWalker):
         self.steps = 0
 
     # -- start state -----------------------------------------------------
+
+    def view_limits(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The part of the world a picture shows: a window that follows the hull."""
+        x = self.hull.position[0]
+        return (x - 7, x + 9), (1.5, 9.0)
+
     def _bodies(self):
         return [self.hull, *self.legs]
 
@@ -241,6 +247,10 @@ class KickerEnv(_BipedBase):
         else:
             extra[:4] *= self.obs_scale
         return np.concatenate([obs, extra]).astype(np.float64), reward, terminated, truncated, info
+
+    def highlighted_bodies(self) -> tuple:
+        """The bodies a picture draws in orange: the ball."""
+        return (self.ball,)
 
     def trace(self) -> tuple[float, float]:
         """The point drawn in trajectory plots: the ball position."""

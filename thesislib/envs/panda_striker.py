@@ -157,6 +157,17 @@ class PandaStrikerEnv(gym.Env):
         """``(7,)`` the arm's joint velocities (rad/s), as read for the last observation."""
         return self._dq
 
+    def render_rgb(self, width: int = 320, height: int = 240) -> np.ndarray:
+        """The scene as an ``(height, width, 3)`` uint8 image, by PyBullet's software renderer (no OpenGL)."""
+        p = self._p
+        view = p.computeViewMatrix(cameraEyePosition=(0.0, -0.6, 1.3), cameraTargetPosition=(0.0, 0.75, -0.1),
+                                   cameraUpVector=(0, 0, 1), physicsClientId=self.client)
+        proj = p.computeProjectionMatrixFOV(fov=55, aspect=width / height, nearVal=0.05, farVal=5.0,
+                                            physicsClientId=self.client)
+        _, _, rgba, _, _ = p.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER,
+                                            physicsClientId=self.client)
+        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[..., :3].copy()
+
     def trace(self) -> tuple[float, float]:
         """The point drawn in trajectory plots: the ball position (m)."""
         return float(self._ball_xy[0]), float(self._ball_xy[1])

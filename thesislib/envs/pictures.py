@@ -1,8 +1,15 @@
 """Pictures of the chapter 4-5 environments: single frames and rollout strips (thesis Fig. 5.2).
 
-Box2D scenes are drawn with matplotlib from the bodies' fixtures; the Panda
-scene uses PyBullet's built-in software renderer (TinyRenderer). Neither needs
-a display or OpenGL, so the book renders them on a headless build machine.
+What an environment offers decides how it is drawn (the optional picture part
+of :mod:`thesislib.envs.protocol`), never its class name:
+
+* ``render_rgb(width, height) -> (H, W, 3) uint8``: the environment draws itself
+  (the Panda scene, through PyBullet's software renderer, TinyRenderer);
+* a Box2D ``world``: drawn with matplotlib from the bodies' fixtures, inside
+  ``view_limits()`` (or the bodies' bounding box), with the bodies the
+  environment lists in ``highlighted_bodies()`` (a ball, a puck) in orange.
+
+Neither needs a display or OpenGL, so the book renders them on a headless build machine.
 
 * :func:`render_frame` ``(env) -> (H, W, 3) uint8``: the current state.
 * :func:`rollout_frames` runs one policy and keeps a frame every few steps.
@@ -17,11 +24,11 @@ __all__ = ["render_frame", "rollout_frames", "draw_strip", "draw_trace"]
 
 
 def _box2d_axes_limits(env):
-    name = type(env).__name__
-    if name == "Striker2DEnv":
-        return (0, 100), (0, 100)
-    x = env.hull.position[0]
-    return (x - 7, x + 9), (1.5, 9.0)
+    if hasattr(env, "view_limits"):
+        return env.view_limits()
+    points = np.array([body.position for body in env.world.bodies]).reshape(-1, 2)
+    lo, hi = points.min(axis=0) - 1.0, points.max(axis=0) + 1.0
+    return (lo[0], hi[0]), (lo[1], hi[1])
 
 
 def _draw_box2d(ax, env) -> None:
@@ -33,8 +40,9 @@ def _draw_box2d(ax, env) -> None:
     ax.set_aspect("equal")
     ax.axis("off")
     palette = {"ground": "#7fbf7f", "static": "#333333", "dynamic": "#6b4fb3", "ball": "#E69F00"}
+    highlighted = env.highlighted_bodies() if hasattr(env, "highlighted_bodies") else ()
     for body in env.world.bodies:
-        ball = getattr(env, "ball", None) is body or getattr(env, "puck", None) is body
+        ball = any(body is h for h in highlighted)
         colour = palette["ball"] if ball else (palette["dynamic"] if body.type == 2 else palette["static"])
         for fixture in body.fixtures:
             shape = fixture.shape
@@ -50,16 +58,12 @@ def _draw_box2d(ax, env) -> None:
 
 
 def render_frame(env, width: int = 320, height: int = 240) -> np.ndarray:
-    """The environment's current state as an ``(height, width, 3)`` uint8 image."""
-    if type(env).__name__ == "PandaStrikerEnv":
-        p = env._p
-        view = p.computeViewMatrix(cameraEyePosition=(0.0, -0.6, 1.3), cameraTargetPosition=(0.0, 0.75, -0.1),
-                                   cameraUpVector=(0, 0, 1), physicsClientId=env.client)
-        proj = p.computeProjectionMatrixFOV(fov=55, aspect=width / height, nearVal=0.05, farVal=5.0,
-                                            physicsClientId=env.client)
-        _, _, rgba, _, _ = p.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER,
-                                            physicsClientId=env.client)
-        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[..., :3].copy()
+    """The environment's current state as an ``(height, width, 3)`` uint8 image (see the module docstring)."""
+    if callable(getattr(env, "render_rgb", None)):
+        return env.render_rgb(width, height)
+    if getattr(env, "world", None) is None:
+        raise TypeError(f"{type(env).__name__} cannot be drawn: give it a render_rgb(width, height) method "
+                        "returning an (height, width, 3) uint8 image, or a Box2D world")
     from ..plotting import draw_to_array
 
     return draw_to_array(lambda ax: _draw_box2d(ax, env), width, height)

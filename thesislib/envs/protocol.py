@@ -8,6 +8,12 @@ registered under a name (:func:`thesislib.envs.registry.register_env`), in your
 own module, and then works in process, on a process pool and on a Dask cluster
 (workers import the class from its module).
 
+Pictures (:mod:`thesislib.envs.pictures`) ask an instance for
+``render_rgb(width, height)`` (an image it draws itself), or draw its Box2D
+``world`` inside ``view_limits()`` with ``highlighted_bodies()`` in orange
+(:class:`Drawable`, :class:`Box2DScene`); an environment with neither can be
+searched but not drawn.
+
 Optionally, a class with an :meth:`EpisodeRunner.episode` method runs a whole
 episode in one call (the lean engine, :mod:`thesislib.envs.lean_bipeds`); it
 is registered as the environment's ``lean`` class and must give the same
@@ -22,7 +28,8 @@ import numpy as np
 
 from .descriptors import GridDescriptor
 
-__all__ = ["QDEnvironment", "EpisodeRunner", "CLASS_ATTRIBUTES", "METHODS", "missing_members"]
+__all__ = ["QDEnvironment", "EpisodeRunner", "Drawable", "Box2DScene", "CLASS_ATTRIBUTES", "METHODS",
+           "missing_members"]
 
 #: class attributes :func:`~thesislib.envs.registry.register_env` reads, with their types
 CLASS_ATTRIBUTES = {"obs_dim": int, "act_dim": int, "max_steps": int, "act_steps": int, "descriptor": GridDescriptor}
@@ -73,6 +80,27 @@ class EpisodeRunner(Protocol):
 
     def episode(self, spec, layers, keep_trace: bool = True, trace_every: int = 5):
         """Run the MLP ``layers`` of ``spec``: ``(behaviour (k,), sum |joint-speed change|, length, trace)``."""
+
+
+@runtime_checkable
+class Drawable(Protocol):
+    """An environment that draws itself."""
+
+    def render_rgb(self, width: int, height: int) -> np.ndarray:
+        """The current state as an ``(height, width, 3)`` uint8 image."""
+
+
+@runtime_checkable
+class Box2DScene(Protocol):
+    """A Box2D environment that pictures draw from its bodies' fixtures."""
+
+    world: object  # the Box2D b2World
+
+    def view_limits(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """``((x0, x1), (y0, y1))``: the part of the world a picture shows (optional: the bodies' bounding box)."""
+
+    def highlighted_bodies(self) -> tuple:
+        """Bodies drawn in orange, e.g. a ball (optional)."""
 
 
 def missing_members(cls) -> list[str]:

@@ -133,6 +133,14 @@ class Striker2DEnv(gym.Env):
         v = self.striker.linearVelocity
         return np.array([v[0], v[1], self.striker.angularVelocity])
 
+    def highlighted_bodies(self) -> tuple:
+        """The bodies a picture draws in orange: the puck."""
+        return (self.puck,)
+
+    def view_limits(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The part of the world a picture shows: the whole 100 x 100 table."""
+        return (0.0, 100.0), (0.0, 100.0)
+
     def trace(self) -> tuple[float, float]:
         """The point drawn in trajectory plots: the puck position (normalised)."""
         return _norm(*self.puck.position)

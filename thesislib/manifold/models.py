@@ -165,39 +165,50 @@ class AECNN(nn.Module):
         return rec, {"reconstruction": float(rec.detach())}
 
 
-class PCAModel:
-    """PCA as a linear "autoencoder": encode = (x - mean) V, decode = z V^T + mean; J = V (P, M)."""
+class PCAModel(nn.Module):
+    """PCA as a linear autoencoder: encode = (x - mean) V, decode = z V^T + mean; J = V (P, M).
+
+    A torch module like the autoencoders (``encode`` / ``decode`` / ``forward`` on tensors,
+    ``state_dict`` for checkpoints, Jacobians through the same code), fitted in closed form by
+    :meth:`fit` instead of trained. Its buffers are float64; inputs are computed in their own
+    dtype (float32 for the latent mutation, like the autoencoders).
+    """
 
     name = "pca"
 
-    def __init__(self, latent: int):
+    def __init__(self, n_params: int, latent: int):
+        super().__init__()
         self.latent = int(latent)
-        self.mean = None
-        self.components = None  # (P, M)
-        self.explained_variance = None
+        self.register_buffer("mean", torch.zeros(int(n_params), dtype=torch.float64))
+        self.register_buffer("components", torch.zeros(int(n_params), self.latent, dtype=torch.float64))  # (P, M)
+        self.register_buffer("explained_variance", torch.zeros(self.latent, dtype=torch.float64))
 
-    def fit(self, X: np.ndarray, allow_fewer: bool = False) -> "PCAModel":
+    def fit(self, X, allow_fewer: bool = False) -> "PCAModel":
         """Fit on ``X`` (N, P). With fewer samples than latent dimensions, ``allow_fewer=True`` pads
         the missing components with zero columns (they decode to nothing) instead of failing."""
         X = np.asarray(X, dtype=np.float64)
         k = min(self.latent, *X.shape)
         if k < self.latent and not allow_fewer:
             raise ValueError(f"PCA latent size {self.latent} exceeds min(samples, parameters) = {min(X.shape)}")
-        self.mean = X.mean(axis=0)
-        _, s, Vt = np.linalg.svd(X - self.mean, full_matrices=False)
+        mean = X.mean(axis=0)
+        _, s, Vt = np.linalg.svd(X - mean, full_matrices=False)
         comps = np.zeros((X.shape[1], self.latent))
         comps[:, :k] = Vt[:k].T
-        self.components = comps
         var = np.zeros(self.latent)
         var[:k] = (s[:k] ** 2) / max(X.shape[0] - 1, 1)
-        self.explained_variance = var
+        self.mean.copy_(torch.from_numpy(mean))
+        self.components.copy_(torch.from_numpy(comps))
+        self.explained_variance.copy_(torch.from_numpy(var))
         return self
 
-    def encode(self, X):
-        return (np.asarray(X) - self.mean) @ self.components
+    def encode(self, x):
+        return (x - self.mean.to(x.dtype)) @ self.components.to(x.dtype)
 
-    def decode(self, Z):
-        return np.asarray(Z) @ self.components.T + self.mean
+    def decode(self, z):
+        return z @ self.components.T.to(z.dtype) + self.mean.to(z.dtype)
+
+    def forward(self, x):
+        return self.decode(self.encode(x))
 
 
 MODELS = ("ae-fc", "ae-cnn", "vae", "ae-lipschitz", "pca")
@@ -218,4 +229,4 @@ def make_model(name: str, spec: MLPSpec, latent: int, hidden: int = 100):
         return VAE(P, latent, hidden)
     if name == "ae-cnn":
         return AECNN(spec, latent)
-    return PCAModel(latent)
+    return PCAModel(P, latent)

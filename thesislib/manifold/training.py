@@ -16,21 +16,39 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from ..seeding import torch_generator
+from ..seeding import seeded_torch, torch_generator
 
 __all__ = ["TrainConfig", "TrainHistory", "train"]
 
 
+def _doc(help: str) -> dict:
+    return {"help": help, "choices": None}
+
+
 @dataclass(frozen=True)
 class TrainConfig:
-    lr: float = 1e-5
-    batch_size: int = 64
-    test_fraction: float = 0.3
-    max_epochs: int = 10_000
-    min_epochs: int = 100
-    window: int = 100
-    slope_tol: float = 1e-5
-    seed: int = 0
+    """How a manifold model is trained (the thesis' values by default)."""
+
+    lr: float = field(default=1e-5, metadata=_doc("Adam's learning rate"))
+    batch_size: int = field(default=64, metadata=_doc("training batch size"))
+    test_fraction: float = field(default=0.3, metadata=_doc("share of the collection held out (the oldest elites)"))
+    max_epochs: int = field(default=10_000, metadata=_doc("epochs at most"))
+    min_epochs: int = field(default=100, metadata=_doc("epochs before the stopping rule may stop training"))
+    window: int = field(default=100, metadata=_doc("held-out losses the stopping rule fits its slope to"))
+    slope_tol: float = field(default=1e-5, metadata=_doc("stop once that slope exceeds this"))
+    seed: int = field(default=0, metadata=_doc("seed of the batch order (a run sets it per loop)"))
+
+    def __post_init__(self):
+        if not self.lr > 0:
+            raise ValueError(f"lr must be positive; got {self.lr!r}")
+        if not 0 <= self.test_fraction < 1:
+            raise ValueError(f"test_fraction must be in [0, 1); got {self.test_fraction!r}")
+        for name in ("batch_size", "max_epochs", "min_epochs"):
+            if not (isinstance(getattr(self, name), int) and getattr(self, name) >= 1):
+                raise ValueError(f"{name} must be a positive integer; got {getattr(self, name)!r}")
+        if not (isinstance(self.window, int) and self.window >= 2):
+            raise ValueError(f"window must be an integer of at least 2 (the stopping rule fits a slope); "
+                             f"got {self.window!r}")
 
 
 @dataclass
@@ -63,9 +81,17 @@ def train(model: torch.nn.Module, X, config: TrainConfig = TrainConfig(), order=
     data = torch.from_numpy(X)
     Xtr, Xte = data[train_idx], data[test_idx]
     gen = torch_generator(config.seed, "ae-batches")
-    torch.manual_seed(int(torch.randint(0, 2**31 - 1, (1,), generator=gen)))  # the VAE's sampling noise
+    noise_seed = int(torch.randint(0, 2**31 - 1, (1,), generator=gen))  # the VAE's sampling noise
     opt = torch.optim.Adam(model.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8)
     hist = TrainHistory()
+    with seeded_torch(noise_seed):  # torch's global generator, restored after (randn_like has no generator)
+        _epochs(model, Xtr, Xte, config, gen, opt, hist)
+    model.eval()
+    return hist
+
+
+def _epochs(model, Xtr, Xte, config: TrainConfig, gen, opt, hist: TrainHistory) -> None:
+    """The epochs of :func:`train` with the stopping rule, appending to ``hist``."""
     for epoch in range(config.max_epochs):
         model.train()
         perm = torch.randperm(Xtr.shape[0], generator=gen)
@@ -89,5 +115,3 @@ def train(model: torch.nn.Module, X, config: TrainConfig = TrainConfig(), order=
                 if slope > config.slope_tol:
                     hist.stopped_early = True
                     break
-    model.eval()
-    return hist

@@ -28,15 +28,13 @@ Snapshots are ``.npz`` files with a JSON header, loaded without pickle.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from itertools import product
 from pathlib import Path
 
 import numpy as np
 
 from ..envs.descriptors import GridDescriptor
-from .checkpoints import fsync_file
+from .checkpoints import atomic_write
 
 __all__ = ["ADD_CONDITIONS", "GridArchive", "ArchiveError"]
 
@@ -74,13 +72,8 @@ class GridArchive:
         self._slot = np.full(descriptor.n_cells, -1, dtype=np.int64)  # cell -> row of the storage
         k = len(descriptor.bins)
         self._cap = 0
-        self.params = np.zeros((0, self.n_params))
-        self.values = np.zeros((0, k))
-        self.fitness = np.zeros(0)
-        self.iteration = np.zeros(0, dtype=np.int64)
-        self.ids = np.zeros(0, dtype=np.int64)
-        self.parents = np.zeros(0, dtype=np.int64)
-        self.cells = np.zeros(0, dtype=np.int64)
+        self._store = {"params": np.zeros((0, self.n_params)), "values": np.zeros((0, k)), "fitness": np.zeros(0),
+                       **{name: np.zeros(0, dtype=np.int64) for name in ("iteration", "ids", "parents", "cells")}}
         self.size = 0
         self._next_id = 0
         self._offsets = self._neighbour_offsets()
@@ -90,11 +83,8 @@ class GridArchive:
         if n <= self._cap:
             return
         cap = max(n, 2 * self._cap, 64)
-        grow = lambda a, shape: np.concatenate([a, np.zeros((cap - a.shape[0], *shape), dtype=a.dtype)])  # noqa: E731
-        self.params = grow(self.params, (self.n_params,))
-        self.values = grow(self.values, (self.values.shape[1],))
-        for name in ("fitness", "iteration", "ids", "parents", "cells"):
-            setattr(self, name, grow(getattr(self, name), ()))
+        for name, a in self._store.items():
+            self._store[name] = np.concatenate([a, np.zeros((cap - a.shape[0], *a.shape[1:]), dtype=a.dtype)])
         self._cap = cap
 
     def _neighbour_offsets(self) -> np.ndarray:
@@ -103,10 +93,47 @@ class GridArchive:
         return np.array(offs, dtype=np.int64).reshape(-1, len(ranges))
 
     # -- queries -----------------------------------------------------------
+    # The public arrays hold the filled cells only, in storage order (row r is the r-th elite
+    # stored; a replaced elite keeps its row). They are views: copy them to keep a snapshot.
+    @property
+    def params(self) -> np.ndarray:
+        """``(size, P)`` the elites' parameter vectors."""
+        return self._store["params"][: self.size]
+
+    @property
+    def values(self) -> np.ndarray:
+        """``(size, k)`` the elites' descriptor values."""
+        return self._store["values"][: self.size]
+
+    @property
+    def fitness(self) -> np.ndarray:
+        """``(size,)`` the elites' fitness."""
+        return self._store["fitness"][: self.size]
+
+    @property
+    def iteration(self) -> np.ndarray:
+        """``(size,)`` the iteration each elite was added in (0: the initial batch)."""
+        return self._store["iteration"][: self.size]
+
+    @property
+    def ids(self) -> np.ndarray:
+        """``(size,)`` the elites' ids (in order of addition, over the whole run)."""
+        return self._store["ids"][: self.size]
+
+    @property
+    def parents(self) -> np.ndarray:
+        """``(size,)`` the ids of the elites' parents (-1: none)."""
+        return self._store["parents"][: self.size]
+
+    @property
+    def cells(self) -> np.ndarray:
+        """``(size,)`` the elites' cell indices."""
+        return self._store["cells"][: self.size]
+
     @property
     def occupied(self) -> np.ndarray:
-        """``(size,)`` cell indices of the elites, in storage order."""
-        return self.cells[: self.size]
+        """``(size,)`` cell indices of the elites, in storage order (the same as :attr:`cells`)."""
+        return self.cells
 
     @property
     def coverage(self) -> float:
@@ -116,10 +143,7 @@ class GridArchive:
     def elites(self) -> dict:
         """Arrays of the elites: ``params (n, P)``, ``values (n, k)``, ``fitness``, ``iteration``,
         ``ids``, ``parents``, ``cells`` (each ``(n,)``)."""
-        n = self.size
-        return {"params": self.params[:n], "values": self.values[:n], "fitness": self.fitness[:n],
-                "iteration": self.iteration[:n], "ids": self.ids[:n], "parents": self.parents[:n],
-                "cells": self.cells[:n]}
+        return {name: a[: self.size] for name, a in self._store.items()}
 
     def elite_at(self, cell: int) -> int:
         """Storage row of the elite in ``cell``, or -1."""
@@ -201,9 +225,10 @@ class GridArchive:
                 status[i] = 2
             else:
                 continue
-            self.params[row], self.values[row], self.fitness[row] = params[i], values[i], fitness[i]
-            self.iteration[row], self.parents[row], self.cells[row] = iteration, parents[i], cell
-            self.ids[row] = self._next_id
+            st = self._store
+            st["params"][row], st["values"][row], st["fitness"][row] = params[i], values[i], fitness[i]
+            st["iteration"][row], st["parents"][row], st["cells"][row] = iteration, parents[i], cell
+            st["ids"][row] = self._next_id
             self._next_id += 1
         return status
 
@@ -219,16 +244,8 @@ class GridArchive:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {k: v.copy() for k, v in self.elites().items()}
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
-        os.close(fd)
-        try:
-            np.savez(tmp, header=np.array(json.dumps(self._header())), **arrays)
-            fsync_file(tmp)
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):  # the write failed (a full disk...): leave no partial file behind
-                os.unlink(tmp)
-        return path
+        return atomic_write(path, lambda tmp: np.savez(tmp, header=np.array(json.dumps(self._header())), **arrays),
+                            ".npz")
 
     @classmethod
     def load(cls, path, descriptor: GridDescriptor | None = None, env: str | None = None,
@@ -249,7 +266,7 @@ class GridArchive:
         n = arrays["cells"].shape[0]
         archive._reserve(n)
         for k, v in arrays.items():
-            getattr(archive, k)[:n] = v
+            archive._store[k][:n] = v
         archive.size = n
         archive._slot[arrays["cells"]] = np.arange(n)
         archive._next_id = header["next_id"]

@@ -1,15 +1,18 @@
 """Checkpoint files of long runs: written so that a fault never leaves a half-written checkpoint,
 read so that a damaged one is a one-line error naming the file.
 
-A checkpoint is a folder with ``state.json`` (the run's state, JSON), the
-archive (``loop-NNNN.npz``, no pickle) and, for runs with an autoencoder, its
-weights (``loop-NNNN.pt``, read with ``weights_only=True``). The writer
-(:meth:`thesislib.qd.poms_loop.PoMS.save_checkpoint`) writes the new loop's
-files under new names first and replaces ``state.json`` last, atomically, then
-deletes the previous loop's files: whatever fails (a full disk, a folder made
-read-only, an interrupt), ``state.json`` names a complete set of files.
-SIGINT and SIGTERM that arrive while a checkpoint is written wait until it is
-complete (:func:`deferred_interrupts`).
+A checkpoint is a folder with ``state.json`` (the run's state, JSON: its
+configuration, generator states, the emitter's and the model hook's state, the
+log), the archive (``loop-NNNN.npz``, no pickle) and, for runs with a manifold
+model, its weights (``loop-NNNN.pt``, ``state_dict``, read with
+``weights_only=True``). :func:`save` writes the new loop's files under new names
+first and replaces ``state.json`` last, atomically, then deletes the previous
+loop's files: whatever fails (a full disk, a folder made read-only, an
+interrupt), ``state.json`` names a complete set of files. SIGINT and SIGTERM
+that arrive while a checkpoint is written wait until it is complete
+(:func:`deferred_interrupts`). :func:`resume` continues the run; the result
+equals an uninterrupted run with the same seed. Every file goes through the one
+atomic writer, :func:`atomic_write`.
 """
 
 from __future__ import annotations
@@ -22,8 +25,11 @@ import tempfile
 import threading
 from pathlib import Path
 
-__all__ = ["CheckpointError", "atomic_write_text", "deferred_interrupts", "read_state", "damaged", "one_line",
-           "fsync_file", "fsync_folder"]
+__all__ = ["CheckpointError", "CHECKPOINT_VERSION", "save", "resume", "atomic_write", "atomic_write_text",
+           "deferred_interrupts", "read_state", "damaged", "one_line", "fsync_file", "fsync_folder"]
+
+#: the layout of ``state.json`` this thesislib writes and reads (1: the separate PoMS loop, before issue 11)
+CHECKPOINT_VERSION = 2
 
 
 class CheckpointError(ValueError):
@@ -42,20 +48,28 @@ def damaged(path, err: BaseException) -> CheckpointError:
                            f"it again, or restore the file")
 
 
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder, then rename it into place."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+def atomic_write(path, write, suffix: str = ".tmp") -> Path:
+    """Write a file atomically: ``write(tmp)`` fills a temporary file in ``path``'s folder, which is
+    flushed to the disk and renamed into place. If anything fails (a full disk, an interrupt), no
+    partial file is left and ``path`` keeps its previous content."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=suffix)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
+        write(tmp)
+        fsync_file(tmp)
         os.replace(tmp, path)
         fsync_folder(path.parent)
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+    return path
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """:func:`atomic_write` of a UTF-8 text."""
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
 
 def read_state(path: Path) -> dict:
@@ -115,3 +129,134 @@ def fsync_folder(folder) -> None:
         pass
     finally:
         os.close(fd)
+
+
+# -- a run's checkpoint ---------------------------------------------------------
+def _rng_state(rng) -> dict:
+    return rng.bit_generator.state
+
+
+def save(run, folder) -> Path:
+    """Write the checkpoint of ``run`` (a :class:`~thesislib.qd.loop.MapElites` built with
+    ``from_config``) at its current loop into ``folder``.
+
+    New files first, ``state.json`` last and atomically, the previous loop's files deleted after:
+    if anything fails, the previous checkpoint stays whole, and a :class:`CheckpointError` names
+    the folder. SIGINT / SIGTERM wait until the checkpoint is complete.
+    """
+    import torch
+
+    if run.config is None:
+        raise CheckpointError("only a run built from a RunConfig (MapElites.from_config) can be checkpointed: "
+                              "its configuration is what resume rebuilds it from")
+    folder = Path(folder)
+    tag = f"loop-{run.loop:04d}"
+    written: list[Path] = []
+    with deferred_interrupts():
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            written.append(folder / f"{tag}.npz")
+            run.archive.save(written[-1])
+            if run.retraining is not None:
+                written.append(folder / f"{tag}.pt")
+                atomic_write(written[-1], lambda tmp: torch.save(run.retraining.model.state_dict(), tmp), ".pt")
+            atomic_write_text(folder / "state.json", json.dumps(_state(run, tag)))
+        except (OSError, RuntimeError) as err:  # torch.save reports a full disk as a RuntimeError
+            previous = _previous_tag(folder)
+            for path in written:  # files of the checkpoint that could not be completed
+                if path.name.split(".")[0] != previous:
+                    with contextlib.suppress(OSError):
+                        path.unlink()
+            kept = (f"the checkpoint of loop {int(previous.split('-')[-1])} there is intact" if previous
+                    else "there is no earlier checkpoint there")
+            reason = getattr(err, "strerror", None) or one_line(err)
+            raise CheckpointError(f"could not write the checkpoint of loop {run.loop} into {folder}: "
+                                  f"{reason}; {kept}") from None
+        fsync_folder(folder)  # the new files are on the disk before the old ones go
+        for old in folder.glob("loop-*"):
+            if not old.name.startswith(tag):
+                with contextlib.suppress(OSError):
+                    old.unlink()
+    return folder
+
+
+def _previous_tag(folder: Path) -> str | None:
+    try:
+        return read_state(folder / "state.json").get("tag")
+    except CheckpointError:
+        return None
+
+
+def _state(run, tag: str) -> dict:
+    return {
+        "version": CHECKPOINT_VERSION, "method": run.config.method, "env": run.config.env,
+        "config": run.config.to_dict(), "tag": tag, "loop": run.loop, "target_loops": run.target_loops,
+        "iteration": run.iteration, "evaluations": run.evaluations, "rng": _rng_state(run.rng),
+        "archive_rng": _rng_state(run.archive.rng), "emitter": run.emitter.state_dict(),
+        "retraining": None if run.retraining is None else run.retraining.state_dict(),
+        "log": [e.to_dict() for e in run.log], "timing": run.timing, "meta": run.meta,
+    }
+
+
+def resume(folder, executor=None, expect=None):
+    """Continue the run checkpointed in ``folder``; ``expect`` (a RunConfig), when given, must match its
+    method and environment. Returns a :class:`~thesislib.qd.loop.MapElites`."""
+    folder = Path(folder)
+    path = folder / "state.json"
+    state = read_state(path)
+    from .archive import ArchiveError
+
+    try:
+        return _restore(folder, path, state, executor, expect)
+    except (CheckpointError, ArchiveError):
+        raise
+    except (KeyError, TypeError, ValueError, IndexError) as err:  # a field missing or of the wrong kind
+        raise damaged(path, err) from None
+
+
+def _restore(folder: Path, path: Path, state: dict, executor, expect):
+    import torch
+
+    from .archive import ArchiveError, GridArchive
+    from .config import RunConfig
+    from .loop import LogEntry, MapElites
+
+    if state.get("version") != CHECKPOINT_VERSION:
+        raise CheckpointError(f"{path}: checkpoint version {state.get('version')!r}, this thesislib "
+                              f"reads version {CHECKPOINT_VERSION}")
+    config = RunConfig.from_dict(state["config"])
+    if expect is not None and (expect.method != state["method"] or expect.env != state["env"]):
+        raise CheckpointError(f"{path} is a {state['method']} run on {state['env']}, not "
+                              f"{expect.method} on {expect.env}")
+    run = MapElites.from_config(config, executor)
+    npz = folder / f"{state['tag']}.npz"
+    try:
+        run.archive = GridArchive.load(npz, env=config.env, rng=run.archive.rng)
+    except FileNotFoundError:
+        raise CheckpointError(f"{npz} is missing: {path} names it as the archive of loop {state['loop']}") from None
+    except ArchiveError:
+        raise
+    except Exception as err:  # a truncated zip, a missing array, bad JSON in its header...
+        raise damaged(npz, err) from None
+    if run.retraining is not None:
+        pt = folder / f"{state['tag']}.pt"
+        try:
+            weights = torch.load(pt, weights_only=True)
+        except FileNotFoundError:
+            raise CheckpointError(f"{pt} is missing: {path} names it as the model of loop {state['loop']}") from None
+        except Exception as err:  # a truncated zip archive, a foreign pickle...
+            raise damaged(pt, err) from None
+        try:
+            run.retraining.model.load_state_dict(weights)
+        except (RuntimeError, KeyError, TypeError) as err:
+            raise damaged(pt, err) from None
+        run.retraining.load_state_dict(state["retraining"])
+    run.rng.bit_generator.state = state["rng"]
+    run.archive.rng.bit_generator.state = state["archive_rng"]
+    run.emitter.load_state_dict(state["emitter"])
+    run.loop, run.iteration, run.evaluations = state["loop"], state["iteration"], state["evaluations"]
+    run.target_loops = state["target_loops"]
+    run.log = [LogEntry(**e) for e in state["log"]]
+    run.timing = dict(state.get("timing", run.timing))
+    run.meta = dict(state.get("meta", {}))
+    return run

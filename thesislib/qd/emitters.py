@@ -1,18 +1,38 @@
-"""Emitters: parent selection and mutation, in the ask/tell style (Mouret & Clune 2015; pyribs).
+"""Emitters: where a MAP-Elites iteration's offspring come from (the ask / tell style of pyribs).
 
-An emitter's :meth:`ask` returns a batch of offspring ``(n, P)`` and the ids of
-their parents ``(n,)``; evaluation is the caller's business. Parents are drawn
-uniformly from the archive's elites, without replacement when there are
-enough of them (the authors' code).
+An emitter's :meth:`~Emitter.ask` returns a batch of offspring ``(n, P)`` and the
+ids of their parents ``(n,)`` (``None`` when they have none); evaluation is the
+loop's business, and :meth:`~Emitter.tell` hands the archive's answer back
+(``status (n,)``: 0 rejected, 1 new cell, 2 replaced). Emitters with state (a
+bandit, a mixing strategy) save it with :meth:`~Emitter.state_dict`, JSON-ready.
+:meth:`~Emitter.begin_loop` is called at the start of every PoMS loop, after the
+manifold model was retrained (:class:`~thesislib.qd.retraining.Retraining`).
+
+Parents are drawn uniformly from the archive's elites, without replacement when
+there are enough of them (the authors' code). The emitters of the thesis:
+
+=====================  =================================================================
+:class:`IsoEmitter`      MAPE-Iso, ``theta + N(0, sigma^2 I)``
+:class:`IsoLineEmitter`  Iso+LineDD (Vassiliades & Mouret 2018)
+:class:`RandomEmitter`   random search: fresh U(-1, 1) or Glorot policies (ps-uniform / ps-glorot)
+:class:`DDEEmitter`      DDE (Gaier et al. 2020): a UCB1 bandit over mixtures of three operators
+:class:`LatentEmitter`   PoMS (thesis Algorithm 2): latent or parameter-space children, mixed
+=====================  =================================================================
 """
 
 from __future__ import annotations
 
 import numpy as np
+import torch
 
+from ..policies import MLPSpec, init_glorot, init_uniform
 from .archive import GridArchive
+from .bandit import UCB1
+from .mixing import Mixing
+from .poms import LatentMutation
 
-__all__ = ["select_parents", "iso_line", "IsoEmitter", "IsoLineEmitter"]
+__all__ = ["select_parents", "iso_line", "Emitter", "IsoEmitter", "IsoLineEmitter", "RandomEmitter", "DDEEmitter",
+           "DDE_ARMS", "LatentEmitter"]
 
 
 def select_parents(archive: GridArchive, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -30,23 +50,55 @@ def iso_line(x: np.ndarray, sigma_iso: float, sigma_line: float, rng: np.random.
     return x + sigma_iso * rng.standard_normal(x.shape) + sigma_line * rng.standard_normal((n, 1)) * (y - x)
 
 
-class IsoEmitter:
+def _positive(name: str, value: float, zero_ok: bool = False) -> float:
+    value = float(value)
+    if not (value >= 0 if zero_ok else value > 0):
+        raise ValueError(f"{name} must be {'non-negative' if zero_ok else 'positive'}; got {value!r}")
+    return value
+
+
+class Emitter:
+    """The emitter interface (a base class with the no-op parts)."""
+
+    name = "emitter"
+
+    def ask(self, archive: GridArchive, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray | None]:
+        """``(n, P)`` offspring and ``(n,)`` their parents' ids (or ``None``)."""
+        raise NotImplementedError
+
+    def tell(self, status: np.ndarray) -> None:
+        """The archive's ``status (n,)`` for the last batch asked for."""
+
+    def begin_loop(self, archive: GridArchive) -> None:
+        """A PoMS loop starts (the manifold model was just retrained on ``archive``)."""
+
+    @property
+    def mixing_ratio(self) -> float:
+        """Share of the last batch made in parameter space by a latent emitter (NaN otherwise)."""
+        return float("nan")
+
+    def state_dict(self) -> dict:
+        return {}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore :meth:`state_dict`'s output."""
+
+
+class IsoEmitter(Emitter):
     """Isotropic Gaussian mutation, theta' = theta + N(0, sigma^2 I) (MAPE-Iso, sigma = 0.1)."""
 
     name = "iso"
 
     def __init__(self, sigma: float = 0.1):
-        if not sigma > 0:
-            raise ValueError(f"sigma must be positive; got {sigma!r}")
-        self.sigma = float(sigma)
+        self.sigma = _positive("sigma", sigma)
 
-    def ask(self, archive: GridArchive, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    def ask(self, archive, n, rng):
         rows = select_parents(archive, n, rng)
         parents = archive.params[rows]
         return parents + self.sigma * rng.standard_normal(parents.shape), archive.ids[rows].copy()
 
 
-class IsoLineEmitter:
+class IsoLineEmitter(Emitter):
     """Iso+LineDD (Vassiliades & Mouret 2018): theta' = x + N(0, s_iso^2 I) + N(0, s_line^2) (y - x).
 
     Each parent ``x`` is paired with another elite ``y`` by a random derangement of
@@ -56,10 +108,140 @@ class IsoLineEmitter:
     name = "iso-line-dd"
 
     def __init__(self, sigma_iso: float = 0.01, sigma_line: float = 0.2):
-        if not (sigma_iso > 0 and sigma_line >= 0):
-            raise ValueError(f"sigma_iso must be positive and sigma_line non-negative; got {sigma_iso}, {sigma_line}")
-        self.sigma_iso, self.sigma_line = float(sigma_iso), float(sigma_line)
+        self.sigma_iso = _positive("sigma_iso", sigma_iso)
+        self.sigma_line = _positive("sigma_line", sigma_line, zero_ok=True)
 
-    def ask(self, archive: GridArchive, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    def ask(self, archive, n, rng):
         rows = select_parents(archive, n, rng)
         return iso_line(archive.params[rows], self.sigma_iso, self.sigma_line, rng), archive.ids[rows].copy()
+
+
+class RandomEmitter(Emitter):
+    """Random search: every child a fresh policy, U(-1, 1) (``uniform``) or Glorot (``glorot``)."""
+
+    name = "random"
+
+    def __init__(self, spec: MLPSpec, init: str = "uniform"):
+        if init not in ("uniform", "glorot"):
+            raise ValueError(f"init must be 'uniform' or 'glorot'; got {init!r}")
+        self.spec, self.init = spec, init
+
+    def ask(self, archive, n, rng):
+        return (init_glorot if self.init == "glorot" else init_uniform)(self.spec, int(n), rng), None
+
+
+#: DDE's arms: fractions of (reconstructive crossover, iso+line, iso) children (Gaier et al. 2020)
+DDE_ARMS = np.array([(0, 0, 1), (.25, 0, .75), (.5, 0, .5), (.75, 0, .25), (1, 0, 0), (0, .25, .75), (0, .5, .5),
+                     (0, .75, .25), (0, 1, 0)])
+
+
+class DDEEmitter(Emitter):
+    """DDE: each iteration, a UCB1 bandit picks one of :data:`DDE_ARMS`, a mixture of three operators
+    applied to uniformly chosen parents: reconstructive crossover ``(x + f(x)) / 2`` through the
+    autoencoder ``f``, Iso+LineDD (0.003, 0.1) and Iso (0.003). Rewarded by the share of the batch
+    that entered the archive; only the pulled arm learns (the original decayed every arm). The first
+    iteration of every loop pulls a uniformly random arm.
+
+    Args:
+        model: the :class:`~thesislib.qd.retraining.Retraining` hook whose autoencoder reconstructs.
+    """
+
+    name = "dde"
+
+    def __init__(self, model, sigma_iso: float = 0.003, sigma_line: float = 0.1):
+        self.model = model
+        self.sigma_iso = _positive("sigma_iso", sigma_iso)
+        self.sigma_line = _positive("sigma_line", sigma_line, zero_ok=True)
+        self.bandit = UCB1(len(DDE_ARMS))
+        self.arm: int | None = None
+        self._fresh_loop = True
+
+    def begin_loop(self, archive) -> None:
+        self._fresh_loop = True
+
+    def ask(self, archive, n, rng):
+        rows = select_parents(archive, n, rng)
+        parents = archive.params[rows]
+        if self._fresh_loop:
+            self.arm, self._fresh_loop = int(rng.integers(len(DDE_ARMS))), False
+        else:
+            self.arm = self.bandit.select()
+        fractions = DDE_ARMS[self.arm]
+        kinds = rng.choice(3, size=parents.shape[0], p=fractions / fractions.sum())  # 0 xover, 1 line, 2 iso
+        # The iso noise is drawn for the whole batch, then the other two kinds replace their rows
+        # (the order of draws the recorded runs were made with).
+        children = parents + self.sigma_iso * rng.standard_normal(parents.shape)
+        line = kinds == 1
+        if line.any():
+            children[line] = iso_line(parents[line], self.sigma_iso, self.sigma_line, rng)
+        xover = kinds == 0
+        if xover.any():
+            children[xover] = 0.5 * (parents[xover] + self.model.reconstruct(parents[xover]))
+        return children, archive.ids[rows].copy()
+
+    def tell(self, status):
+        self.bandit.update(self.arm, float((np.asarray(status) > 0).mean()))
+
+    def state_dict(self):
+        return {"bandit": self.bandit.state_dict(), "arm": self.arm, "fresh_loop": self._fresh_loop}
+
+    def load_state_dict(self, state):
+        self.bandit.load_state_dict(state["bandit"])
+        self.arm, self._fresh_loop = state["arm"], bool(state["fresh_loop"])
+
+
+class LatentEmitter(Emitter):
+    """PoMS's offspring (thesis Algorithm 2, §5.3.3): for each uniformly chosen parent the mixing
+    strategy (:mod:`thesislib.qd.mixing`) decides between a latent child, ``f_D(f_E(theta) + dz)``
+    with ``dz`` scaled by the decoder Jacobian (:class:`~thesislib.qd.poms.LatentMutation`, eqs.
+    5.3-5.7), and a parameter-space child ``theta + sigma N(0, I)``.
+
+    Args:
+        model: the :class:`~thesislib.qd.retraining.Retraining` hook (the model, the elites'
+            reconstruction errors that ``region`` mixing reads).
+        sigma: ``Sigma_theta = sigma I`` of latent children (a variance, as in the authors' code),
+            and the standard deviation of parameter-space children.
+        scaling: ``transpose`` (eq. 5.7), ``pinv`` or ``none`` (PoMS-no-jacobian: noise scaled by the
+            codes' spread per latent dimension).
+        mixing: a name of :data:`~thesislib.qd.mixing.MIXINGS`.
+    """
+
+    name = "latent"
+
+    def __init__(self, model, sigma: float, scaling: str = "pinv", mixing: str = "region"):
+        self.model = model
+        self.sigma = _positive("sigma", sigma)
+        self.scaling = scaling
+        self.mixing = Mixing(mixing)
+        self.mutation: LatentMutation | None = None
+        self._latent = np.zeros(0, dtype=bool)
+
+    def begin_loop(self, archive) -> None:
+        std = self.model.latent_std(archive.params) if self.scaling == "none" else None
+        self.mutation = LatentMutation(self.model.model, self.sigma, self.scaling, latent_std=std)
+
+    def ask(self, archive, n, rng):
+        if self.mutation is None:
+            self.begin_loop(archive)
+        rows = select_parents(archive, n, rng)
+        parents = archive.params[rows]
+        errors = self.model.errors
+        latent = self.mixing.decide(errors[rows], float(errors.mean()), rng)
+        children = parents + self.sigma * rng.standard_normal(parents.shape)
+        if latent.any():
+            children[latent] = self.mutation(parents[latent], rng)
+        self._latent = latent
+        return children, archive.ids[rows].copy()
+
+    def tell(self, status):
+        self.mixing.update(self._latent, status)
+
+    @property
+    def mixing_ratio(self) -> float:
+        return float((~self._latent).mean()) if self._latent.size else float("nan")
+
+    def state_dict(self):
+        return {"mixing": self.mixing.state_dict()}
+
+    def load_state_dict(self, state):
+        self.mixing.load_state_dict(state["mixing"])

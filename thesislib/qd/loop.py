@@ -1,35 +1,54 @@
-"""The MAP-Elites loop (thesis §2.2.2.2, §4.3.2): initialise, then ask -> evaluate -> tell.
+"""The MAP-Elites loop (thesis §2.2.2.2, §4.3.2, Algorithm 2): one loop for chapters 4 and 5.
 
-:class:`MapElites` owns one archive, one emitter and one generator. Evaluation
-goes through :func:`thesislib.evaluate.evaluate`, so any executor works.
+:class:`MapElites` owns one archive, one emitter and one generator:
+initialise (``n_init`` random policies), then ask -> evaluate -> tell. A
+*loop* is ``iterations_per_loop`` iterations followed by the loop hook: with a
+manifold model (PoMS, DDE) the :class:`~thesislib.qd.retraining.Retraining`
+hook retrains it on the archive, and the emitter's ``begin_loop`` sees the new
+model. Chapter 4 runs it with an :class:`~thesislib.qd.emitters.IsoEmitter` and
+no model; chapter 5 builds it from a :class:`~thesislib.qd.config.RunConfig`
+(:meth:`MapElites.from_config`), which also makes it checkpointable
+(:mod:`thesislib.qd.checkpoints`). Evaluation goes through
+:func:`thesislib.evaluate.evaluate`, so any executor works.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import asdict, dataclass
 
 import numpy as np
+import torch
 
 from ..envs.registry import env_class, env_info
 from ..evaluate import evaluate
 from ..policies import init_glorot, init_uniform
-from ..seeding import make_rng
+from ..seeding import make_rng, torch_scope
 from .archive import GridArchive
+from .retraining import Retraining
 
-__all__ = ["IterationLog", "MapElites"]
+__all__ = ["LogEntry", "MapElites"]
 
 
 @dataclass(frozen=True)
-class IterationLog:
-    """What one iteration did."""
+class LogEntry:
+    """What one iteration did (iteration 0: the initial batch), and the archive after it."""
 
+    loop: int
     iteration: int
     evaluations: int
     size: int
     coverage: float
-    added: int
-    replaced: int
-    failed: int
+    added: int  # offspring that filled an empty cell
+    replaced: int  # offspring that replaced an elite
+    failed: int  # failed evaluations (crashed simulator, NaN policy...)
+    mixing_ratio: float  # share of parameter-space children of a latent emitter (NaN otherwise)
+    fitness_sum: float
+    fitness_mean: float  # NaN with an empty archive
+    fitness_min: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
 
 
 class MapElites:
@@ -37,58 +56,127 @@ class MapElites:
 
     Args:
         env: environment name (see :mod:`thesislib.envs.registry`).
-        emitter: an object with ``ask(archive, n, rng) -> (params, parent_ids)``.
+        emitter: a :class:`~thesislib.qd.emitters.Emitter`.
         add_condition: the archive's add condition (§4.3.2).
         batch_size: offspring per iteration (the thesis: 200).
         n_init: initial random policies (the thesis: 2000).
-        init: ``uniform`` (U(-1, 1)) or ``glorot``.
+        init: the initial population, ``uniform`` (U(-1, 1)) or ``glorot``.
         seed: run seed; the run's generators derive from it.
         executor: where evaluations run (``None``: in process).
+        iterations_per_loop: iterations per loop (:meth:`run_loops`).
+        retraining: the loop hook that owns a manifold model (``None``: no model).
+        rng, archive_rng: the loop's and the archive's generators (default: derived from ``seed``).
+        torch_threads: torch threads while :meth:`run_loops` trains and mutates.
     """
 
     def __init__(self, env: str, emitter, add_condition: str = "fitness", batch_size: int = 200, n_init: int = 2000,
-                 init: str = "uniform", seed: int = 0, executor=None):
+                 init: str = "uniform", seed: int = 0, executor=None, *, iterations_per_loop: int = 100,
+                 retraining: Retraining | None = None, rng: np.random.Generator | None = None,
+                 archive_rng: np.random.Generator | None = None, torch_threads: int = 1):
         if init not in ("uniform", "glorot"):
             raise ValueError(f"init must be 'uniform' or 'glorot'; got {init!r}")
-        for name, v in (("batch_size", batch_size), ("n_init", n_init)):
+        for name, v in (("batch_size", batch_size), ("n_init", n_init), ("iterations_per_loop", iterations_per_loop)):
             if int(v) < 1:
                 raise ValueError(f"{name} must be a positive integer; got {v!r}")
         self.info = env_info(env)
         self.emitter = emitter
         self.batch_size, self.n_init, self.init = int(batch_size), int(n_init), init
+        self.iterations_per_loop = int(iterations_per_loop)
         self.executor = executor
-        self.rng = make_rng(seed, "map-elites", env, add_condition)
-        descriptor = env_class(self.info.name).descriptor
-        self.archive = GridArchive(descriptor, self.info.policy.n_params, add_condition,
-                                   rng=make_rng(seed, "archive", env, add_condition), env=self.info.name)
+        self.retraining = retraining
+        self.torch_threads = int(torch_threads)
+        self.rng = rng if rng is not None else make_rng(seed, "map-elites", env, add_condition)
+        self.archive = GridArchive(env_class(self.info.name).descriptor, self.info.policy.n_params, add_condition,
+                                   rng=archive_rng if archive_rng is not None else make_rng(seed, "archive", env,
+                                                                                            add_condition),
+                                   env=self.info.name)
+        self.config = None  # the RunConfig of from_config (what a checkpoint stores)
+        self.loop = 0
+        self.target_loops = 0
         self.iteration = 0
         self.evaluations = 0
-        self.log: list[IterationLog] = []
+        self.log: list[LogEntry] = []
+        self.timing = {"rollouts": 0.0, "other": 0.0}  # seconds in evaluations vs everything else
+        self.meta: dict = {}  # free-form labels saved with a checkpoint (the CLI stores the scale)
 
-    def _tell(self, params, parents, batch) -> IterationLog:
-        status = self.archive.add(params, batch.cells, batch.descriptors, batch.fitness, self.iteration, parents)
-        self.evaluations += len(batch)
-        entry = IterationLog(self.iteration, self.evaluations, self.archive.size, self.archive.coverage,
-                             int((status == 1).sum()), int((status == 2).sum()), batch.n_failed)
+    @classmethod
+    def from_config(cls, config, executor=None) -> "MapElites":
+        """The run of ``config`` (a :class:`~thesislib.qd.config.RunConfig`): its method's emitter,
+        model and defaults from :mod:`thesislib.qd.methods`."""
+        from ..manifold import make_model
+        from .methods import get_method
+
+        method = get_method(config.method)
+        spec = env_info(config.env).policy
+        retraining = None
+        if method.uses_model:
+            with torch_scope(config.seed, "poms-model"):  # nn.Linear's default init draws from torch's generator
+                model = make_model(method.model, spec, config.latent, config.hidden)
+            retraining = Retraining(model, config.train, config.seed)
+        run = cls(config.env, method.emitter(config, spec, retraining), config.add_condition, config.batch_size,
+                  config.n_init, method.init, config.seed, executor, iterations_per_loop=config.iterations_per_loop,
+                  retraining=retraining, rng=make_rng(config.seed, "poms", config.env, config.method),
+                  archive_rng=make_rng(config.seed, "poms-archive", config.env), torch_threads=config.torch_threads)
+        run.config = config
+        return run
+
+    @property
+    def model(self):
+        """The manifold model (``None`` for a method without one)."""
+        return None if self.retraining is None else self.retraining.model
+
+    @property
+    def method(self) -> str:
+        return self.config.method if self.config is not None else self.emitter.name
+
+    # -- one batch -------------------------------------------------------------
+    def _entry(self, status: np.ndarray, failed: int) -> LogEntry:
+        fit = self.archive.fitness
+        empty = fit.size == 0  # every initial policy failed
+        entry = LogEntry(self.loop, self.iteration, self.evaluations, self.archive.size, self.archive.coverage,
+                         int((status == 1).sum()), int((status == 2).sum()), failed,
+                         self.emitter.mixing_ratio if self.iteration else float("nan"), float(fit.sum()),
+                         float("nan") if empty else float(fit.mean()), float("nan") if empty else float(fit.min()))
         self.log.append(entry)
         return entry
 
-    def initialise(self) -> IterationLog:
-        """Evaluate ``n_init`` random policies and fill the archive (iteration 0)."""
+    def _evaluate_and_add(self, params, parents, t0: float) -> tuple[LogEntry, np.ndarray]:
+        t1 = time.perf_counter()
+        batch = evaluate(self.info.name, params, self.executor, trace=False)
+        t2 = time.perf_counter()
+        status = self.archive.add(params, batch.cells, batch.descriptors, batch.fitness, self.iteration, parents)
+        self.evaluations += len(batch)
+        if self.iteration:
+            self.emitter.tell(status)
+        if self.retraining is not None:
+            if self.iteration:
+                self.retraining.added(self.archive, params, batch.cells, status)
+            else:
+                self.retraining.fit(self.archive, self.loop)
+        entry = self._entry(status, batch.n_failed)
+        self.timing["rollouts"] += t2 - t1
+        self.timing["other"] += (t1 - t0) + (time.perf_counter() - t2)
+        return entry, status
+
+    def initialise(self) -> LogEntry:
+        """Evaluate ``n_init`` random policies, fill the archive and fit the model (iteration 0)."""
+        t0 = time.perf_counter()
         init = init_uniform if self.init == "uniform" else init_glorot
         params = init(self.info.policy, self.n_init, self.rng)
-        return self._tell(params, None, evaluate(self.info.name, params, self.executor, trace=False))
+        return self._evaluate_and_add(params, None, t0)[0]
 
-    def step(self) -> IterationLog:
-        """One iteration: ask the emitter for a batch, evaluate it, add it."""
+    def step(self) -> LogEntry:
+        """One iteration: ask the emitter for a batch, evaluate it, tell the archive and the emitter."""
         if self.archive.size == 0:
             self.initialise()
+        t0 = time.perf_counter()
         self.iteration += 1
         params, parents = self.emitter.ask(self.archive, self.batch_size, self.rng)
-        return self._tell(params, parents, evaluate(self.info.name, params, self.executor, trace=False))
+        return self._evaluate_and_add(params, parents, t0)[0]
 
-    def run(self, n_iterations: int, callback=None) -> list[IterationLog]:
-        """Run ``n_iterations`` more iterations (initialising first if needed)."""
+    def run(self, n_iterations: int, callback=None) -> list[LogEntry]:
+        """Run ``n_iterations`` more iterations (initialising first if needed); ``callback(self, entry)``
+        after each."""
         if self.archive.size == 0 and not self.log:
             self.initialise()
         for _ in range(int(n_iterations)):
@@ -97,3 +185,65 @@ class MapElites:
                 callback(self, entry)
         return self.log
 
+    # -- loops (Algorithm 2) --------------------------------------------------
+    def run_loop(self) -> None:
+        """One loop: ``iterations_per_loop`` iterations, then the loop hook (retrain, refresh the errors)."""
+        if self.archive.size == 0:
+            self.initialise()
+        t = time.perf_counter()
+        self.emitter.begin_loop(self.archive)
+        self.timing["other"] += time.perf_counter() - t
+        for _ in range(self.iterations_per_loop):
+            self.step()
+        self.loop += 1
+        if self.retraining is not None:
+            t = time.perf_counter()
+            self.retraining.fit(self.archive, self.loop)
+            self.timing["other"] += time.perf_counter() - t
+
+    def run_loops(self, loops: int, checkpoint_dir=None, progress: bool = False) -> "MapElites":
+        """Run until ``loops`` loops are done (counting loops already done), checkpointing after each
+        into ``checkpoint_dir`` if given (:func:`thesislib.qd.checkpoints.save`)."""
+        before = torch.get_num_threads()
+        torch.set_num_threads(self.torch_threads)
+        try:
+            return self._run_loops(int(loops), checkpoint_dir, progress)
+        finally:
+            torch.set_num_threads(before)
+
+    def _run_loops(self, loops: int, checkpoint_dir, progress: bool) -> "MapElites":
+        from . import checkpoints
+
+        self.target_loops = loops
+        if self.archive.size == 0:
+            self.initialise()
+            if checkpoint_dir is not None:
+                checkpoints.save(self, checkpoint_dir)
+        bar = None
+        if progress:
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=loops, initial=self.loop, desc=f"{self.method} on {self.info.name}", unit="loop")
+        while self.loop < loops:
+            self.run_loop()
+            if checkpoint_dir is not None:
+                checkpoints.save(self, checkpoint_dir)
+            if bar is not None:
+                bar.update(1)
+        if bar is not None:
+            bar.close()
+        return self
+
+    # -- checkpoints ------------------------------------------------------------
+    def save_checkpoint(self, folder):
+        """:func:`thesislib.qd.checkpoints.save` of this run into ``folder``."""
+        from . import checkpoints
+
+        return checkpoints.save(self, folder)
+
+    @classmethod
+    def resume(cls, folder, executor=None, expect=None) -> "MapElites":
+        """:func:`thesislib.qd.checkpoints.resume`: the run checkpointed in ``folder``."""
+        from . import checkpoints
+
+        return checkpoints.resume(folder, executor, expect)

@@ -27,7 +27,7 @@ def neighbour_distance_map(archive: GridArchive) -> np.ndarray:
 def parameter_correlation(archive: GridArchive) -> np.ndarray:
     """``(P, P)`` Pearson correlation between parameters over the collection's elites (Fig. 4.4).
     Parameters that are constant over the collection get NaN rows."""
-    X = archive.params[: archive.size]
+    X = archive.params
     if X.shape[0] < 2:
         raise ValueError("the correlation needs at least two elites")
     X = X - X.mean(axis=0)
@@ -46,11 +46,11 @@ def correlation_spread(corr: np.ndarray) -> float:
 
 def average_fitness(archive: GridArchive) -> float:
     """Mean fitness of the filled cells (eq. 5.8)."""
-    return float(archive.fitness[: archive.size].mean()) if archive.size else float("nan")
+    return float(archive.fitness.mean()) if archive.size else float("nan")
 
 
 def qd_score(archive: GridArchive, r_min: float) -> float:
     """QD score (eq. 5.9): ``sum_i R_i - R_min |C|``, the total fitness shifted by ``r_min`` (the
     lowest fitness possible or observed in the environment) so every elite adds a non-negative amount."""
-    f = archive.fitness[: archive.size]
+    f = archive.fitness
     return float(f.sum() - r_min * f.size)

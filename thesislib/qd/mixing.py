@@ -5,8 +5,8 @@ the latent space (``True``) or from a parameter-space mutation (``False``):
 
 ``none``         always latent
 ``fixed``        a fair coin per parent (half / half)
-``ucb``          a UCB bandit over the latent fraction {0, .25, .5, .75, 1}, rewarded by the
-                 share of the batch that entered the archive
+``ucb``          a UCB1 bandit (:mod:`thesislib.qd.bandit`) over the latent fraction
+                 {0, .25, .5, .75, 1}, rewarded by the share of the batch that entered the archive
 ``improvement``  the whole batch latent if the previous iteration discovered a new behaviour
                  (filled an empty cell), else the whole batch in parameter space (thesis
                  Algorithm 5; a coin flip at the start)
@@ -20,22 +20,23 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["MIXINGS", "Mixing", "make_mixing"]
+from .bandit import UCB1
+
+__all__ = ["MIXINGS", "Mixing"]
 
 MIXINGS = ("none", "fixed", "ucb", "improvement", "region")
 _ARMS = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
 
 
 class Mixing:
-    """One mixing strategy with its own state (bandit counts, last improvement)."""
+    """One mixing strategy with its own state (bandit, last improvement)."""
 
     def __init__(self, name: str):
         if name not in MIXINGS:
             raise ValueError(f"mixing {name!r} does not exist; allowed: {', '.join(MIXINGS)}")
         self.name = name
-        self.counts = np.ones(_ARMS.size)
-        self.values = np.zeros(_ARMS.size)
-        self.arm = None
+        self.bandit = UCB1(_ARMS.size)
+        self.arm: int | None = None
         self.latent_improved: bool | None = None
 
     def decide(self, errors: np.ndarray, threshold: float, rng: np.random.Generator) -> np.ndarray:
@@ -47,8 +48,7 @@ class Mixing:
         if self.name == "fixed":
             return rng.random(n) < 0.5
         if self.name == "ucb":
-            total = self.counts.sum()
-            self.arm = int(np.argmax(self.values + np.sqrt(2 * np.log(total) / self.counts)))
+            self.arm = self.bandit.select()
             return rng.random(n) < _ARMS[self.arm]
         if self.name == "improvement":
             if self.latent_improved is None:
@@ -60,20 +60,16 @@ class Mixing:
         """Learn from a batch: ``latent`` (n,) the decisions, ``status`` (n,) the archive's answers."""
         improved = status > 0
         if self.name == "ucb" and self.arm is not None:
-            reward = float(improved.mean()) if improved.size else 0.0
-            self.counts[self.arm] += 1
-            self.values[self.arm] += (reward - self.values[self.arm]) / self.counts[self.arm]
+            self.bandit.update(self.arm, float(improved.mean()) if improved.size else 0.0)
         if self.name == "improvement":  # Algorithm 5: n_new = |C_t| - |C_{t-1}| > 0, whoever found it
             self.latent_improved = bool((status == 1).any())
 
-    def state(self) -> dict:
-        return {"name": self.name, "counts": self.counts.tolist(), "values": self.values.tolist(),
-                "arm": self.arm, "latent_improved": self.latent_improved}
+    def state_dict(self) -> dict:
+        return {"name": self.name, "bandit": self.bandit.state_dict(), "arm": self.arm,
+                "latent_improved": self.latent_improved}
 
-    def load_state(self, state: dict) -> None:
-        self.counts, self.values = np.array(state["counts"]), np.array(state["values"])
+    def load_state_dict(self, state: dict) -> None:
+        if state["name"] != self.name:
+            raise ValueError(f"mixing state is for {state['name']!r}, not {self.name!r}")
+        self.bandit.load_state_dict(state["bandit"])
         self.arm, self.latent_improved = state["arm"], state["latent_improved"]
-
-
-def make_mixing(name: str) -> Mixing:
-    return Mixing(name)

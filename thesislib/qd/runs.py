@@ -5,11 +5,11 @@ A *summary* is a plain dict that the chapter's figures and claims are computed f
     {"method", "env", "seed", "mixing", "scale", "log", "cells", "values", "fitness",
      "timing", "n_cells", "loops", "folder"}
 
-``log`` is the per-iteration list of :class:`~thesislib.qd.poms_loop.PoMS` (evaluations,
+``log`` is the run's :class:`~thesislib.qd.loop.LogEntry` list as dicts (evaluations,
 coverage, mixing ratio, ...); ``cells`` / ``values`` / ``fitness`` are the final elites, shapes
-``(n,)``, ``(n, D)``, ``(n,)``. :func:`summarise` makes one from a finished run;
-:func:`load_run` reads one from a checkpoint folder through
-:meth:`~thesislib.qd.poms_loop.PoMS.resume` (JSON, ``.npz`` with ``allow_pickle=False``, AE
+``(n,)``, ``(n, D)``, ``(n,)``. :func:`summarise` makes one from a finished
+:class:`~thesislib.qd.loop.MapElites` run; :func:`load_run` reads one from a checkpoint folder
+through :func:`thesislib.qd.checkpoints.resume` (JSON, ``.npz`` with ``allow_pickle=False``, model
 weights with ``weights_only=True``); :func:`load_runs` reads every run under a folder, which is
 how notebook 04 plots thesis-scale runs made on a cluster (``THESISLIB_RUNS=path``).
 
@@ -29,36 +29,37 @@ class RunsError(ValueError):
     """A runs folder that is empty, incomplete or mixes scales."""
 
 
-def _mixing_label(operator: str, mixing: str) -> str:
-    return mixing if operator == "poms" else "region"
+def _mixing_label(config) -> str:
+    """The mixing of a latent method; the methods without one are listed under PoMS's default."""
+    return config.mixing or "region"
 
 
 def summarise(run, scale: str | None = None) -> dict:
-    """The summary of a finished :class:`~thesislib.qd.poms_loop.PoMS` run (see the module docstring)."""
+    """The summary of a finished :class:`~thesislib.qd.loop.MapElites` run built from a RunConfig
+    (see the module docstring)."""
     a, cfg = run.archive, run.config
-    return {"method": cfg.method, "env": cfg.env, "seed": cfg.seed, "mixing": _mixing_label(cfg.operator, cfg.mixing),
-            "scale": scale if scale is not None else run.meta.get("scale"), "log": run.log,
-            "cells": a.cells[: a.size].copy(), "values": a.values[: a.size].copy(),
-            "fitness": a.fitness[: a.size].copy(), "timing": dict(run.timing), "n_cells": a.descriptor.n_cells,
-            "loops": run.loop, "folder": None}
+    return {"method": cfg.method, "env": cfg.env, "seed": cfg.seed, "mixing": _mixing_label(cfg),
+            "scale": scale if scale is not None else run.meta.get("scale"), "log": [e.to_dict() for e in run.log],
+            "cells": a.cells.copy(), "values": a.values.copy(), "fitness": a.fitness.copy(),
+            "timing": dict(run.timing), "n_cells": a.descriptor.n_cells, "loops": run.loop, "folder": None}
 
 
 def run_name(config) -> str:
     """The folder of ``config``'s run inside a runs folder, e.g. ``kicker/poms/seed-0``."""
     method = config.method
-    mixing = _mixing_label(config.operator, config.mixing)
+    mixing = _mixing_label(config)
     if mixing != "region":
         method = f"{method}-{mixing}"
     return f"{config.env}/{method}/seed-{config.seed}"
 
 
 def _resume(folder: Path):
-    """The run checkpointed in ``folder`` (:meth:`~thesislib.qd.poms_loop.PoMS.resume` reads it)."""
-    from .poms_loop import PoMS
+    """The run checkpointed in ``folder`` (:func:`thesislib.qd.checkpoints.resume` reads it)."""
+    from .checkpoints import resume
 
     if not (folder / "state.json").exists():
         raise RunsError(f"{folder} holds no run (state.json is missing)")
-    return PoMS.resume(folder)
+    return resume(folder)
 
 
 def load_run(folder, params: bool = False) -> dict:
@@ -71,7 +72,7 @@ def load_run(folder, params: bool = False) -> dict:
     out = summarise(run)
     out["folder"] = str(folder)
     if params:
-        out["params"] = run.archive.params[: run.archive.size].copy()
+        out["params"] = run.archive.params.copy()
     return out
 
 
@@ -100,7 +101,7 @@ def missing_runs(runs: list[dict], jobs) -> list[str]:
     done = {(r["env"], r["method"], r["mixing"], r["seed"]): r["loops"] for r in runs}
     out = []
     for config, loops in jobs:
-        key = (config.env, config.method, _mixing_label(config.operator, config.mixing), config.seed)
+        key = (config.env, config.method, _mixing_label(config), config.seed)
         if done.get(key, -1) < loops:
             out.append(run_name(config))
     return out
@@ -110,8 +111,7 @@ def load_model(folder):
     """The manifold model of the run in ``folder`` at its last loop, with its config: ``(model, config)``."""
     folder = Path(folder)
     run = _resume(folder)
-    if not run.config.uses_model:
+    if run.retraining is None:
         raise RunsError(f"{folder} is a {run.config.method} run, which has no manifold model")
-    if hasattr(run.model, "eval"):
-        run.model.eval()
-    return run.model, run.config
+    run.retraining.model.eval()
+    return run.retraining.model, run.config

@@ -1,0 +1,119 @@
+"""The configuration of one chapter-5 run, every field documented where it is declared.
+
+The command line builds its ``poms`` options from these fields
+(:func:`thesislib.cli.build_parser`): each field's ``metadata["help"]`` is its
+help text, ``metadata["choices"]`` its allowed values. A field left ``None``
+takes the method's default (:mod:`thesislib.qd.methods`, Table 5.1), so a
+stored configuration is always complete.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields
+
+from ..envs.registry import env_info
+from ..manifold import TrainConfig
+from .archive import ADD_CONDITIONS
+from .methods import METHOD_NAMES, get_method, table_latent
+from .mixing import MIXINGS
+from .poms import SCALINGS
+
+__all__ = ["RunConfig"]
+
+
+def _doc(help: str, choices=None) -> dict:
+    return {"help": help, "choices": tuple(choices) if choices is not None else None}
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Hyper-parameters of one run of a chapter-5 method (thesis Table 5.1 and §5.4)."""
+
+    env: str = field(default="kicker", metadata=_doc("environment name (thesislib.envs.registry, or registered "
+                                                     "with register_env)"))
+    method: str = field(default="poms", metadata=_doc("the method (thesislib.qd.methods)", METHOD_NAMES))
+    seed: int = field(default=0, metadata=_doc("run seed; every generator of the run derives from it"))
+    latent: int | None = field(default=None, metadata=_doc("latent size of the manifold model (default: Table "
+                                                           "5.1's for the environment)"))
+    hidden: int = field(default=100, metadata=_doc("hidden units of the autoencoder's two hidden layers"))
+    sigma: float | None = field(default=None, metadata=_doc(
+        "mutation size: PoMS's Sigma_theta = sigma I (a variance for latent children, the standard deviation of "
+        "parameter-space children), MAPE-Iso's standard deviation (0.1), Iso+LineDD's and DDE's sigma_iso "
+        "(default: the method's)"))
+    scaling: str | None = field(default=None, metadata=_doc(
+        "latent covariance of PoMS: transpose (eq. 5.7) or pinv (default: the method's)", SCALINGS))
+    mixing: str | None = field(default=None, metadata=_doc(
+        "how PoMS chooses latent or parameter-space children (default: region)", MIXINGS))
+    add_condition: str = field(default="random", metadata=_doc("the archive's add condition (thesis §4.3.2; "
+                                                               "PoMS's runs keep a random elite)", ADD_CONDITIONS))
+    n_init: int = field(default=2000, metadata=_doc("initial random policies"))
+    batch_size: int = field(default=200, metadata=_doc("offspring per iteration"))
+    iterations_per_loop: int = field(default=100, metadata=_doc("iterations between two retrainings of the model"))
+    train: TrainConfig = field(default_factory=TrainConfig, metadata=_doc("the model's training (thesislib.manifold)"))
+    torch_threads: int = field(default=1, metadata=_doc(
+        "torch threads while the run trains and mutates: float reductions depend on it, so it is part of the "
+        "run's identity (1: the same archive on any machine)"))
+
+    def __post_init__(self):
+        env_info(self.env)
+        m = get_method(self.method)
+        fill = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen dataclass)
+        for name in ("seed", "hidden", "n_init", "batch_size", "iterations_per_loop", "torch_threads"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < (0 if name == "seed" else 1):
+                raise ValueError(f"{name} must be a {'non-negative' if name == 'seed' else 'positive'} integer; "
+                                 f"got {v!r}")
+        if self.add_condition not in ADD_CONDITIONS:
+            raise ValueError(f"add_condition must be one of {', '.join(ADD_CONDITIONS)}; got {self.add_condition!r}")
+        if m.uses_model:
+            fill("latent", table_latent(self.env) if self.latent is None else self.latent)
+            if isinstance(self.latent, bool) or not isinstance(self.latent, int) or self.latent < 1:
+                raise ValueError(f"latent must be a positive integer; got {self.latent!r}")
+        elif self.latent is not None:
+            raise ValueError(f"method {self.method} has no manifold model, so latent must be left unset; "
+                             f"got {self.latent!r}")
+        if m.sigma is not None:
+            fill("sigma", m.sigma(self.env) if self.sigma is None else float(self.sigma))
+            if not self.sigma > 0:
+                raise ValueError(f"sigma must be positive; got {self.sigma!r}")
+        elif self.sigma is not None:
+            raise ValueError(f"method {self.method} has no mutation size, so sigma must be left unset; "
+                             f"got {self.sigma!r}")
+        if m.latent:
+            fill("scaling", m.scalings[0] if self.scaling is None else self.scaling)
+            if self.scaling not in m.scalings:
+                raise ValueError(f"scaling of {self.method} must be one of {', '.join(m.scalings)}; "
+                                 f"got {self.scaling!r}")
+            fill("mixing", "region" if self.mixing is None else self.mixing)
+            if self.mixing not in MIXINGS:
+                raise ValueError(f"mixing must be one of {', '.join(MIXINGS)}; got {self.mixing!r}")
+        else:
+            for name in ("scaling", "mixing"):
+                if getattr(self, name) is not None:
+                    raise ValueError(f"method {self.method} does not mutate in a latent space, so {name} must be "
+                                     f"left unset; got {getattr(self, name)!r}")
+        if not isinstance(self.train, TrainConfig):
+            raise ValueError(f"train must be a TrainConfig; got {type(self.train).__name__}")
+
+    @property
+    def uses_model(self) -> bool:
+        return get_method(self.method).uses_model
+
+    @property
+    def manifold(self) -> str | None:
+        """The manifold model's name, or ``None``."""
+        return get_method(self.method).model
+
+    def to_dict(self) -> dict:
+        return asdict(self)  # the TrainConfig becomes a nested dict
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "RunConfig":
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - names)
+        if unknown:
+            raise ValueError(f"unknown configuration fields {', '.join(unknown)}; allowed: {', '.join(sorted(names))}")
+        d = dict(d)
+        if "train" in d:
+            d["train"] = TrainConfig(**d["train"])
+        return cls(**d)

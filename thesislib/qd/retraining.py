@@ -1,0 +1,88 @@
+"""Model retraining, the loop hook of PoMS and DDE (thesis Algorithm 2, lines 2 and 12).
+
+:class:`Retraining` owns the manifold model (an autoencoder, or PCA as a torch
+module) and the reconstruction error ``||theta - f_D(f_E(theta))||`` of every
+elite, row-aligned with the archive. The MAP-Elites loop calls :meth:`fit` after
+the initial batch and after every loop (the model continues from its previous
+weights with a fresh optimiser; PCA is refitted in closed form), and
+:meth:`added` after every batch, so that new and replacing elites get their own
+error (the authors' code never refreshed the errors and stored 0 for latent
+children). The weights are checkpointed through :meth:`torch.nn.Module.state_dict`.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import replace
+
+import numpy as np
+import torch
+
+from ..manifold import TrainConfig, train
+from ..seeding import seed_sequence
+
+__all__ = ["Retraining"]
+
+
+class Retraining:
+    """The manifold model of a run and its elites' reconstruction errors.
+
+    Args:
+        model: a :mod:`thesislib.manifold` model (``encode`` / ``decode`` / ``forward`` on tensors;
+            ``fit(X)`` if it is fitted in closed form, else trained by :func:`~thesislib.manifold.train`).
+        train_config: the optimiser, split and stopping rule (:class:`~thesislib.manifold.TrainConfig`).
+        seed: the run seed; loop ``k``'s training draws its batches from ``(seed, "train", k)``.
+    """
+
+    def __init__(self, model: torch.nn.Module, train_config: TrainConfig, seed: int):
+        self.model = model
+        self.train_config = train_config
+        self.seed = int(seed)
+        self.errors = np.zeros(0)  # (size,) one per archive row
+        self.dtype = next(itertools.chain(model.parameters(), model.buffers())).dtype  # float32 AE, float64 PCA
+
+    def _tensor(self, X) -> torch.Tensor:
+        return torch.as_tensor(np.asarray(X), dtype=self.dtype)
+
+    def fit(self, archive, loop: int) -> None:
+        """Fit the model on the archive's elites, then recompute every elite's error."""
+        X = archive.params
+        if hasattr(self.model, "fit"):
+            self.model.fit(X, allow_fewer=True)  # early collections may hold fewer policies than M
+        else:
+            seed = int(seed_sequence(self.seed, "train", str(loop)).generate_state(1)[0])
+            train(self.model, X, replace(self.train_config, seed=seed), order=archive.ids)
+        self.errors = self.reconstruction_errors(X)
+
+    def reconstruct(self, X) -> np.ndarray:
+        """``(B, P)`` reconstructions ``f_D(f_E(X))`` of ``X`` (B, P), float64."""
+        with torch.no_grad():
+            return self.model(self._tensor(X)).double().numpy()
+
+    def reconstruction_errors(self, X) -> np.ndarray:
+        """``(B,)`` L2 reconstruction errors of ``X`` (B, P)."""
+        with torch.no_grad():
+            x = self._tensor(X)
+            return torch.linalg.norm(self.model(x) - x, dim=1).double().numpy()
+
+    def latent_std(self, X) -> np.ndarray:
+        """``(M,)`` spread of the codes of ``X`` (B, P) per latent dimension (PoMS-no-jacobian's scale)."""
+        with torch.no_grad():
+            return self.model.encode(self._tensor(X)).std(dim=0).numpy()
+
+    def added(self, archive, children: np.ndarray, cells: np.ndarray, status: np.ndarray) -> None:
+        """Errors of the batch's new and replacing elites (``status > 0``), in their archive rows."""
+        if not np.any(status > 0):
+            return
+        if archive.size > self.errors.size:
+            self.errors = np.resize(self.errors, archive.size)
+        changed = np.flatnonzero(status > 0)
+        rows = np.array([archive.elite_at(int(cells[i])) for i in changed])
+        self.errors[rows] = self.reconstruction_errors(children[changed])
+
+    def state_dict(self) -> dict:
+        """The errors (JSON-ready); the weights go through ``self.model.state_dict()``."""
+        return {"errors": self.errors.tolist()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.errors = np.array(state["errors"], dtype=np.float64)
