@@ -118,11 +118,15 @@ def test_simulator_errors_are_counted_failures(batches, monkeypatch):
 
 
 def test_mixed_scale_and_normalised_observations():
-    raw, mixed, normal = (make_env(n) for n in ("kicker", "kicker-mixed", "kicker-normal"))
-    o, m, z = (e.reset()[0] for e in (raw, mixed, normal))
-    np.testing.assert_allclose(m[24:28], 100 * o[24:28])
-    np.testing.assert_allclose(m[:24], o[:24])
-    assert np.all((z[24:28] >= 0) & (z[24:28] <= 1))
+    """§5.4.1: the original (raw) Kicker is the mixed-scale one; the normal Kicker normalises its
+    external elements; the mixed-scale Walker multiplies its absolute position by 100."""
+    normal, mixed = (make_env(n) for n in ("kicker", "kicker-mixed"))
+    z, m = (e.reset()[0] for e in (normal, mixed))
+    np.testing.assert_allclose(z[:24], m[:24])
+    assert np.all((z[24:28] >= 0) & (z[24:28] <= 1)) and m[24] > 40  # raw hull x near 44.3
+    walker, walker_mixed = (make_env(n) for n in ("walker", "walker-mixed"))
+    w, wm = (e.reset()[0] for e in (walker, walker_mixed))
+    np.testing.assert_allclose(wm[24:26], 100 * w[24:26])
 
 
 def test_bad_input_is_a_clear_error(batches):
@@ -132,7 +136,7 @@ def test_bad_input_is_a_clear_error(batches):
         evaluate("walker", np.zeros((2, 100)))
     with pytest.raises(TypeError, match="concurrent.futures.Executor"):
         evaluate("walker", batches["walker"], executor="pool")
-    assert len(ENVIRONMENTS) == 8
+    assert len(ENVIRONMENTS) == 7
 
 
 @pytest.mark.parametrize("name", sorted(SIZES))

@@ -188,13 +188,13 @@ def cmd_poms(args) -> int:
     return 0
 
 
-def _command_line(config, scale: str, folder: Path) -> str:
+def _command_line(config, loops: int, scale: str, folder: Path) -> str:
     """The ``poms`` command line that makes ``config`` at ``scale``: the options that differ from the defaults."""
     from .qd.chapter5_plan import run_config, search_budget
 
     base = run_config(config.env, config.method, config.seed, search_budget(scale))
     parts = ["python -m thesislib poms", f"--method {config.method}", f"--env {config.env}", f"--seed {config.seed}",
-             f"--scale {scale}"]
+             f"--scale {scale}", f"--loops {loops}"]
     for option, dest, _, _ in _option_fields():
         if dest in _REQUIRED:
             continue
@@ -207,7 +207,7 @@ def _command_line(config, scale: str, folder: Path) -> str:
 
 
 def cmd_chapter5(args) -> int:
-    from .qd.chapter5_plan import chapter5_jobs, chapter5_plan, search_budget
+    from .qd.chapter5_plan import chapter5_jobs, chapter5_plan
     from .qd.checkpoints import CheckpointError, one_line, resume
     from .qd.loop import MapElites
     from .qd.runs import run_name
@@ -216,11 +216,11 @@ def cmd_chapter5(args) -> int:
     if args.seeds is not None and args.seeds < 1:
         print(f"thesislib: --seeds must be a positive integer; got {args.seeds}", file=sys.stderr)
         return 2
-    jobs = chapter5_jobs(search_budget(scale), chapter5_plan(scale, seeds=args.seeds))
+    jobs = chapter5_jobs(chapter5_plan(scale, seeds=args.seeds))
     root = Path(args.out)
     if not args.run:
-        for config, _ in jobs:
-            print(_command_line(config, scale, root / run_name(config)))
+        for config, loops in jobs:
+            print(_command_line(config, loops, scale, root / run_name(config)))
         return 0
     failed: list[str] = []
     current = None

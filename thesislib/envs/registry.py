@@ -18,9 +18,10 @@ name               what                                   obs    act    cells
 walker             Bipedal-Walker                         26     4      50,000
 walker-mixed       ... with positions x 100 (§5.4.1)      26     4      50,000
 walker-normal      ... with positions normalised to [0,1] 26     4      50,000
-kicker             Bipedal-Kicker                         30     4      10,000
-kicker-mixed       ... with positions x 100               30     4      10,000
-kicker-normal      ... with positions normalised          30     4      10,000
+kicker             Bipedal-Kicker, external elements      30     4      10,000
+                   normalised to [0, 1] (§5.4.1's normal)
+kicker-mixed       the original Kicker, raw positions     30     4      10,000
+                   (§5.4.1's mixed-scale; chapter 4's)
 striker2d          2D-Striker (Box2D)                     14     3      15,300
 panda              Panda-Striker (PyBullet)               24     7      15,300
 =================  =====================================  =====  =====  ==========
@@ -64,12 +65,12 @@ ENVIRONMENTS: dict[str, EnvInfo] = {
                             {"obs_scale": 100.0}, 1 / 50, 26, 4, "thesislib.envs.lean_bipeds:LeanWalker"),
     "walker-normal": EnvInfo("walker-normal", "thesislib/BipedalWalkerNormal-v0", "thesislib.envs.bipeds:WalkerEnv",
                              {"normalise": True}, 1 / 50, 26, 4, "thesislib.envs.lean_bipeds:LeanWalker"),
-    "kicker": EnvInfo("kicker", "thesislib/BipedalKicker-v0", "thesislib.envs.bipeds:KickerEnv", {}, 1 / 50, 30, 4,
-                      "thesislib.envs.lean_bipeds:LeanKicker"),
+    # §5.4.1: the original Kicker, with raw absolute positions, *is* the mixed-scale version; the
+    # "normal" Kicker normalises those external elements to [0, 1]. Chapter 4 runs the original.
+    "kicker": EnvInfo("kicker", "thesislib/BipedalKicker-v0", "thesislib.envs.bipeds:KickerEnv", {"normalise": True},
+                      1 / 50, 30, 4, "thesislib.envs.lean_bipeds:LeanKicker"),
     "kicker-mixed": EnvInfo("kicker-mixed", "thesislib/BipedalKickerMixed-v0", "thesislib.envs.bipeds:KickerEnv",
-                            {"obs_scale": 100.0}, 1 / 50, 30, 4, "thesislib.envs.lean_bipeds:LeanKicker"),
-    "kicker-normal": EnvInfo("kicker-normal", "thesislib/BipedalKickerNormal-v0", "thesislib.envs.bipeds:KickerEnv",
-                             {"normalise": True}, 1 / 50, 30, 4, "thesislib.envs.lean_bipeds:LeanKicker"),
+                            {}, 1 / 50, 30, 4, "thesislib.envs.lean_bipeds:LeanKicker"),
     "striker2d": EnvInfo("striker2d", "thesislib/Striker2D-v0", "thesislib.envs.striker2d:Striker2DEnv", {}, 1 / 25, 14, 3,
                          "thesislib.envs.striker2d:LeanStriker2D"),
     "panda": EnvInfo("panda", "thesislib/PandaStriker-v0", "thesislib.envs.panda_striker:PandaStrikerEnv", {}, 0.0165, 24, 7),

@@ -7,8 +7,8 @@
 
 from .jacobian import (decoder_jacobian, decoder_jacobian_loop, decoder_jacobian_vmap, latent_grid, transformation,
                        transformation_map)
-from .models import AECNN, AEFC, MODELS, VAE, LipschitzAE, PCAModel, make_model
+from .models import AECNN, AEFC, MODELS, VAE, LipschitzAE, PCAModel, make_model, xavier_init
 from .training import TrainConfig, TrainHistory, train
 
-__all__ = ["AECNN", "AEFC", "MODELS", "VAE", "LipschitzAE", "PCAModel", "make_model", "TrainConfig",
+__all__ = ["AECNN", "AEFC", "MODELS", "VAE", "LipschitzAE", "PCAModel", "make_model", "xavier_init", "TrainConfig",
            "TrainHistory", "train", "decoder_jacobian", "decoder_jacobian_vmap", "decoder_jacobian_loop", "latent_grid", "transformation", "transformation_map"]

@@ -25,7 +25,7 @@ from torch import nn
 
 from ..policies import MLPSpec
 
-__all__ = ["MODELS", "AEFC", "AECNN", "VAE", "LipschitzAE", "PCAModel", "make_model"]
+__all__ = ["MODELS", "AEFC", "AECNN", "VAE", "LipschitzAE", "PCAModel", "make_model", "xavier_init"]
 
 
 def _mlp(sizes: list[int]) -> nn.Sequential:
@@ -35,6 +35,17 @@ def _mlp(sizes: list[int]) -> nn.Sequential:
         if i < len(sizes) - 2:
             layers.append(nn.ELU())
     return nn.Sequential(*layers)
+
+
+def xavier_init(model: nn.Module, generator: torch.Generator) -> nn.Module:
+    """Xavier-Glorot initialisation (uniform, gain 1) of every ``nn.Linear`` weight, zero biases
+    (thesis Algorithm 2, line 1; Keras' default, which the authors' code used), drawn from
+    ``generator`` rather than torch's global generator."""
+    for layer in model.modules():
+        if isinstance(layer, nn.Linear):
+            nn.init.xavier_uniform_(layer.weight, generator=generator)
+            nn.init.zeros_(layer.bias)
+    return model
 
 
 def _sse(x_hat: torch.Tensor, x: torch.Tensor) -> torch.Tensor:

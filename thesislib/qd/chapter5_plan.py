@@ -16,8 +16,9 @@ from ..manifold import TrainConfig
 from .config import RunConfig
 from .methods import METHODS
 
-__all__ = ["SearchBudget", "search_budget", "run_config", "run_search", "run_searches", "Chapter5Plan",
-           "chapter5_plan", "chapter5_jobs", "CH5_MAIN_METHODS", "CH5_OTHER_MIXINGS"]
+__all__ = ["SearchBudget", "search_budget", "run_config", "run_search", "run_searches", "Study", "Chapter5Plan",
+           "chapter5_plan", "chapter5_jobs", "CH5_CORE_METHODS", "CH5_OTHER_METHODS", "CH5_OTHER_MIXINGS",
+           "CH5_SWEEP_FACTORS"]
 
 
 @dataclass(frozen=True)
@@ -39,11 +40,11 @@ class SearchBudget:
         return self.n_init + self.batch_size * self.iterations_per_loop * self.loops
 
 
-_SEARCH = {
+_SEARCH = {  # the main comparison's budget on the Kicker (the other studies' budgets: chapter5_plan)
     "smoke": SearchBudget(n_init=40, batch_size=20, iterations_per_loop=2, loops=2, seeds=2, latent=4, epochs=5,
                           lr=1e-3),
-    "book": SearchBudget(n_init=600, batch_size=200, iterations_per_loop=5, loops=2, seeds=3, latent=20, epochs=150,
-                         lr=1e-3),
+    "book": SearchBudget(n_init=1000, batch_size=200, iterations_per_loop=50, loops=2, seeds=3, latent=None,
+                         epochs=300, lr=1e-3),
     "full": SearchBudget(n_init=2000, batch_size=200, iterations_per_loop=100, loops=50, seeds=5, latent=None,
                          epochs=10_000, lr=1e-5),
 }
@@ -74,59 +75,128 @@ def run_search(config: RunConfig, loops: int, scale: str | None = None) -> dict:
     return summarise(MapElites.from_config(config).run_loops(loops), scale=scale)
 
 
-CH5_MAIN_METHODS = ("poms", "mape-iso", "mape-isolinedd", "dde", "poms-pca", "poms-no-jacobian", "ps-uniform")
+#: the core comparison of issue 12: the thesis' PoMS, the pseudo-inverse form at a matched step, DDE, MAPE-Iso
+CH5_CORE_METHODS = ("poms", "poms-pinv", "dde", "mape-iso")
+#: the other methods (ablations A2, A3 and the remaining baselines)
+CH5_OTHER_METHODS = ("mape-isolinedd", "poms-pca", "poms-no-jacobian", "ps-uniform", "ps-glorot")
 CH5_OTHER_MIXINGS = ("none", "fixed", "ucb", "improvement")
+#: the sigma sweep: factors applied to Table 5.1's Sigma_theta, for ``poms`` and ``poms-pinv``
+CH5_SWEEP_FACTORS = (0.1, 10.0)
+
+
+@dataclass(frozen=True)
+class Study:
+    """One comparison of chapter 5: every method on every environment, ``seeds`` seeds, at ``budget``;
+    ``variants`` are RunConfig overrides, one run per variant (``{}``: the method's defaults)."""
+
+    name: str
+    envs: tuple[str, ...]
+    methods: tuple[str, ...]
+    seeds: int
+    budget: SearchBudget
+    variants: tuple[dict, ...] = ({},)
+
+    @property
+    def runs(self) -> int:
+        return len(self.envs) * len(self.methods) * self.seeds * len(self.variants)
+
+    @property
+    def evaluations(self) -> int:
+        return self.runs * self.budget.evaluations
 
 
 @dataclass(frozen=True)
 class Chapter5Plan:
-    """Which comparisons chapter 5 runs where (all with the scale's :class:`SearchBudget`).
+    """Which comparisons chapter 5 runs where, at one scale (:func:`chapter5_plan`).
 
-    ``main_envs``: every method of :data:`CH5_MAIN_METHODS`, ``seeds`` seeds (Fig. 5.3);
-    ``pair_envs``: PoMS and MAPE-Iso, seed 0 only; ``mixing_envs``: PoMS with each of
-    :data:`CH5_OTHER_MIXINGS` (region-based is the main run), ``mixing_seeds`` seeds (Fig. 5.4);
-    ``mixed_envs``: PoMS and PoMS-PCA on the mixed-scale variants, ``mixing_seeds`` seeds (Fig. 5.7).
+    ``core``: :data:`CH5_CORE_METHODS` on the Kicker and the 2D-Striker, each at its own budget;
+    ``others``: :data:`CH5_OTHER_METHODS`; ``pairs``: PoMS and MAPE-Iso on the other tasks;
+    ``mixing``: PoMS with each of :data:`CH5_OTHER_MIXINGS` (region-based is the core run);
+    ``mixed``: PoMS and PoMS-PCA on the mixed-scale Kicker (§5.4.1); ``sweep``: ``poms`` and
+    ``poms-pinv`` at Table 5.1's Sigma_theta times :data:`CH5_SWEEP_FACTORS`; ``param_noise``:
+    PoMS with Sigma_theta read as a variance for its parameter-space children.
     """
 
-    main_envs: tuple[str, ...]
-    pair_envs: tuple[str, ...]
-    mixing_envs: tuple[str, ...]
-    mixed_envs: tuple[str, ...]
-    seeds: int
-    mixing_seeds: int
+    scale: str
+    studies: tuple[Study, ...]
+
+    def study(self, name: str) -> Study:
+        for s in self.studies:
+            if s.name == name:
+                return s
+        raise ValueError(f"chapter 5's plan has no study {name!r}; it has {', '.join(s.name for s in self.studies)}")
+
+    @property
+    def seeds(self) -> int:
+        return self.study("core-kicker").seeds
 
 
-_REDUCED = dict(main_envs=("kicker", "striker2d"), pair_envs=("walker", "panda"), mixing_envs=("striker2d",),
-                mixed_envs=("kicker-mixed",), mixing_seeds=1)
-_THESIS = dict(main_envs=("walker", "kicker", "striker2d", "panda"), pair_envs=(),
-               mixing_envs=("walker", "kicker", "striker2d", "panda"), mixed_envs=("walker-mixed", "kicker-mixed"))
+def _budget(base: SearchBudget, **changes) -> SearchBudget:
+    from dataclasses import replace
+
+    return replace(base, **changes)
 
 
 def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter5Plan:
-    """The comparisons of notebook 04 at ``scale``: the thesis' (every method and mixing on all four
-    tasks, 5 seeds) at ``full``; at ``smoke`` and ``book`` all methods on Kicker and 2D-Striker only,
-    PoMS vs MAPE-Iso on Walker and Panda with one seed, and the mixings on 2D-Striker with one seed.
-    ``seeds`` overrides the number of seeds of the main comparison."""
+    """The comparisons of notebook 04 at ``scale``.
+
+    ``full``: the thesis' budget (2000 + 50 loops x 100 x 200) for every study, every method on all
+    four tasks, 5 seeds. ``book``: the core comparison at 20,000 (Kicker) and 10,000 (2D-Striker)
+    evaluations after 1000 initial policies, in 2 loops, 3 seeds; the other studies with one seed at
+    2,000 evaluations after the same 1000 initial policies (the mixings on the 2D-Striker at the core
+    budget, so that the core run is their region-based one).
+    ``smoke``: the same shape, tiny. ``seeds`` overrides the core comparison's seed count.
+    """
     scale = _scale.current() if scale is None else _scale.validate(scale)
-    budget = search_budget(scale)
-    n = budget.seeds if seeds is None else int(seeds)
+    core = search_budget(scale)
+    n = core.seeds if seeds is None else int(seeds)
     if n < 1:
         raise ValueError(f"seeds must be a positive integer; got {seeds!r}")
+    core = _budget(core, seeds=n)
     if scale == "full":
-        return Chapter5Plan(**_THESIS, seeds=n, mixing_seeds=n)
-    return Chapter5Plan(**_REDUCED, seeds=n)
+        envs = ("walker", "kicker", "striker2d", "panda")
+        small = core
+        studies = [Study("core-kicker", envs, CH5_CORE_METHODS, n, core),
+                   Study("others", envs, CH5_OTHER_METHODS, n, core),
+                   Study("mixing", envs, ("poms",), n, core, tuple({"mixing": m} for m in CH5_OTHER_MIXINGS)),
+                   Study("mixed", ("walker-mixed", "kicker-mixed"), ("poms", "poms-pca"), n, core)]
+    else:
+        half = max(1, core.iterations_per_loop // 2)
+        striker = _budget(core, iterations_per_loop=half)
+        small = _budget(core, iterations_per_loop=5 if scale == "book" else 1, seeds=1)
+        studies = [Study("core-kicker", ("kicker",), CH5_CORE_METHODS, n, core),
+                   Study("core-striker2d", ("striker2d",), CH5_CORE_METHODS, n, striker),
+                   Study("others", ("kicker", "striker2d"), CH5_OTHER_METHODS, 1, small),
+                   Study("pairs", ("walker", "panda"), ("poms", "mape-iso"), 1, small),
+                   Study("mixing", ("striker2d",), ("poms",), 1, striker,
+                         tuple({"mixing": m} for m in CH5_OTHER_MIXINGS)),
+                   Study("mixed", ("kicker-mixed",), ("poms", "poms-pca"), 1, small)]
+    from .methods import TABLE_5_1
+
+    sigma = TABLE_5_1["kicker"][1]
+    studies += [Study("sweep", ("kicker",), ("poms", "poms-pinv"), 1, small,
+                      tuple({"sigma": sigma * f} for f in CH5_SWEEP_FACTORS)),
+                Study("param-noise", ("kicker",), ("poms",), 1, small, ({"param_noise": "variance"},))]
+    return Chapter5Plan(scale, tuple(studies))
 
 
-def chapter5_jobs(budget: SearchBudget, plan: Chapter5Plan) -> list[tuple[RunConfig, int]]:
-    """The runs behind notebook 04, as ``[(RunConfig, loops), ...]`` (also ``python -m thesislib chapter5``)."""
-    L = budget.loops
-    jobs = [(run_config(e, m, s, budget), L) for e in plan.main_envs for m in CH5_MAIN_METHODS
-            for s in range(plan.seeds)]
-    jobs += [(run_config(e, m, 0, budget), L) for e in plan.pair_envs for m in ("poms", "mape-iso")]
-    jobs += [(run_config(e, "poms", s, budget, mixing=mx), L) for e in plan.mixing_envs for mx in CH5_OTHER_MIXINGS
-             for s in range(plan.mixing_seeds)]
-    jobs += [(run_config(e, m, s, budget), L) for e in plan.mixed_envs for m in ("poms", "poms-pca")
-             for s in range(plan.mixing_seeds)]
+def chapter5_jobs(plan: Chapter5Plan) -> list[tuple[RunConfig, int]]:
+    """The runs behind notebook 04, as ``[(RunConfig, loops), ...]`` (also ``python -m thesislib chapter5``);
+    every run has its own folder name (:func:`thesislib.qd.runs.run_name`)."""
+    from .runs import run_name
+
+    jobs, names = [], {}
+    for study in plan.studies:
+        for env in study.envs:
+            for method in study.methods:
+                for variant in study.variants:
+                    for seed in range(study.seeds):
+                        config = run_config(env, method, seed, study.budget, **variant)
+                        name = run_name(config)
+                        if name in names:
+                            raise ValueError(f"two studies of the plan ({names[name]}, {study.name}) make run {name}")
+                        names[name] = study.name
+                        jobs.append((config, study.budget.loops))
     return jobs
 
 

@@ -43,7 +43,13 @@ class RunConfig:
     scaling: str | None = field(default=None, metadata=_doc(
         "latent covariance of PoMS: transpose (eq. 5.7) or pinv (default: the method's)", SCALINGS))
     mixing: str | None = field(default=None, metadata=_doc(
-        "how PoMS chooses latent or parameter-space children (default: region)", MIXINGS))
+        "how PoMS chooses latent or parameter-space children (default: the method's, region)", MIXINGS))
+    param_noise: str | None = field(default=None, metadata=_doc(
+        "what sigma is for PoMS's parameter-space children: std (theta + sigma N(0, I), the authors' code) or "
+        "variance (theta + N(0, sigma I), Sigma_theta as the thesis writes it) (default: std)", ("std", "variance")))
+    ae_init: str | None = field(default=None, metadata=_doc(
+        "the autoencoder's initial weights: xavier (Algorithm 2; Keras' default, which the authors' code used) or "
+        "torch (PyTorch's default) (default: xavier)", ("xavier", "torch")))
     add_condition: str = field(default="random", metadata=_doc("the archive's add condition (thesis §4.3.2; "
                                                                "PoMS's runs keep a random elite)", ADD_CONDITIONS))
     n_init: int = field(default=2000, metadata=_doc("initial random policies"))
@@ -84,14 +90,24 @@ class RunConfig:
             if self.scaling not in m.scalings:
                 raise ValueError(f"scaling of {self.method} must be one of {', '.join(m.scalings)}; "
                                  f"got {self.scaling!r}")
-            fill("mixing", "region" if self.mixing is None else self.mixing)
-            if self.mixing not in MIXINGS:
-                raise ValueError(f"mixing must be one of {', '.join(MIXINGS)}; got {self.mixing!r}")
+            fill("mixing", m.mixings[0] if self.mixing is None else self.mixing)
+            if self.mixing not in m.mixings:
+                raise ValueError(f"mixing of {self.method} must be one of {', '.join(m.mixings)}; got {self.mixing!r}")
+            fill("param_noise", "std" if self.param_noise is None else self.param_noise)
+            if self.param_noise not in ("std", "variance"):
+                raise ValueError(f"param_noise must be 'std' or 'variance'; got {self.param_noise!r}")
         else:
-            for name in ("scaling", "mixing"):
+            for name in ("scaling", "mixing", "param_noise"):
                 if getattr(self, name) is not None:
                     raise ValueError(f"method {self.method} does not mutate in a latent space, so {name} must be "
                                      f"left unset; got {getattr(self, name)!r}")
+        if m.model is not None and m.model != "pca":
+            fill("ae_init", "xavier" if self.ae_init is None else self.ae_init)
+            if self.ae_init not in ("xavier", "torch"):
+                raise ValueError(f"ae_init must be 'xavier' or 'torch'; got {self.ae_init!r}")
+        elif self.ae_init is not None:
+            raise ValueError(f"method {self.method} has no autoencoder, so ae_init must be left unset; "
+                             f"got {self.ae_init!r}")
         if not isinstance(self.train, TrainConfig):
             raise ValueError(f"train must be a TrainConfig; got {type(self.train).__name__}")
 

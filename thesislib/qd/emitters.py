@@ -199,26 +199,49 @@ class LatentEmitter(Emitter):
     Args:
         model: the :class:`~thesislib.qd.retraining.Retraining` hook (the model, the elites'
             reconstruction errors that ``region`` mixing reads).
-        sigma: ``Sigma_theta = sigma I`` of latent children (a variance, as in the authors' code),
-            and the standard deviation of parameter-space children.
-        scaling: ``transpose`` (eq. 5.7), ``pinv`` or ``none`` (PoMS-no-jacobian: noise scaled by the
-            codes' spread per latent dimension).
+        sigma: ``Sigma_theta = sigma I`` of latent children (a variance, as in the authors' code).
+        scaling: ``transpose`` (eq. 5.7), ``pinv``, ``pinv-matched`` (``pinv`` with sigma times the
+            loop's :func:`~thesislib.qd.poms.matching_factor`, measured on up to ``match_parents``
+            elites) or ``none`` (PoMS-no-jacobian: noise scaled by the codes' spread per latent dimension).
         mixing: a name of :data:`~thesislib.qd.mixing.MIXINGS`.
+        param_noise: how sigma sets parameter-space children: ``std`` (``theta + sigma N(0, I)``, the
+            authors' code) or ``variance`` (``theta + N(0, sigma I)``, Sigma_theta as the thesis writes it).
     """
 
     name = "latent"
 
-    def __init__(self, model, sigma: float, scaling: str = "pinv", mixing: str = "region"):
+    def __init__(self, model, sigma: float, scaling: str = "pinv", mixing: str = "region", param_noise: str = "std",
+                 match_parents: int = 200):
+        if param_noise not in ("std", "variance"):
+            raise ValueError(f"param_noise must be 'std' or 'variance'; got {param_noise!r}")
         self.model = model
         self.sigma = _positive("sigma", sigma)
         self.scaling = scaling
         self.mixing = Mixing(mixing)
+        self.param_std = self.sigma if param_noise == "std" else float(np.sqrt(self.sigma))
+        self.match_parents = int(match_parents)
         self.mutation: LatentMutation | None = None
+        self.factors: list[float] = []  # pinv-matched: the matching factor of every loop
         self._latent = np.zeros(0, dtype=bool)
+
+    def _matched_sigma(self, archive) -> float:
+        """sigma times the matching factor, measured on evenly spaced elites (no random draws)."""
+        from ..manifold.jacobian import decoder_jacobian
+        from .poms import matching_factor
+
+        rows = np.unique(np.linspace(0, archive.size - 1, min(archive.size, self.match_parents)).astype(int))
+        with torch.no_grad():
+            z = self.model.model.encode(torch.as_tensor(archive.params[rows], dtype=torch.float32))
+        factor = matching_factor(decoder_jacobian(self.model.model.decode, z))
+        self.factors.append(factor)
+        return self.sigma * factor
 
     def begin_loop(self, archive) -> None:
         std = self.model.latent_std(archive.params) if self.scaling == "none" else None
-        self.mutation = LatentMutation(self.model.model, self.sigma, self.scaling, latent_std=std)
+        if self.scaling == "pinv-matched":
+            self.mutation = LatentMutation(self.model.model, self._matched_sigma(archive), "pinv")
+        else:
+            self.mutation = LatentMutation(self.model.model, self.sigma, self.scaling, latent_std=std)
 
     def ask(self, archive, n, rng):
         if self.mutation is None:
@@ -227,7 +250,7 @@ class LatentEmitter(Emitter):
         parents = archive.params[rows]
         errors = self.model.errors
         latent = self.mixing.decide(errors[rows], float(errors.mean()), rng)
-        children = parents + self.sigma * rng.standard_normal(parents.shape)
+        children = parents + self.param_std * rng.standard_normal(parents.shape)
         if latent.any():
             children[latent] = self.mutation(parents[latent], rng)
         self._latent = latent
@@ -241,7 +264,8 @@ class LatentEmitter(Emitter):
         return float((~self._latent).mean()) if self._latent.size else float("nan")
 
     def state_dict(self):
-        return {"mixing": self.mixing.state_dict()}
+        return {"mixing": self.mixing.state_dict(), "factors": list(self.factors)}
 
     def load_state_dict(self, state):
         self.mixing.load_state_dict(state["mixing"])
+        self.factors = [float(f) for f in state.get("factors", [])]

@@ -23,7 +23,7 @@ import torch
 from ..envs.registry import env_class, env_info
 from ..evaluate import evaluate
 from ..policies import init_glorot, init_uniform
-from ..seeding import make_rng, torch_scope
+from ..seeding import make_rng, torch_generator, torch_scope
 from .archive import GridArchive
 from .retraining import Retraining
 
@@ -103,7 +103,7 @@ class MapElites:
     def from_config(cls, config, executor=None) -> "MapElites":
         """The run of ``config`` (a :class:`~thesislib.qd.config.RunConfig`): its method's emitter,
         model and defaults from :mod:`thesislib.qd.methods`."""
-        from ..manifold import make_model
+        from ..manifold import make_model, xavier_init
         from .methods import get_method
 
         method = get_method(config.method)
@@ -112,6 +112,8 @@ class MapElites:
         if method.uses_model:
             with torch_scope(config.seed, "poms-model"):  # nn.Linear's default init draws from torch's generator
                 model = make_model(method.model, spec, config.latent, config.hidden)
+            if config.ae_init == "xavier":
+                xavier_init(model, torch_generator(config.seed, "poms-model", "xavier"))
             retraining = Retraining(model, config.train, config.seed)
         run = cls(config.env, method.emitter(config, spec, retraining), config.add_condition, config.batch_size,
                   config.n_init, method.init, config.seed, executor, iterations_per_loop=config.iterations_per_loop,

@@ -6,9 +6,11 @@ The run configuration (:class:`~thesislib.qd.config.RunConfig`), the command
 line, the chapter-5 plan and the runs reader all read :data:`METHODS`.
 
 ==================  ============================================================================
-``poms``            PoMS: latent mutation through the AE, Jacobian-scaled, mixed with theta + N(0, sigma I)
+``poms``            PoMS as the thesis ran it: eq. 5.7 (Sigma_z = J^T Sigma_theta J), Table 5.1's Sigma_theta,
+                    region mixing with theta + sigma N(0, I)
+``poms-pinv``       PoMS with the pseudo-inverse form, its sigma matched to ``poms``'s median step
 ``poms-pca``        PoMS with PCA as the manifold model (ablation A3)
-``poms-no-jacobian`` PoMS with latent noise scaled by the codes' spread, no Jacobian (ablation A2)
+``poms-no-jacobian`` every child in the latent space, noise scaled by the codes' spread (ablation A2, §5.4.2)
 ``mape-iso``        MAP-Elites, theta + N(0, 0.1^2 I)
 ``mape-isolinedd``  MAP-Elites with Iso+LineDD (sigma_iso 0.01, sigma_line 0.2)
 ``dde``             MAP-Elites with DDE (Gaier et al. 2020) through the same AE as PoMS
@@ -43,6 +45,7 @@ class Method:
             :class:`~thesislib.qd.retraining.Retraining` hook (``None`` without a model).
         model: the manifold model's name (``ae-fc``, ``pca``) or ``None``.
         scalings: the latent scalings it accepts, its default first (empty: not a latent method).
+        mixings: the mixing strategies it accepts, its default first.
         sigma: ``env -> default sigma`` (``None``: the method has no sigma).
         init: the initial population, ``uniform`` or ``glorot``.
     """
@@ -52,6 +55,7 @@ class Method:
     emitter: Callable[..., Emitter]
     model: str | None = None
     scalings: tuple[str, ...] = ()
+    mixings: tuple[str, ...] = ("region", "none", "fixed", "ucb", "improvement")
     sigma: Callable[[str], float] | None = None
     init: str = "uniform"
 
@@ -70,15 +74,18 @@ def _table_sigma(env: str) -> float:
 
 
 def _latent(c, spec, model) -> Emitter:
-    return LatentEmitter(model, c.sigma, c.scaling, c.mixing)
+    return LatentEmitter(model, c.sigma, c.scaling, c.mixing, c.param_noise)
 
 
 _METHODS = [
-    Method("poms", "PoMS: Jacobian-scaled latent mutation through the AE, region mixing", _latent, "ae-fc",
-           ("pinv", "transpose"), _table_sigma),
-    Method("poms-pca", "PoMS with PCA instead of the AE (A3)", _latent, "pca", ("pinv", "transpose"), _table_sigma),
-    Method("poms-no-jacobian", "PoMS, latent noise scaled by the codes' spread (A2)", _latent, "ae-fc", ("none",),
-           _table_sigma),
+    Method("poms", "PoMS as the thesis ran it: eq. 5.7, Table 5.1's sigma, region mixing", _latent, "ae-fc",
+           ("transpose", "pinv", "pinv-matched"), sigma=_table_sigma),
+    Method("poms-pinv", "PoMS, pseudo-inverse form, sigma matched to eq. 5.7's median step", _latent, "ae-fc",
+           ("pinv-matched", "pinv"), sigma=_table_sigma),
+    Method("poms-pca", "PoMS with PCA instead of the AE (A3)", _latent, "pca", ("transpose", "pinv"),
+           sigma=_table_sigma),
+    Method("poms-no-jacobian", "every child latent, noise scaled by the codes' spread (A2)", _latent, "ae-fc",
+           ("none",), ("none",), _table_sigma),
     Method("mape-iso", "MAP-Elites, theta + N(0, sigma^2 I), sigma 0.1", lambda c, spec, m: IsoEmitter(c.sigma),
            sigma=lambda env: 0.1),
     Method("mape-isolinedd", "MAP-Elites, Iso+LineDD (0.01, 0.2)",

@@ -21,6 +21,12 @@ pick ``Sigma_z``:
 Both are sampled through the SVD ``J = U S V^T``: ``dz = sqrt(sigma) V S^(+-1) eps``.
 In ``pinv`` singular values below ``rcond * s_max`` are clipped there, so an
 almost flat decoder direction cannot blow a step up; the clips are counted.
+
+The thesis tuned ``Sigma_theta`` (Table 5.1) for ``transpose``. To compare the
+two forms at the same step size, :func:`matching_factor` gives the factor
+``k = median_i sum_j s_ij^4 / M`` over a batch of parents: ``pinv`` with
+``k sigma`` makes first-order steps whose median ``E||d theta||^2`` equals
+``transpose``'s with ``sigma`` (``pinv-matched``, recomputed at every loop).
 """
 
 from __future__ import annotations
@@ -30,9 +36,11 @@ import torch
 
 from ..manifold.jacobian import decoder_jacobian
 
-__all__ = ["SCALINGS", "latent_steps", "expected_step_ratio", "measured_step_ratio", "LatentMutation"]
+__all__ = ["SCALINGS", "latent_steps", "expected_step_ratio", "measured_step_ratio", "matching_factor",
+           "LatentMutation"]
 
-SCALINGS = ("transpose", "pinv", "none")
+#: ``pinv-matched`` is ``pinv`` with sigma times :func:`matching_factor` (see the module docstring)
+SCALINGS = ("transpose", "pinv", "pinv-matched", "none")
 
 
 def latent_steps(J: torch.Tensor, sigma: float, scaling: str, eps: torch.Tensor, rcond: float = 1e-4,
@@ -43,8 +51,8 @@ def latent_steps(J: torch.Tensor, sigma: float, scaling: str, eps: torch.Tensor,
     per-dimension spread ``latent_std`` (M,) of the collection's codes (§5.4.2).
     Returns ``(dz, clipped)``.
     """
-    if scaling not in SCALINGS:
-        raise ValueError(f"scaling must be one of {', '.join(SCALINGS)}; got {scaling!r}")
+    if scaling not in SCALINGS or scaling == "pinv-matched":
+        raise ValueError(f"scaling must be one of transpose, pinv, none; got {scaling!r}")
     if not sigma > 0:
         raise ValueError(f"sigma must be positive; got {sigma!r}")
     if scaling == "none":
@@ -74,19 +82,27 @@ def expected_step_ratio(J: torch.Tensor, scaling: str) -> np.ndarray:
     raise ValueError(f"no first-order ratio for scaling {scaling!r}")
 
 
+def matching_factor(J: torch.Tensor) -> float:
+    """``median_i sum_j s_ij^4 / M`` over Jacobians ``J`` (B, P, M): the factor by which ``pinv``'s
+    sigma must grow to make first-order steps as large (in median ``E||d theta||^2``) as
+    ``transpose``'s with the same sigma."""
+    return float(np.median(expected_step_ratio(J, "transpose")))
+
+
 class LatentMutation:
     """Mutate parents through a trained autoencoder (``encode`` / ``decode`` on torch tensors).
 
     Args:
         model: a :mod:`thesislib.manifold` autoencoder (or anything with ``encode``/``decode``).
         sigma: ``Sigma_theta = sigma I`` (a variance, as in the authors' code).
-        scaling: ``transpose``, ``pinv`` or ``none`` (see the module docstring).
+        scaling: ``transpose``, ``pinv`` or ``none`` (see the module docstring; the emitter resolves
+            ``pinv-matched`` into ``pinv`` with a matched sigma).
         latent_std: ``(M,)`` spread of the collection's codes, for ``scaling="none"``.
     """
 
     def __init__(self, model, sigma: float, scaling: str = "pinv", latent_std=None, rcond: float = 1e-4):
-        if scaling not in SCALINGS:
-            raise ValueError(f"scaling must be one of {', '.join(SCALINGS)}; got {scaling!r}")
+        if scaling not in SCALINGS or scaling == "pinv-matched":
+            raise ValueError(f"scaling must be one of transpose, pinv, none; got {scaling!r}")
         self.model, self.sigma, self.scaling = model, float(sigma), scaling
         self.latent_std, self.rcond = latent_std, rcond
         self.clipped = 0

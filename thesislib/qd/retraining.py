@@ -8,6 +8,13 @@ weights with a fresh optimiser; PCA is refitted in closed form), and
 :meth:`added` after every batch, so that new and replacing elites get their own
 error (the authors' code never refreshed the errors and stored 0 for latent
 children). The weights are checkpointed through :meth:`torch.nn.Module.state_dict`.
+
+The first model (loop 0) trains on the whole initial collection, without a
+held-out set, for ``max_epochs`` (the authors' code: its loop 0 has no test set);
+later loops hold out the oldest ``test_fraction`` and stop early on the thesis'
+rule. Every fit appends to :attr:`Retraining.history` the elites' relative
+reconstruction error ``||theta - f_D(f_E(theta))|| / ||theta||`` (median and mean)
+before and after it, and the epochs it ran.
 """
 
 from __future__ import annotations
@@ -39,6 +46,7 @@ class Retraining:
         self.train_config = train_config
         self.seed = int(seed)
         self.errors = np.zeros(0)  # (size,) one per archive row
+        self.history: list[dict] = []  # one row per fit (see the module docstring)
         self.dtype = next(itertools.chain(model.parameters(), model.buffers())).dtype  # float32 AE, float64 PCA
 
     def _tensor(self, X) -> torch.Tensor:
@@ -47,12 +55,22 @@ class Retraining:
     def fit(self, archive, loop: int) -> None:
         """Fit the model on the archive's elites, then recompute every elite's error."""
         X = archive.params
+        norms = np.maximum(np.linalg.norm(X, axis=1), 1e-12)
+        before = self.reconstruction_errors(X) / norms
+        epochs = 0
         if hasattr(self.model, "fit"):
             self.model.fit(X, allow_fewer=True)  # early collections may hold fewer policies than M
         else:
             seed = int(seed_sequence(self.seed, "train", str(loop)).generate_state(1)[0])
-            train(self.model, X, replace(self.train_config, seed=seed), order=archive.ids)
+            cfg = replace(self.train_config, seed=seed, **({"test_fraction": 0.0} if loop == 0 else {}))
+            epochs = train(self.model, X, cfg, order=archive.ids).epochs
         self.errors = self.reconstruction_errors(X)
+        after = self.errors / norms
+        self.history.append({"loop": int(loop), "elites": int(X.shape[0]), "epochs": int(epochs),
+                             "relative_error_before_median": float(np.median(before)),
+                             "relative_error_before_mean": float(before.mean()),
+                             "relative_error_median": float(np.median(after)),
+                             "relative_error_mean": float(after.mean())})
 
     def reconstruct(self, X) -> np.ndarray:
         """``(B, P)`` reconstructions ``f_D(f_E(X))`` of ``X`` (B, P), float64."""
@@ -82,7 +100,8 @@ class Retraining:
 
     def state_dict(self) -> dict:
         """The errors (JSON-ready); the weights go through ``self.model.state_dict()``."""
-        return {"errors": self.errors.tolist()}
+        return {"errors": self.errors.tolist(), "history": self.history}
 
     def load_state_dict(self, state: dict) -> None:
         self.errors = np.array(state["errors"], dtype=np.float64)
+        self.history = [dict(row) for row in state["history"]]

@@ -2,26 +2,28 @@
 
 A *summary* is a plain dict that the chapter's figures and claims are computed from::
 
-    {"method", "env", "seed", "mixing", "scale", "log", "cells", "values", "fitness",
-     "timing", "n_cells", "loops", "folder"}
+    {"method", "env", "seed", "mixing", "variant", "sigma", "scaling", "scale", "log", "cells", "values",
+     "fitness", "timing", "n_cells", "loops", "folder", "reconstruction", "matching"}
 
 ``log`` is the run's :class:`~thesislib.qd.loop.LogEntry` list as dicts (evaluations,
 coverage, mixing ratio, ...); ``cells`` / ``values`` / ``fitness`` are the final elites, shapes
-``(n,)``, ``(n, D)``, ``(n,)``. :func:`summarise` makes one from a finished
+``(n,)``, ``(n, D)``, ``(n,)``; ``reconstruction`` the model's per-loop relative reconstruction errors
+(:attr:`~thesislib.qd.retraining.Retraining.history`, empty without a model); ``matching`` the
+per-loop matching factors of ``pinv-matched``. :func:`summarise` makes one from a finished
 :class:`~thesislib.qd.loop.MapElites` run; :func:`load_run` reads one from a checkpoint folder
 through :func:`thesislib.qd.checkpoints.resume` (JSON, ``.npz`` with ``allow_pickle=False``, model
 weights with ``weights_only=True``); :func:`load_runs` reads every run under a folder, which is
 how notebook 04 plots thesis-scale runs made on a cluster (``THESISLIB_RUNS=path``).
 
-Run folders are named by :func:`run_name`: ``<env>/<method>[-<mixing>]/seed-<seed>`` (the mixing
-appears only when it is not PoMS's default, region-based).
+Run folders are named by :func:`run_name`: ``<env>/<method>[-<variant>]/seed-<seed>``, where the
+variant (:func:`variant`) lists what differs from the method's defaults (a mixing, a sigma, ...).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["RunsError", "summarise", "run_name", "load_run", "load_runs", "missing_runs", "runs_scale",
+__all__ = ["RunsError", "summarise", "run_name", "variant", "load_run", "load_runs", "missing_runs", "runs_scale",
            "load_model"]
 
 
@@ -29,28 +31,44 @@ class RunsError(ValueError):
     """A runs folder that is empty, incomplete or mixes scales."""
 
 
-def _mixing_label(config) -> str:
-    """The mixing of a latent method; the methods without one are listed under PoMS's default."""
-    return config.mixing or "region"
+def variant(config) -> str:
+    """What sets ``config`` apart from its method's defaults on its environment, as a name part:
+    ``""`` for the defaults, else e.g. ``"ucb"`` (a mixing), ``"sigma0.001"``, ``"variance"``."""
+    from .config import RunConfig
+
+    base = RunConfig(env=config.env, method=config.method)
+    tags = [config.mixing] if config.mixing != base.mixing else []
+    if config.scaling != base.scaling:
+        tags.append(config.scaling)
+    if config.sigma != base.sigma:
+        tags.append(f"sigma{config.sigma:g}")
+    if config.param_noise != base.param_noise:
+        tags.append(config.param_noise)
+    if config.ae_init != base.ae_init:
+        tags.append(f"init-{config.ae_init}")
+    if config.add_condition != base.add_condition:
+        tags.append(config.add_condition)
+    return "-".join(tags)
 
 
 def summarise(run, scale: str | None = None) -> dict:
     """The summary of a finished :class:`~thesislib.qd.loop.MapElites` run built from a RunConfig
     (see the module docstring)."""
     a, cfg = run.archive, run.config
-    return {"method": cfg.method, "env": cfg.env, "seed": cfg.seed, "mixing": _mixing_label(cfg),
+    return {"method": cfg.method, "env": cfg.env, "seed": cfg.seed, "mixing": cfg.mixing, "variant": variant(cfg),
+            "sigma": cfg.sigma, "scaling": cfg.scaling,
             "scale": scale if scale is not None else run.meta.get("scale"), "log": [e.to_dict() for e in run.log],
             "cells": a.cells.copy(), "values": a.values.copy(), "fitness": a.fitness.copy(),
-            "timing": dict(run.timing), "n_cells": a.descriptor.n_cells, "loops": run.loop, "folder": None}
+            "timing": dict(run.timing), "n_cells": a.descriptor.n_cells, "loops": run.loop, "folder": None,
+            "reconstruction": [] if run.retraining is None else [dict(r) for r in run.retraining.history],
+            "matching": list(getattr(run.emitter, "factors", []))}
 
 
 def run_name(config) -> str:
-    """The folder of ``config``'s run inside a runs folder, e.g. ``kicker/poms/seed-0``."""
-    method = config.method
-    mixing = _mixing_label(config)
-    if mixing != "region":
-        method = f"{method}-{mixing}"
-    return f"{config.env}/{method}/seed-{config.seed}"
+    """The folder of ``config``'s run inside a runs folder, e.g. ``kicker/poms/seed-0``, or
+    ``striker2d/poms-ucb/seed-0`` for a variant (:func:`variant`)."""
+    tag = variant(config)
+    return f"{config.env}/{config.method}{'-' + tag if tag else ''}/seed-{config.seed}"
 
 
 def _resume(folder: Path):
@@ -98,10 +116,10 @@ def runs_scale(runs: list[dict]) -> str:
 
 def missing_runs(runs: list[dict], jobs) -> list[str]:
     """Names (:func:`run_name`) of the jobs ``[(config, loops), ...]`` with no finished run in ``runs``."""
-    done = {(r["env"], r["method"], r["mixing"], r["seed"]): r["loops"] for r in runs}
+    done = {(r["env"], r["method"], r["variant"], r["seed"]): r["loops"] for r in runs}
     out = []
     for config, loops in jobs:
-        key = (config.env, config.method, _mixing_label(config), config.seed)
+        key = (config.env, config.method, variant(config), config.seed)
         if done.get(key, -1) < loops:
             out.append(run_name(config))
     return out
