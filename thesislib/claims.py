@@ -1,58 +1,305 @@
 """The closing table of every chapter: thesis claim, thesis number, measured number, verdict.
 
 Each row is computed in the notebook from the run that produced the chapter's
-figures; nothing is typed in by hand. A verdict is one of :data:`VERDICTS`::
+figures; nothing is typed in by hand. A row is one claim (a compound claim of
+the thesis becomes several rows), and its verdict comes from one of two
+functions, so that every chapter is judged by the same rules (written out on
+the book's reproduction page and in :func:`compare`)::
 
-    table = ClaimsTable("ch2")
-    table.add("RQ with alpha = 500 equals SE", thesis="Fig. 2.5 (visually identical)",
-              measured=f"max |K_RQ - K_SE| = {gap:.1e}", verdict=judge(gap < 1e-3))
+    table = ClaimsTable("ch5_policy_manifold_search")
+    table.add("PoMS reaches a higher coverage than MAPE-Iso on the Kicker", "Fig. 5.3",
+              compare(poms_cov, iso_cov, ">", names=("PoMS", "MAPE-Iso"), unit=" %"))
+    table.add("Our posterior equals gpytorch's", "eq. 2.17",
+              exact(err < 1e-6, f"largest difference {err:.0e}"))
     table            # renders as an HTML table in the notebook and the book
-    table.save()     # JSON in thesislib.paths.results_dir(), for the summary page
+    table.save()     # JSON in thesislib.paths.results_dir(), for the reproduction page
+
+A verdict is one of :data:`VERDICTS`.
 """
 
 from __future__ import annotations
 
 import html
+import itertools
 import json
+import math
 import os
 import tempfile
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
-__all__ = ["VERDICTS", "Claim", "ClaimsTable", "judge"]
+import numpy as np
+
+__all__ = ["VERDICTS", "ALPHA", "MIN_SEEDS", "Evidence", "Claim", "ClaimsTable", "compare", "exact", "beyond_budget"]
 
 VERDICTS = ("holds", "holds weakly", "not at this scale", "contradicted")
+#: significance level of the one-sided permutation tests, unless the seeds cannot reach it
+ALPHA = 0.05
+#: seeds needed (on each side of a comparison) before a direction can "hold"
+MIN_SEEDS = 3
+_EXPECT = {">": 1, "<": -1}
+_MAX_ENUMERATE = 200_000  # permutations enumerated exactly; more are sampled (fixed seed)
+_SAMPLES = 20_000
 
 
-def judge(holds: bool, weakly: bool = False, scale_limited: bool = False) -> str:
-    """A verdict from tests computed in the notebook, checked in this order.
+@dataclass(frozen=True)
+class Evidence:
+    """What a verdict rests on: the verdict, the rule that gave it, seeds, spread and p-value.
+
+    Made by :func:`compare` (per-seed numbers) or :func:`exact` (a deterministic check).
+    """
+
+    verdict: str
+    rule: str
+    summary: str
+    seeds: str = "exact"
+    spread: str = ""
+    p: float | None = None
+    n: int = 0
+
+    def __post_init__(self):
+        if self.verdict not in VERDICTS:
+            raise ValueError(f"verdict must be one of {', '.join(VERDICTS)}; got {self.verdict!r}")
+
+
+def exact(passed, detail: str = "") -> Evidence:
+    """An exact check (a computation with no seed to vary): ``"holds"`` if ``passed``, else ``"contradicted"``.
 
     Args:
-        holds: the measured number supports the claim fully -> ``"holds"``.
-        weakly: otherwise, it supports it in part (right direction, smaller
-            size) -> ``"holds weakly"``.
-        scale_limited: otherwise, the run is too small to tell ->
-            ``"not at this scale"``; if none applies -> ``"contradicted"``.
+        passed: the outcome of the check (a bool or numpy bool).
+        detail: the measured numbers, shown in the row.
     """
-    if holds:
-        return "holds"
-    if weakly:
-        return "holds weakly"
-    return "not at this scale" if scale_limited else "contradicted"
+    if not isinstance(passed, (bool, np.bool_)):
+        raise ValueError(f"passed must be a bool (the outcome of an exact check); got {type(passed).__name__}")
+    ok = bool(passed)
+    return Evidence("holds" if ok else "contradicted", "exact check " + ("passed" if ok else "failed"), str(detail))
+
+
+def beyond_budget(run_budget, thesis_budget, detail: str = "", what: str = "evaluations") -> Evidence:
+    """A claim about an absolute number the thesis reached at its budget (e.g. a collection's size
+    after 2e6 evaluations), measured by a run with a smaller budget: ``"not at this scale"``.
+
+    Comparisons between methods go through :func:`compare`; this is only for numbers that grow
+    with the budget, where a smaller run cannot confirm or refute the thesis' value.
+
+    Raises:
+        ValueError: if ``run_budget`` is not smaller than ``thesis_budget`` (then judge with
+            :func:`compare` against the thesis' number instead) or either is not positive.
+    """
+    try:
+        run, thesis = float(run_budget), float(thesis_budget)
+    except (TypeError, ValueError):
+        raise ValueError(f"run_budget and thesis_budget must be numbers; got {run_budget!r}, {thesis_budget!r}") from None
+    if not (run > 0 and thesis > 0):
+        raise ValueError(f"run_budget and thesis_budget must be positive; got {run_budget!r}, {thesis_budget!r}")
+    if run >= thesis:
+        raise ValueError(f"run_budget ({run:g}) is not below thesis_budget ({thesis:g}): judge the number with "
+                         "claims.compare against the thesis' value")
+    return Evidence("not at this scale", f"a number the thesis reached with {thesis:.3g} {what}; this run had "
+                    f"{run:.3g} ({run / thesis:.1%} of it)", str(detail), seeds="budget")
+
+
+def _values(name: str, x) -> np.ndarray:
+    try:
+        arr = np.asarray(x, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be numbers (one per seed); got {x!r}") from None
+    if arr.size == 0:
+        raise ValueError(f"{name} is empty: give one number per seed")
+    return arr
+
+
+def _fmt(v: float, fmt: str, unit: str) -> str:
+    if math.isinf(v):
+        return ("" if v > 0 else "−") + "∞"
+    return f"{v:{fmt}}{unit}"
+
+
+def _count(n: int, per: str) -> str:
+    return f"{n} {per[:-1] if n == 1 and per.endswith('s') else per}"
+
+
+def _perm_p_unpaired(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
+    """One-sided p-values (a larger, a smaller) of an exact permutation test on pooled ranks, and p_min."""
+    from scipy.stats import rankdata
+
+    pooled = np.concatenate([a, b])
+    ranks = rankdata(pooled)
+    n, N = a.size, pooled.size
+    observed = ranks[:n].sum()
+    total = math.comb(N, n)
+    if total <= _MAX_ENUMERATE:
+        sums = np.fromiter((ranks[list(c)].sum() for c in itertools.combinations(range(N), n)), float, total)
+        ge, le, count = (sums >= observed - 1e-9).sum(), (sums <= observed + 1e-9).sum(), total
+    else:
+        rng = np.random.default_rng(0)
+        sums = np.array([rng.permutation(ranks)[:n].sum() for _ in range(_SAMPLES)])
+        ge, le, count = (sums >= observed - 1e-9).sum() + 1, (sums <= observed + 1e-9).sum() + 1, _SAMPLES + 1
+    return ge / count, le / count, 1.0 / total
+
+
+def _perm_p_signed(d: np.ndarray) -> tuple[float, float, float]:
+    """One-sided p-values (d > 0, d < 0) of an exact sign-flip test on signed ranks, and p_min."""
+    from scipy.stats import rankdata
+
+    n = d.size
+    nonzero = d != 0
+    ranks = np.zeros(n)
+    if nonzero.any():
+        ranks[nonzero] = rankdata(np.abs(d[nonzero]))
+    signs = np.sign(d)
+    observed = float((signs * ranks).sum())
+    if n <= 17:
+        flips = np.array(list(itertools.product((1.0, -1.0), repeat=n)))
+        stats_ = flips @ ranks
+        count = flips.shape[0]
+        ge, le = (stats_ >= observed - 1e-9).sum(), (stats_ <= observed + 1e-9).sum()
+    else:
+        rng = np.random.default_rng(0)
+        stats_ = rng.choice((1.0, -1.0), size=(_SAMPLES, n)) @ ranks
+        ge, le, count = (stats_ >= observed - 1e-9).sum() + 1, (stats_ <= observed + 1e-9).sum() + 1, _SAMPLES + 1
+    return ge / count, le / count, 0.5**n
+
+
+def compare(a, b, expect: str, *, paired: bool = False, names: tuple[str, str] = ("a", "b"), unit: str = "",
+            fmt: str = ".3g", at_scale: str | None = None, per: str = "seeds") -> Evidence:
+    """Judge the claim "``a`` ``expect`` ``b``" from per-seed numbers, by the book's verdict rules.
+
+    ``a`` and ``b`` hold one number per seed (``b`` may be a single number: a constant
+    such as a thesis value, or the result of a deterministic method). The difference
+    ``d`` is ``median(a) - median(b)`` (unpaired) or the median of the per-seed
+    differences ``a_i - b_i`` (``paired=True``, or ``b`` a constant). The p-value is
+    one-sided and exact: a permutation test on the pooled ranks (unpaired; the
+    Mann-Whitney statistic) or a sign-flip test on the signed ranks (paired or
+    against a constant; the Wilcoxon statistic). *Significant* means
+    ``p <= max(ALPHA, p_min)``, where ``p_min`` is the smallest p-value the seeds
+    allow (0.05 for 3 + 3 seeds, 0.125 for 3 paired seeds).
+
+    * ``"holds"``: ``d`` in the thesis' direction, at least :data:`MIN_SEEDS` seeds
+      (on each side), and significant.
+    * ``"holds weakly"``: ``d`` in the thesis' direction otherwise (not significant, or
+      fewer seeds).
+    * ``"not at this scale"``: ``d`` is zero or goes the other way, but not
+      significantly, and within the seeds' spread (the two seed ranges overlap; paired:
+      the range of the differences contains 0), *and* ``at_scale`` names the evidence
+      (a larger run, or the thesis' own figure) that the gap appears only at a larger scale.
+    * ``"contradicted"``: ``d`` is zero or goes the other way in every other case, in
+      particular whenever the other direction is significant.
+
+    Args:
+        a, b: per-seed numbers (NaN values are dropped and counted; ``inf`` is allowed).
+        expect: ``">"`` (the thesis says ``a`` is larger) or ``"<"``.
+        paired: ``a[i]`` and ``b[i]`` come from the same seed.
+        names: labels of ``a`` and ``b`` in the summary.
+        unit, fmt: how numbers are printed (``fmt`` is a format spec).
+        at_scale: why a larger scale would show the thesis' direction (None: nothing does).
+        per: what one number is a run of ("seeds", "collections", ...).
+
+    Returns:
+        an :class:`Evidence` with the verdict, the rule that gave it, the medians and
+        ranges, the seed counts and the p-value.
+    """
+    if expect not in _EXPECT:
+        raise ValueError(f"expect must be one of {', '.join(map(repr, _EXPECT))}; got {expect!r}")
+    if at_scale is not None and not str(at_scale).strip():
+        raise ValueError("at_scale must name the evidence for a scale effect (a larger run, a thesis figure) or be None")
+    if len(names) != 2:
+        raise ValueError(f"names must be two labels (for a and b); got {names!r}")
+    A = _values("a", a)
+    constant = np.ndim(b) == 0
+    B = _values("b", b)
+    if paired and not constant and A.size != B.size:
+        raise ValueError(f"paired comparison needs as many numbers in a as in b; got {A.size} and {B.size}")
+    sign = _EXPECT[expect]
+    dropped = 0
+    if paired or constant:
+        if constant:
+            if np.isnan(B[0]):
+                raise ValueError("b is NaN: the constant to compare against must be a number")
+            B = np.full(A.size, B[0])
+        keep = ~(np.isnan(A) | np.isnan(B))
+        dropped = int((~keep).sum())
+        A, B = A[keep], B[keep]
+        if A.size == 0:
+            raise ValueError("a has no number that is not NaN (with b): nothing to judge")
+        with np.errstate(invalid="ignore"):
+            diffs = A - B
+        diffs = np.where(np.isnan(diffs), 0.0, diffs)  # inf - inf: a tie
+        d = float(np.median(diffs))
+        n = int(diffs.size)
+        p_up, p_down, p_min = _perm_p_signed(diffs)
+        overlap = bool(diffs.min() <= 0 <= diffs.max())
+        spread = f"{names[0]} − {names[1]} per {per[:-1] if per.endswith('s') else per}: " \
+                 f"{_fmt(float(diffs.min()), fmt, unit)} to {_fmt(float(diffs.max()), fmt, unit)}"
+        seeds = _count(n, per) + (" (paired)" if not constant else "")
+        if constant:
+            med_a = float(np.median(A))
+            summary = (f"{names[0]} {_fmt(med_a, fmt, unit)} (range {_fmt(float(A.min()), fmt, unit)}–"
+                       f"{_fmt(float(A.max()), fmt, unit)}) vs {names[1]} {_fmt(float(B[0]), fmt, unit)}")
+        else:
+            summary = (f"{names[0]} {_fmt(float(np.median(A)), fmt, unit)} vs {names[1]} "
+                       f"{_fmt(float(np.median(B)), fmt, unit)}; median difference {_fmt(d, fmt, unit)}")
+    else:
+        na_a, na_b = np.isnan(A), np.isnan(B)
+        dropped = int(na_a.sum() + na_b.sum())
+        A, B = A[~na_a], B[~na_b]
+        if A.size == 0 or B.size == 0:
+            raise ValueError(f"{'a' if A.size == 0 else 'b'} has no number that is not NaN: nothing to judge")
+        ma, mb = float(np.median(A)), float(np.median(B))
+        with np.errstate(invalid="ignore"):
+            d = ma - mb
+        d = 0.0 if np.isnan(d) else float(d)
+        n = int(min(A.size, B.size))
+        p_up, p_down, p_min = _perm_p_unpaired(A, B)
+        overlap = bool(max(A.min(), B.min()) <= min(A.max(), B.max()))
+        rng = lambda x: f"{_fmt(float(x.min()), fmt, unit)}–{_fmt(float(x.max()), fmt, unit)}"  # noqa: E731
+        spread = f"ranges {rng(A)} vs {rng(B)}"
+        seeds = f"{A.size} vs {_count(B.size, per)}" if A.size != B.size else f"{_count(A.size, per)} each"
+        summary = f"{names[0]} {_fmt(ma, fmt, unit)} vs {names[1]} {_fmt(mb, fmt, unit)} (medians)"
+    if dropped:
+        seeds += f", {dropped} NaN dropped"
+    p_thesis, p_other = (p_up, p_down) if sign > 0 else (p_down, p_up)
+    alpha = max(ALPHA, p_min)
+    enough = n >= MIN_SEEDS
+    direction = sign * d > 0
+    if direction and enough and p_thesis <= alpha + 1e-12:
+        verdict, rule, p = "holds", f"thesis' direction, p = {p_thesis:.2g} ≤ {alpha:.2g}", p_thesis
+    elif direction:
+        why = f"p = {p_thesis:.2g} > {alpha:.2g}" if enough else f"{_count(n, per)}, fewer than {MIN_SEEDS}"
+        verdict, rule, p = "holds weakly", f"thesis' direction, {why}", p_thesis
+    else:
+        what = "no difference" if d == 0 else "the other direction"
+        if enough and p_other <= alpha + 1e-12:
+            verdict, rule, p = "contradicted", f"{what}, significant (p = {p_other:.2g})", p_other
+        elif overlap and at_scale:
+            verdict, rule, p = "not at this scale", f"{what} within the {per}' spread; {at_scale}", p_thesis
+        else:
+            reason = "outside the seeds' spread" if not overlap else "no evidence that scale would change it"
+            verdict, rule, p = "contradicted", f"{what}, {reason}", p_thesis
+    return Evidence(verdict, rule, f"{summary}; {spread}", seeds=seeds, spread=spread, p=float(p), n=n)
 
 
 @dataclass(frozen=True)
 class Claim:
-    """One row: what the thesis says, its number, what the notebook measured, the verdict."""
+    """One row: the claim, the thesis' number, what the notebook measured, the verdict and what it rests on."""
 
     claim: str
     thesis: str
     measured: str
     verdict: str
+    rule: str = ""
+    seeds: str = "exact"
+    spread: str = ""
+    p: float | None = None
+    anchor: str = ""
 
     def __post_init__(self):
         if self.verdict not in VERDICTS:
             raise ValueError(f"verdict must be one of {', '.join(VERDICTS)}; got {self.verdict!r}")
+
+
+def _slug(text: str) -> str:
+    return "".join(ch if ch.isalnum() else "-" for ch in text.lower()).strip("-")
 
 
 class ClaimsTable:
@@ -65,8 +312,14 @@ class ClaimsTable:
         self.scale = _scale.current() if scale is None else _scale.validate(scale)
         self.claims: list[Claim] = []
 
-    def add(self, claim: str, thesis: str, measured: str, verdict: str) -> Claim:
-        row = Claim(str(claim), str(thesis), str(measured), verdict)
+    def add(self, claim: str, thesis: str, evidence: Evidence, measured: str = "") -> Claim:
+        """Append one row; ``measured`` (optional) adds context to the evidence's summary."""
+        if not isinstance(evidence, Evidence):
+            raise ValueError("evidence must come from claims.compare(...) or claims.exact(...); "
+                             f"got {type(evidence).__name__}")
+        text = "; ".join(x for x in (evidence.summary, str(measured)) if x)
+        row = Claim(str(claim), str(thesis), text, evidence.verdict, evidence.rule, evidence.seeds,
+                    evidence.spread, evidence.p, f"claim-{_slug(self.chapter.split('_', 1)[0])}-{len(self.claims) + 1}")
         self.claims.append(row)
         return row
 
@@ -74,21 +327,25 @@ class ClaimsTable:
         return {"chapter": self.chapter, "scale": self.scale, "claims": [asdict(c) for c in self.claims]}
 
     def to_markdown(self) -> str:
-        lines = ["| claim | thesis | measured | verdict |", "|---|---|---|---|"]
+        lines = ["| claim | thesis | measured | seeds | verdict |", "|---|---|---|---|---|"]
         for c in self.claims:
-            cells = (c.claim, c.thesis, c.measured, c.verdict)
+            cells = (c.claim, c.thesis, c.measured, c.seeds, c.verdict)
             lines.append("| " + " | ".join(x.replace("|", "\\|") for x in cells) + " |")
         return "\n".join(lines)
 
     def _repr_html_(self) -> str:
-        head = "".join(f"<th>{h}</th>" for h in ("Thesis claim", "Thesis", f"Measured ({self.scale} scale)", "Verdict"))
+        head = "".join(f"<th>{h}</th>" for h in ("#", "Thesis claim", "Thesis", f"Measured ({self.scale} scale)",
+                                                 "Seeds", "Verdict"))
         rows = []
-        for c in self.claims:
-            cells = "".join(f"<td>{html.escape(x)}</td>" for x in (c.claim, c.thesis, c.measured))
-            rows.append(f'<tr>{cells}<td class="verdict verdict-{c.verdict.replace(" ", "-")}">{c.verdict}</td></tr>')
+        for i, c in enumerate(self.claims, 1):
+            cells = "".join(f"<td>{html.escape(x)}</td>" for x in (c.claim, c.thesis, c.measured, c.seeds))
+            badge = (f'<span class="verdict-badge verdict-{c.verdict.replace(" ", "-")}">{c.verdict}</span>'
+                     f'<br><small>{html.escape(c.rule)}</small>')
+            rows.append(f'<tr id="{c.anchor}"><td>{i}</td>{cells}'
+                        f'<td class="verdict verdict-{c.verdict.replace(" ", "-")}">{badge}</td></tr>')
         return (
-            f'<table class="claims-table"><thead><tr>{head}</tr></thead>'
-            f"<tbody>{''.join(rows)}</tbody></table>"
+            f'<div class="claims-wrap"><table class="claims-table"><thead><tr>{head}</tr></thead>'
+            f"<tbody>{''.join(rows)}</tbody></table></div>"
         )
 
     def save(self, folder: str | os.PathLike | None = None) -> Path:
@@ -108,6 +365,7 @@ class ClaimsTable:
     def load(cls, path: str | os.PathLike) -> "ClaimsTable":
         data = json.loads(Path(path).read_text(encoding="utf-8"))
         table = cls(data["chapter"], data["scale"])
+        known = {f.name for f in fields(Claim)}
         for row in data["claims"]:
-            table.add(**row)
+            table.claims.append(Claim(**{k: v for k, v in row.items() if k in known}))
         return table

@@ -1,17 +1,29 @@
-"""Sphinx extension: the ``claims-summary`` directive gathers every chapter's claims table.
+"""Sphinx extension: the ``claims-summary`` directive gathers every chapter's claims.
 
 Each chapter notebook saves its closing table as ``claims_<chapter>.json`` in
 ``thesislib.paths.results_dir()`` while it runs. The directive leaves a
-placeholder; the tables are filled in at write time (``doctree-resolved``), after
-every notebook of the build has run, so the page always shows this build's numbers.
+placeholder; at write time (``doctree-resolved``), after every notebook of the
+build has run, it is replaced by
+
+* a matrix chapter x verdict (how many claims of each chapter got each verdict),
+* one line per claim: a coloured verdict badge, the claim, its scale and seeds,
+  linked to the claim's row in its chapter (the rows carry ``id="claim-chN-K"``).
+
+A chapter's page is found by the ``ClaimsTable("<chapter>")`` call in its source.
 """
 
 from __future__ import annotations
 
+import html
 import json
+import re
+from pathlib import Path
 
 from docutils import nodes
 from sphinx.util.docutils import SphinxDirective
+
+VERDICTS = ("holds", "holds weakly", "not at this scale", "contradicted")
+_TABLE_CALL = re.compile(r"ClaimsTable\(\s*[\"']([^\"']+)[\"']")
 
 
 class claims_summary(nodes.General, nodes.Element):
@@ -25,54 +37,89 @@ class ClaimsSummaryDirective(SphinxDirective):
         return [claims_summary("")]
 
 
-def _table(rows: list[dict]) -> nodes.table:
-    table = nodes.table(classes=["claims-table"])
-    group = nodes.tgroup(cols=4)
-    table += group
-    for width in (30, 25, 30, 15):
-        group += nodes.colspec(colwidth=width)
-    head = nodes.thead()
-    group += head
-    header = nodes.row()
-    for title in ("Thesis claim", "Thesis", "Measured", "Verdict"):
-        header += nodes.entry("", nodes.paragraph(text=title))
-    head += header
-    body = nodes.tbody()
-    group += body
-    for row in rows:
-        r = nodes.row()
-        for key in ("claim", "thesis", "measured"):
-            r += nodes.entry("", nodes.paragraph(text=row[key]))
-        verdict = row["verdict"]
-        r += nodes.entry("", nodes.paragraph(text=verdict), classes=["verdict", "verdict-" + verdict.replace(" ", "-")])
-        body += r
-    return table
+def _badge(verdict: str) -> str:
+    return f'<span class="verdict-badge verdict-{verdict.replace(" ", "-")}">{html.escape(verdict)}</span>'
+
+
+def _chapter_pages(app) -> dict[str, str]:
+    """chapter id -> docname of the page whose source creates its ClaimsTable."""
+    pages = {}
+    for docname in sorted(app.env.found_docs):
+        path = Path(app.env.doc2path(docname))
+        if path.suffix not in (".md", ".ipynb") or not path.exists():
+            continue
+        for chapter in _TABLE_CALL.findall(path.read_text(encoding="utf-8")):
+            pages.setdefault(chapter, docname)
+    return pages
+
+
+def summary_html(tables: list[dict], link) -> str:
+    """The matrix and the per-claim list as HTML; ``link(chapter, anchor)`` gives a row's URL or None."""
+    out = ['<div class="claims-summary">', '<table class="claims-matrix"><thead><tr><th>chapter</th><th>scale</th>']
+    out += [f"<th>{_badge(v)}</th>" for v in VERDICTS] + ["<th>claims</th></tr></thead><tbody>"]
+    totals = dict.fromkeys(VERDICTS, 0)
+    for data in tables:
+        counts = dict.fromkeys(VERDICTS, 0)
+        for row in data["claims"]:
+            counts[row["verdict"]] += 1
+            totals[row["verdict"]] += 1
+        out.append(f'<tr><th><a href="#{html.escape(_section_id(data["chapter"]))}">{html.escape(_title(data["chapter"]))}'
+                   f'</a></th><td>{html.escape(data["scale"])}</td>')
+        out += [f'<td class="count{" zero" if not counts[v] else ""}">{counts[v]}</td>' for v in VERDICTS]
+        out.append(f'<td class="count">{len(data["claims"])}</td></tr>')
+    out.append("<tr><th>all chapters</th><td></td>" + "".join(f'<td class="count">{totals[v]}</td>' for v in VERDICTS)
+               + f'<td class="count">{sum(totals.values())}</td></tr></tbody></table>')
+    for data in tables:
+        out.append(f'<h3 id="{html.escape(_section_id(data["chapter"]))}">{html.escape(_title(data["chapter"]))} '
+                   f'<small>({html.escape(data["scale"])} scale)</small></h3><ul class="claims-list">')
+        for k, row in enumerate(data["claims"], 1):
+            anchor = row.get("anchor") or ""
+            url = link(data["chapter"], anchor) if anchor else None
+            claim = html.escape(row["claim"])
+            text = f'<a href="{html.escape(url)}">{claim}</a>' if url else claim
+            seeds = row.get("seeds") or "exact"
+            out.append(f'<li>{_badge(row["verdict"])} {text} <span class="claim-meta">· {html.escape(data["scale"])} '
+                       f'scale · {html.escape(seeds)}</span></li>')
+        out.append("</ul>")
+    out.append("</div>")
+    return "".join(out)
+
+
+def _title(chapter: str) -> str:
+    head, _, rest = chapter.partition("_")
+    return f"{head}: {rest.replace('_', ' ')}" if rest else head
+
+
+def _section_id(chapter: str) -> str:
+    return "summary-" + re.sub(r"[^a-z0-9]+", "-", chapter.lower()).strip("-")
 
 
 def _fill(app, doctree, docname):
     from thesislib.paths import results_dir
 
-    for node in list(doctree.findall(claims_summary)):
-        folder = results_dir()
-        files = sorted(folder.glob("claims_*.json"))
-        content: list[nodes.Node] = []
+    nodes_here = list(doctree.findall(claims_summary))
+    if not nodes_here:
+        return
+    folder = results_dir()
+    files = sorted(folder.glob("claims_*.json"))
+    pages = _chapter_pages(app)
+    tables = [json.loads(p.read_text(encoding="utf-8")) for p in files]
+
+    def link(chapter, anchor):
+        if chapter not in pages:
+            return None
+        return app.builder.get_relative_uri(docname, pages[chapter]) + "#" + anchor
+
+    for node in nodes_here:
         if not files:
-            content.append(nodes.paragraph(text=f"No chapter has saved its claims in {folder} yet: build the whole "
-                                                "book (make book) to fill this page."))
-        for path in files:
-            data = json.loads(path.read_text(encoding="utf-8"))
-            counts: dict[str, int] = {}
-            for row in data["claims"]:
-                counts[row["verdict"]] = counts.get(row["verdict"], 0) + 1
-            summary = ", ".join(f"{n} {v}" for v, n in sorted(counts.items()))
-            title = data["chapter"].split("_", 1)[-1].replace("_", " ")
-            section = nodes.rubric(text=f"{data['chapter'].split('_', 1)[0]}: {title} ({data['scale']} scale; {summary})")
-            content.extend([section, _table(data["claims"])])
-        node.replace_self(content)
+            node.replace_self(nodes.paragraph(text=f"No chapter has saved its claims in {folder} yet: build the whole "
+                                                   "book (make book) to fill this page."))
+            continue
+        node.replace_self(nodes.raw("", summary_html(tables, link), format="html"))
 
 
 def setup(app):
     app.add_node(claims_summary)
     app.add_directive("claims-summary", ClaimsSummaryDirective)
     app.connect("doctree-resolved", _fill)
-    return {"version": "0.1", "parallel_read_safe": True, "parallel_write_safe": True}
+    return {"version": "0.2", "parallel_read_safe": True, "parallel_write_safe": True}
