@@ -42,6 +42,7 @@ html:
   use_issues_button: false
   use_edit_page_button: false
   home_page_in_navbar: true
+  favicon: book/_static/favicon.png
 
 launch_buttons:
   notebook_interface: jupyterlab
@@ -53,6 +54,7 @@ sphinx:
     - sphinx-mathjax-offline
   local_extensions:
     claims_summary: book/_ext
+    book_fixes: book/_ext
   config:
     bibtex_reference_style: author_year
     bibtex_default_style: plain
@@ -62,3 +64,10 @@ sphinx:
     html_css_files: ["book.css"]
     math_numfig: true
     numfig: true
+    # No page may load anything from outside the book: the widgets' require.js and widget
+    # manager come from CDNs, so they are not loaded (the HTML shows the precomputed
+    # sliders instead; the ipywidgets work in a live notebook).
+    nb_ipywidgets_js: {}
+    # the theme's light/dark switch needs a default (an empty one is a console error)
+    html_context:
+      default_mode: light

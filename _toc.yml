@@ -20,4 +20,5 @@ parts:
   - caption: Back matter
     chapters:
       - file: book/reproduction
+      - file: book/execution
       - file: book/references

@@ -1,15 +1,22 @@
 """Build the whole book at smoke scale with warnings as errors, then read it in a real browser.
 
-The browser is Debian's chromium driven by playwright (no browser download):
-every page in the table of contents must load, every chapter page must show at
-least one figure, typeset equations and its claims table, and no page may show
-a traceback or an execution error.
+The browser is Debian's chromium driven by playwright (no browser download). Every page in
+the table of contents must load with no request to a host other than the local server, no
+console error, no traceback or execution error, and nothing (output, code, table or display
+equation) wider than the text column. Every chapter shows figures that are numbered, captioned
+and have alternative text, typeset equations and its claims table; the reproduction page sums
+them up and links to each row; the precomputed sliders move their figures.
+
+``THESISLIB_BOOK_HTML=<folder>`` checks an existing build instead (e.g. the book-scale build,
+``_build/book/_build/html``) and skips the smoke build.
 """
 
 from __future__ import annotations
 
 import functools
 import http.server
+import json
+import os
 import shutil
 import subprocess
 import sys
@@ -31,6 +38,40 @@ CHROMIUM_FLAGS = [
     "--no-first-run",
     "--disable-quic",
 ]
+MAX_IMAGE_BYTES = 500_000
+SLIDER_PAGES = ("notebooks/01_background_kernels", "notebooks/02_informed_search", "notebooks/04_policy_manifold_search")
+VERDICTS = ("holds", "holds weakly", "not at this scale", "contradicted")
+
+# Everything on the page that must fit the text column.
+_WIDE_JS = """() => {
+  const col = document.querySelector('article.bd-article') || document.querySelector('main');
+  const box = col.getBoundingClientRect();
+  const out = [];
+  const sel = 'div.cell_output > *, div.cell_input pre, mjx-container[display="true"], table, div.frame-slider img';
+  for (const el of document.querySelectorAll(sel)) {
+    const r = el.getBoundingClientRect();
+    if (r.width === 0) continue;
+    if (el.scrollWidth > el.clientWidth + 2 || r.right > box.right + 2 || r.left < box.left - 2) {
+      const label = el.closest('[id]') ? el.closest('[id]').id : '';
+      out.push(`${el.tagName.toLowerCase()}.${String(el.className).slice(0, 40)} in #${label}: ` +
+               `${Math.round(Math.max(el.scrollWidth, r.width))} px, column ${Math.round(box.width)} px`);
+    }
+  }
+  return out;
+}"""
+
+_FIGURES_JS = """() => {
+  const bad = [];
+  for (const img of document.querySelectorAll('div.cell_output img, div.frame-slider img')) {
+    const fig = img.closest('figure');
+    const alt = (img.getAttribute('alt') || '').trim();
+    const cap = fig ? fig.querySelector('figcaption') : null;
+    const num = cap ? cap.querySelector('.caption-number') : null;
+    if (!fig || !cap || !num || cap.innerText.trim().length < 20) bad.push('no numbered caption: ' + img.src.slice(0, 60));
+    if (alt.length < 10 || /\\.(png|jpe?g|svg)$/i.test(alt)) bad.push('no alt text: ' + img.src.slice(0, 60));
+  }
+  return bad;
+}"""
 
 
 def _toc_files() -> list[str]:
@@ -43,10 +84,18 @@ def _toc_files() -> list[str]:
     return files
 
 
+CHAPTERS = [e for e in _toc_files() if e.startswith("notebooks/")]
+
+
 @pytest.fixture(scope="module")
 def built_book(tmp_path_factory) -> Path:
+    given = os.environ.get("THESISLIB_BOOK_HTML", "").strip()
+    if given:
+        html = Path(given).resolve()
+        assert (html / "index.html").exists(), f"THESISLIB_BOOK_HTML={given} holds no built book"
+        return html
     out = tmp_path_factory.mktemp("book")
-    env = {**__import__("os").environ, "THESISLIB_SCALE": "smoke", "THESISLIB_RESULTS": str(out / "results")}
+    env = {**os.environ, "THESISLIB_SCALE": "smoke", "THESISLIB_RESULTS": str(out / "results")}
     jb = Path(sys.executable).parent / "jupyter-book"
     proc = subprocess.run(
         [str(jb), "build", str(REPO), "--path-output", str(out), "-W", "--keep-going"],
@@ -59,6 +108,15 @@ def built_book(tmp_path_factory) -> Path:
     html = out / "_build" / "html"
     assert (html / "index.html").exists()
     return html
+
+
+@pytest.fixture(scope="module")
+def scale_of_build(built_book) -> str:
+    text = (built_book / "book" / "reproduction.html").read_text(encoding="utf-8")
+    for scale in ("smoke", "book", "full"):
+        if f"{scale} scale" in text:
+            return scale
+    pytest.fail("the reproduction page names no scale")
 
 
 @pytest.fixture(scope="module")
@@ -87,6 +145,35 @@ def browser():
         b.close()
 
 
+class Visit:
+    """A page opened in chromium, with every console error, page error, failed response and
+    request to another host recorded (such requests are blocked, so the test never waits on them)."""
+
+    def __init__(self, browser, server, entry):
+        self.page = browser.new_page(viewport={"width": 1280, "height": 900})
+        self.problems: list[str] = []
+        self.outside: list[str] = []
+        page = self.page
+        page.on("console", lambda m: self.problems.append(f"console {m.type}: {m.text}") if m.type == "error" else None)
+        page.on("pageerror", lambda exc: self.problems.append(f"page error: {exc}"))
+        page.on("response", lambda r: self.problems.append(f"HTTP {r.status}: {r.url}") if r.status >= 400 else None)
+
+        def route(r):
+            url = r.request.url
+            if url.startswith(server) or url.startswith(("data:", "blob:", "about:")):
+                r.continue_()
+            else:
+                self.outside.append(url)
+                r.abort()
+
+        page.route("**/*", route)
+        self.response = page.goto(f"{server}/{entry}.html", wait_until="load")
+        page.wait_for_timeout(800)  # late scripts, favicon
+
+    def close(self):
+        self.page.close()
+
+
 @pytest.mark.slow
 def test_every_toc_page_exists(built_book):
     for entry in _toc_files():
@@ -94,29 +181,113 @@ def test_every_toc_page_exists(built_book):
 
 
 @pytest.mark.slow
+def test_no_image_is_larger_than_500_kb_and_notebooks_can_be_downloaded(built_book):
+    big = [(p.name, p.stat().st_size) for p in (built_book / "_images").glob("*") if p.stat().st_size > MAX_IMAGE_BYTES]
+    assert not big, f"images over {MAX_IMAGE_BYTES} bytes: {big}"
+    for entry in CHAPTERS:
+        nb = built_book / "_sources" / f"{entry}.ipynb"
+        assert nb.exists(), f"{entry}: no executed notebook to download"
+        assert json.loads(nb.read_text(encoding="utf-8"))["cells"], f"{nb} is empty"
+        page = (built_book / f"{entry}.html").read_text(encoding="utf-8")
+        assert f"{Path(entry).name}.ipynb" in page, f"{entry}: the download menu lacks the .ipynb"
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("entry", _toc_files())
-def test_page_loads_cleanly_in_chromium(entry, server, browser):
-    page = browser.new_page()
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    response = page.goto(f"{server}/{entry}.html", wait_until="domcontentloaded")
-    assert response is not None and response.ok, f"{entry}: HTTP {response.status if response else 'none'}"
-    text = page.inner_text("body")
-    assert "Traceback (most recent call last)" not in text, f"{entry} shows a Python traceback"
-    assert page.locator(".output.traceback, .output.error, div.cell_output .traceback").count() == 0, (
-        f"{entry} shows an execution-error block"
-    )
-    assert page.locator("h1").count() >= 1, f"{entry} has no title"
-    if entry.startswith("notebooks/"):
-        figures = page.locator("div.cell_output img")
-        assert figures.count() >= 1, f"{entry} shows no figure"
-        assert figures.first.evaluate("img => img.complete && img.naturalWidth > 0"), f"{entry}: first figure is broken"
-        assert page.locator("table.claims-table").count() == 1, f"{entry} has no claims table"
-        assert "smoke scale" in page.inner_text("table.claims-table")
-        # MathJax is served by the book itself: equations must typeset without internet access.
-        page.wait_for_selector("mjx-container", timeout=20000)
-    if entry == "book/reproduction":
-        chapters = [e for e in _toc_files() if e.startswith("notebooks/")]
-        assert page.locator("table.claims-table").count() == len(chapters), "the report misses a chapter's table"
-        assert "smoke scale" in page.inner_text("body")
-    page.close()
+def test_page_loads_cleanly_in_chromium(entry, server, browser, scale_of_build):
+    visit = Visit(browser, server, entry)
+    page = visit.page
+    try:
+        response = visit.response
+        assert response is not None and response.ok, f"{entry}: HTTP {response.status if response else 'none'}"
+        if page.locator("mjx-container, .math").count():
+            page.wait_for_selector("mjx-container", timeout=20000)
+        assert not visit.outside, f"{entry} requests other hosts: {sorted(set(visit.outside))}"
+        assert not visit.problems, f"{entry}: {visit.problems}"
+        text = page.inner_text("body")
+        assert "Traceback (most recent call last)" not in text, f"{entry} shows a Python traceback"
+        assert page.locator(".output.traceback, .output.error, div.cell_output .traceback").count() == 0, (
+            f"{entry} shows an execution-error block"
+        )
+        assert "pybullet build time" not in text, f"{entry} shows pybullet's stderr line"
+        assert page.locator("h1").count() >= 1, f"{entry} has no title"
+        wide = page.evaluate(_WIDE_JS)
+        assert not wide, f"{entry}: wider than the column: {wide[:8]}"
+        bad_figures = page.evaluate(_FIGURES_JS)
+        assert not bad_figures, f"{entry}: {bad_figures[:8]}"
+        # ipywidgets have no kernel in the HTML: they must not leave an empty output behind
+        assert page.locator("div.cell_output .jupyter-widgets, script[type='application/vnd.jupyter.widget-view+json']"
+                            ).count() == 0, f"{entry} shows an (empty) ipywidget output"
+        if entry.startswith("notebooks/"):
+            figures = page.locator("div.cell_output img")
+            assert figures.count() >= 1, f"{entry} shows no figure"
+            assert figures.first.evaluate("img => img.complete && img.naturalWidth > 0"), f"{entry}: first figure is broken"
+            captions = page.locator("figure figcaption").all_inner_texts()
+            assert captions and all(f"{scale_of_build} scale" in c for c in captions), (
+                f"{entry}: a caption does not name the scale: {[c for c in captions if 'scale' not in c][:3]}"
+            )
+            assert page.locator("table.claims-table").count() == 1, f"{entry} has no claims table"
+            assert f"{scale_of_build} scale" in page.inner_text("table.claims-table")
+            rows = page.locator("table.claims-table tbody tr")
+            assert rows.count() >= 2
+            for i in range(rows.count()):
+                row = rows.nth(i)
+                assert row.get_attribute("id"), f"{entry}: claims row {i + 1} has no anchor"
+                cells = row.locator("td").all_inner_texts()
+                assert cells[-1].split("\n")[0].strip() in VERDICTS, f"{entry} row {i + 1}: {cells[-1]!r}"
+                assert cells[-2].strip(), f"{entry} row {i + 1} does not say its seeds"
+    finally:
+        visit.close()
+
+
+@pytest.mark.slow
+def test_reproduction_page_sums_up_and_links_every_row(server, browser, scale_of_build):
+    visit = Visit(browser, server, "book/reproduction")
+    page = visit.page
+    try:
+        matrix = page.locator("table.claims-matrix")
+        assert matrix.count() == 1, "no chapter x verdict matrix"
+        assert matrix.locator("tbody tr").count() == len(CHAPTERS) + 1  # one row per chapter and the total
+        items = page.locator("ul.claims-list li")
+        links = page.locator("ul.claims-list li a")
+        total = int(matrix.locator("tbody tr").last.locator("td").last.inner_text())
+        assert items.count() == total == links.count(), "the list does not hold one linked line per claim"
+        assert page.locator("ul.claims-list .verdict-badge").count() == total
+        assert f"{scale_of_build} scale" in page.inner_text("ul.claims-list")
+        hrefs = [links.nth(i).get_attribute("href") for i in range(links.count())]
+    finally:
+        visit.close()
+    seen_pages = set()
+    for href in hrefs:
+        target, _, anchor = href.partition("#")
+        if target in seen_pages:
+            continue
+        seen_pages.add(target)
+        chapter = browser.new_page()
+        chapter.goto(f"{server}/book/{target}", wait_until="domcontentloaded")
+        assert chapter.locator(f"tr[id='{anchor}']").count() == 1, f"{href} leads to no claims row"
+        chapter.close()
+    assert len(seen_pages) == len(CHAPTERS)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("entry", SLIDER_PAGES)
+def test_a_slider_moves_its_figure_without_a_kernel(entry, server, browser):
+    visit = Visit(browser, server, entry)
+    page = visit.page
+    try:
+        sliders = page.locator("div.frame-slider")
+        assert sliders.count() >= 1, f"{entry} has no precomputed slider"
+        slider = sliders.first
+        img = slider.locator("img")
+        before = img.get_attribute("src")
+        handle = slider.locator("input[type=range]").first
+        top, now = int(handle.get_attribute("max")), int(handle.input_value())
+        assert top >= 1, f"{entry}: a slider with one frame"
+        handle.evaluate("(s, v) => { s.value = v; s.dispatchEvent(new Event('input')); }", 0 if now else top)
+        after = img.get_attribute("src")
+        assert after != before, f"{entry}: moving the slider did not change the figure"
+        assert slider.locator("output").first.inner_text().strip()
+        assert not visit.outside and not visit.problems, f"{entry}: {visit.outside} {visit.problems}"
+    finally:
+        visit.close()

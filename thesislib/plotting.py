@@ -10,10 +10,19 @@ import matplotlib as mpl
 import numpy as np
 import matplotlib.pyplot as plt
 
-__all__ = ["PALETTE", "apply_style", "color", "figure", "plot_posterior", "draw_to_array"]
+__all__ = ["PALETTE", "EXTENDED", "COLUMN_WIDTH", "MIN_FONT_PT", "apply_style", "color", "linestyle", "figure",
+           "plot_posterior", "draw_to_array", "failed_cmap"]
 
 #: Colour-blind-safe palette (Okabe & Ito 2008), in the order colours are handed out.
 PALETTE = ("#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#F0E442", "#000000")
+#: Eleven colours that stay apart on white, for figures with seven or more methods: Okabe & Ito
+#: without its yellow, then darker hues from Tol's "muted" scheme.
+EXTENDED = ("#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#000000", "#332288", "#999933",
+            "#882255", "#888888")
+#: Width (inches) of the book's text column: figures are drawn at most this wide, so that a
+#: font of ``MIN_FONT_PT`` points is shown at that size (the HTML column is about 690 px).
+COLUMN_WIDTH = 7.0
+MIN_FONT_PT = 9
 
 _FIXED = {
     # kernels (chapter 2)
@@ -29,7 +38,31 @@ _FIXED = {
     "uidf": PALETTE[1],
     "entropy": PALETTE[5],
     "bo": PALETTE[3],
+    # chapter 5's methods: seven (and the Glorot baseline) told apart by colour, the
+    # random-search baselines also by a dashed line (see linestyle)
+    "poms": EXTENDED[0],
+    "mape-iso": EXTENDED[1],
+    "mape-isolinedd": EXTENDED[2],
+    "dde": EXTENDED[3],
+    "poms-pca": EXTENDED[4],
+    "poms-no-jacobian": EXTENDED[7],
+    "ps-uniform": EXTENDED[6],
+    "ps-glorot": EXTENDED[10],
+    # chapter 5's mixing strategies (region-based is PoMS' default)
+    "region": EXTENDED[0],
+    "none": EXTENDED[6],
+    "fixed": EXTENDED[1],
+    "ucb": EXTENDED[2],
+    "improvement": EXTENDED[3],
+    # chapter 4's add conditions ("random" keeps the random-search black)
+    "fitness": EXTENDED[0],
+    "timing-first": EXTENDED[1],
+    "timing-last": EXTENDED[2],
+    "neighbour-similar": EXTENDED[4],
+    "neighbour-different": EXTENDED[3],
+    "hybrid": EXTENDED[5],
 }
+_DASHED = {"ps-uniform", "ps-glorot", "random", "none"}
 _assigned: dict[str, str] = {}
 
 
@@ -39,28 +72,46 @@ def color(name: str) -> str:
     if key in _FIXED:
         return _FIXED[key]
     if key not in _assigned:
-        _assigned[key] = PALETTE[len(_assigned) % len(PALETTE)]
+        used = set(_FIXED.values()) if len(_assigned) < 4 else set()
+        free = [c for c in EXTENDED if c not in used and c not in _assigned.values()] or list(EXTENDED)
+        _assigned[key] = free[0]
     return _assigned[key]
 
 
+def linestyle(name: str) -> str:
+    """``"--"`` for the random-search baselines, ``"-"`` otherwise (a second cue beside colour)."""
+    return "--" if str(name).lower() in _DASHED else "-"
+
+
+def failed_cmap(name: str = "viridis", failed: str = "#d9d9d9"):
+    """``name`` with NaN cells (failed or empty) drawn in a light grey, outside the colour scale."""
+    cmap = mpl.colormaps[name].copy()
+    cmap.set_bad(failed)
+    return cmap
+
+
 def apply_style() -> None:
-    """Set the book's matplotlib defaults (sizes for a ~700 px wide HTML column)."""
+    """Set the book's matplotlib defaults: figures as wide as the HTML column (about 690 px), no
+    text below :data:`MIN_FONT_PT` points at the size shown."""
     mpl.rcParams.update(
         {
-            "figure.dpi": 100,
-            "savefig.dpi": 120,
-            "figure.figsize": (7.0, 3.6),
+            "figure.dpi": 130,
+            "savefig.dpi": 130,
+            "figure.figsize": (COLUMN_WIDTH, 3.6),
             "figure.constrained_layout.use": True,
             "axes.prop_cycle": mpl.cycler(color=list(PALETTE)),
             "axes.spines.top": False,
             "axes.spines.right": False,
             "axes.grid": True,
             "grid.alpha": 0.25,
-            "axes.titlesize": 10,
-            "axes.labelsize": 9,
-            "xtick.labelsize": 8,
-            "ytick.labelsize": 8,
-            "legend.fontsize": 8,
+            "font.size": MIN_FONT_PT,
+            "axes.titlesize": MIN_FONT_PT + 1,
+            "axes.labelsize": MIN_FONT_PT,
+            "xtick.labelsize": MIN_FONT_PT,
+            "ytick.labelsize": MIN_FONT_PT,
+            "legend.fontsize": MIN_FONT_PT,
+            "figure.titlesize": MIN_FONT_PT + 1,
+            "legend.title_fontsize": MIN_FONT_PT,
             "legend.frameon": False,
             "image.cmap": "viridis",
             "lines.linewidth": 1.5,
@@ -68,10 +119,18 @@ def apply_style() -> None:
     )
 
 
-def figure(nrows: int = 1, ncols: int = 1, width: float = 7.0, height: float | None = None, **kwargs):
-    """``plt.subplots`` with the book's sizes: ``height`` defaults to a row height of 2.6 in."""
+def figure(nrows: int = 1, ncols: int = 1, width: float = COLUMN_WIDTH, height: float | None = None, **kwargs):
+    """``plt.subplots`` with the book's sizes: ``height`` defaults to a row height of 2.6 in.
+
+    A figure asked for wider than the column (:data:`COLUMN_WIDTH`) is drawn at the column's
+    width (its height shrinks by the square root of the same factor), so that its fonts are
+    shown at their size instead of being scaled down with the picture.
+    """
     if height is None:
         height = 2.6 * nrows + 0.4
+    if width > COLUMN_WIDTH:
+        factor = COLUMN_WIDTH / width
+        width, height = COLUMN_WIDTH, height * factor**0.5
     return plt.subplots(nrows, ncols, figsize=(width, height), squeeze=False, **kwargs)
 
 
@@ -111,3 +170,92 @@ def draw_to_array(draw, width: int, height: int) -> np.ndarray:
     draw(fig.add_axes((0, 0, 1, 1)))
     canvas.draw()
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+class FrameSlider:
+    """Precomputed frames behind sliders that work in the static HTML book (no kernel, no network).
+
+    ``draw(*values)`` draws one frame (a matplotlib figure, closed after rendering) for one value
+    of each parameter; every combination is rendered once, as a PNG embedded in the page, and a
+    few lines of inline JavaScript swap the picture when a slider moves. In a live notebook the
+    same output shows the frames (trusted notebooks run the script; the chapters keep ipywidgets
+    for live exploration as well).
+
+    Args:
+        draw: ``draw(v1, v2, ...) -> Figure``.
+        params: ``{label: [values...]}``, one slider per entry, in order.
+        alt: the alternative text of the picture (``{label}`` fields are filled in per frame).
+        initial: ``{label: value}`` to show first (default: each parameter's first value).
+        dpi: resolution of the frames (they are shown at the column's width).
+        fmt: how a value is printed beside its slider.
+    """
+
+    def __init__(self, draw, params: dict, alt: str, initial: dict | None = None, dpi: int = 90, fmt: str = "{}"):
+        import base64
+        import hashlib
+        import io
+        import itertools
+
+        if not params:
+            raise ValueError("params must name at least one slider: {label: [values, ...]}")
+        self.labels = list(params)
+        self.values = [list(v) for v in params.values()]
+        if any(len(v) == 0 for v in self.values):
+            raise ValueError("every slider in params needs at least one value")
+        self.fmt = fmt
+        self.frames, self.alts = [], []
+        for combo in itertools.product(*self.values):
+            fig = draw(*combo)
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=dpi)
+            plt.close(fig)
+            self.frames.append(base64.b64encode(buf.getvalue()).decode("ascii"))
+            self.alts.append(alt.format(**dict(zip(self.labels, combo))))
+        initial = initial or {}
+        self.start = [v.index(initial[k]) if k in initial else 0 for k, v in zip(self.labels, self.values)]
+        self.id = "fs-" + hashlib.sha1("".join(self.frames).encode()).hexdigest()[:10]
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of all the frames' PNG data (base64)."""
+        return sum(len(f) for f in self.frames)
+
+    def _index(self, positions) -> int:
+        i = 0
+        for pos, vals in zip(positions, self.values):
+            i = i * len(vals) + pos
+        return i
+
+    def _repr_html_(self) -> str:
+        import html as _html
+        import json as _json
+
+        start = self._index(self.start)
+        sliders = []
+        for k, (label, vals) in enumerate(zip(self.labels, self.values)):
+            shown = [self.fmt.format(v) for v in vals]
+            sliders.append(
+                f'<label class="frame-slider-control">{_html.escape(label)} '
+                f'<input type="range" min="0" max="{len(vals) - 1}" step="1" value="{self.start[k]}" '
+                f'data-k="{k}" aria-label="{_html.escape(label)}"> '
+                f'<output>{_html.escape(shown[self.start[k]])}</output></label>'
+            )
+        shown_all = [[self.fmt.format(v) for v in vals] for vals in self.values]
+        sizes = [len(v) for v in self.values]
+        script = (
+            "(function(){var root=document.getElementById(%s);if(!root)return;"
+            "var frames=%s,alts=%s,names=%s,sizes=%s,img=root.querySelector('img'),"
+            "inputs=root.querySelectorAll('input[type=range]');"
+            "function show(){var i=0;inputs.forEach(function(s,k){i=i*sizes[k]+parseInt(s.value,10);"
+            "s.parentNode.querySelector('output').textContent=names[k][parseInt(s.value,10)];});"
+            "img.src='data:image/png;base64,'+frames[i];img.alt=alts[i];img.dataset.frame=i;}"
+            "inputs.forEach(function(s){s.addEventListener('input',show);});})();"
+        ) % (_json.dumps(self.id), _json.dumps(self.frames), _json.dumps(self.alts), _json.dumps(shown_all),
+             _json.dumps(sizes))
+        return (
+            f'<div class="frame-slider" id="{self.id}">'
+            f'<img src="data:image/png;base64,{self.frames[start]}" alt="{_html.escape(self.alts[start])}" '
+            f'data-frame="{start}">'
+            f'<div class="frame-slider-controls">{"".join(sliders)}</div>'
+            f"<script>{script}</script></div>"
+        )

@@ -9,7 +9,10 @@ import numpy as np
 from ..plotting import color
 from .grid import TEST_ANGLES, TEST_DISTANCES
 
-__all__ = ["grid_image", "mark_trials", "test_heatmap", "curve_band"]
+__all__ = ["FAILED_COLOUR", "grid_image", "mark_trials", "test_heatmap", "curve_band"]
+
+#: failed test cases in :func:`test_heatmap`
+FAILED_COLOUR = "#56B4E9"
 
 
 def grid_image(ax, grid, values, title: str = "", cmap: str = "viridis", vmin=None, vmax=None, colorbar: bool = True):
@@ -37,12 +40,13 @@ def mark_trials(ax, search, upto: int | None = None, size: float = 18) -> None:
 
 
 def test_heatmap(ax, result, title: str = "", vmax: float = 40.0, colorbar: bool = True):
-    """Test error per target (angle x distance); failed test cases in dark grey."""
+    """Test error per target (angle x distance); failed test cases in sky blue, a colour outside the
+    error scale (a dark cell would read as a large error)."""
     err = result.errors.reshape(len(TEST_ANGLES), len(TEST_DISTANCES)).T.copy()
     failed = result.failed.reshape(len(TEST_ANGLES), len(TEST_DISTANCES)).T
     err[failed] = np.nan
     cmap = __import__("matplotlib").colormaps["magma_r"].copy()
-    cmap.set_bad("#333333")
+    cmap.set_bad(FAILED_COLOUR)
     im = ax.imshow(err, origin="lower", cmap=cmap, vmin=0, vmax=vmax, aspect="auto",
                    extent=(TEST_ANGLES[0] - 2.5, TEST_ANGLES[-1] + 2.5, TEST_DISTANCES[0] - 2.5, TEST_DISTANCES[-1] + 2.5))
     ax.set_xlabel("target angle (deg)")
