@@ -138,3 +138,19 @@ def test_old_json_without_the_new_fields_still_loads(tmp_path):
                                 "claims": [{"claim": "c", "thesis": "t", "measured": "m", "verdict": "holds"}]}))
     table = ClaimsTable.load(path)
     assert table.claims[0].seeds == "exact" and table.claims[0].verdict in VERDICTS
+
+
+def test_similarity_claims_follow_their_rules():
+    from thesislib.claims import similar
+
+    same = similar([10.0, 10.5, 9.8], [10.1, 9.9, 10.4], tolerance=0.1, names=("a", "b"))
+    assert same.verdict == "holds" and "tolerance 10%" in same.rule
+    assert similar([10.0], [10.2], tolerance=0.1).verdict == "holds weakly"  # one seed never holds
+    apart = similar([10.0, 10.1, 10.2], [20.0, 20.5, 21.0], tolerance=0.1)
+    assert apart.verdict == "contradicted" and "significantly" in apart.rule
+    loose = similar([10.0, 30.0], [14.0, 16.0], tolerance=0.1)  # 33 % apart, too few seeds to test
+    assert loose.verdict == "contradicted" and "more than the 10% tolerance" in loose.rule
+    with pytest.raises(ValueError, match="tolerance must be positive"):
+        similar([1.0], [1.0], tolerance=0)
+    with pytest.raises(ValueError, match="b has no number that is not NaN"):
+        similar([1.0], [float("nan")], tolerance=0.1)

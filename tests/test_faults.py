@@ -331,7 +331,7 @@ def test_chapter5_goes_on_past_a_failed_run_and_a_second_call_retries_it(tmp_pat
     budget = chapter5_plan.search_budget("smoke")
     jobs = [(chapter5_plan.run_config("striker2d", m, 0, budget), budget.loops)
             for m in ("mape-iso", "ps-uniform", "mape-isolinedd")]
-    monkeypatch.setattr(chapter5_plan, "chapter5_jobs", lambda budget, plan: jobs)
+    monkeypatch.setattr(chapter5_plan, "chapter5_jobs", lambda plan: jobs)
     real = MapElites.run_loop
     state = {"broken": True}
 

@@ -22,15 +22,14 @@ def test_chapter4_collections_are_unchanged(env, cond, expected):
     assert D.ch4_digest(env, cond) == expected[f"ch4/{env}/{cond}"]
 
 
-@pytest.mark.parametrize("job", D.ch5_jobs(), ids=lambda job: D.ch5_key(job[0]))
+@pytest.mark.parametrize("job", D.ch5_jobs(), ids=lambda job: job[0])
 def test_chapter5_runs_are_unchanged(job, expected):
-    config, loops = job
-    assert D.ch5_digest(config, loops) == expected[D.ch5_key(config)]
+    key, config, loops = job
+    assert D.ch5_digest(config, loops) == expected[key]
 
 
 def test_random_search_differs_only_by_the_parents_it_no_longer_draws(monkeypatch):
     from thesislib.qd import emitters
-    from thesislib.qd.chapter5_plan import run_config, search_budget
 
     ask = emitters.RandomEmitter.ask
 
@@ -39,15 +38,13 @@ def test_random_search_differs_only_by_the_parents_it_no_longer_draws(monkeypatc
         return ask(self, archive, n, rng)
 
     monkeypatch.setattr(emitters.RandomEmitter, "ask", old_ask)
-    sb = search_budget("smoke")
-    for method in ("ps-uniform", "ps-glorot"):
-        config = run_config("kicker", method, 0, sb)
-        assert D.ch5_digest(config, sb.loops) == D.recorded(D.ch5_key(config))
+    for key, config, loops in D.ch5_jobs():
+        if config.method.startswith("ps-"):
+            assert D.ch5_digest(config, loops) == D.recorded(key), key
 
 
 def test_poms_pca_differs_only_by_computing_its_errors_in_torch(monkeypatch):
     from thesislib.qd import retraining
-    from thesislib.qd.chapter5_plan import run_config, search_budget
 
     def numpy_errors(self, X):  # the old PCA object's float64 numpy errors
         m = self.model
@@ -56,6 +53,25 @@ def test_poms_pca_differs_only_by_computing_its_errors_in_torch(monkeypatch):
         return np.linalg.norm(((X - mean) @ V) @ V.T + mean - X, axis=1)
 
     monkeypatch.setattr(retraining.Retraining, "reconstruction_errors", numpy_errors)
-    sb = search_budget("smoke")
-    config = run_config("striker2d", "poms-pca", 1, sb)
-    assert D.ch5_digest(config, sb.loops) == D.recorded(D.ch5_key(config))
+    key, config, loops = next(job for job in D.ch5_jobs() if job[0] == "ch5/striker2d/poms-pca/seed-1")
+    assert D.ch5_digest(config, loops) == D.recorded(key)
+
+
+def test_autoencoder_runs_differ_only_by_the_first_loops_training_set(monkeypatch):
+    """Holding out 30 % of the initial collection again (the old first training) gives the recorded
+    archives back for every run with an autoencoder, except PoMS-no-jacobian, whose mixing changed."""
+    from dataclasses import replace
+
+    from thesislib.qd import retraining
+    from thesislib.seeding import seed_sequence
+
+    def old_rule(self, loop):
+        return replace(self.train_config, seed=int(seed_sequence(self.seed, "train", str(loop)).generate_state(1)[0]))
+
+    monkeypatch.setattr(retraining.Retraining, "loop_train_config", old_rule)
+    checked = 0
+    for key, config, loops in D.ch5_jobs():
+        if config.manifold == "ae-fc" and config.method != "poms-no-jacobian" and "/seed-0" in key:
+            assert D.ch5_digest(config, loops) == D.recorded(key), key
+            checked += 1
+    assert checked == 11

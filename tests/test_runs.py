@@ -14,6 +14,9 @@ import pytest
 
 from thesislib.cli import _config, build_parser, main
 from thesislib.qd.chapter5_plan import chapter5_jobs, chapter5_plan, run_config, search_budget
+from thesislib.qd.runs import variant
+
+N_SMOKE = 49  # runs in chapter 5's smoke plan
 from thesislib.qd import MapElites
 from thesislib.qd.runs import RunsError, load_model, load_run, load_runs, missing_runs, run_name, runs_scale, summarise
 
@@ -52,14 +55,14 @@ def test_runs_folder_errors(tmp_path):
 
 
 def test_chapter5_commands_rebuild_the_notebooks_configs(capsys, tmp_path):
-    jobs = chapter5_jobs(search_budget("smoke"), chapter5_plan("smoke"))
+    jobs = chapter5_jobs(chapter5_plan("smoke"))
     assert main(["chapter5", "--scale", "smoke", "--out", str(tmp_path)]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
-    assert len(lines) == len(jobs) == 38
+    assert len(lines) == len(jobs) == N_SMOKE
     names = set()
-    for line, (config, _) in zip(lines, jobs):
+    for line, (config, loops) in zip(lines, jobs):
         args = build_parser().parse_args(shlex.split(line)[3:])
-        assert _config(args)[0] == config, line
+        assert _config(args) == (config, loops), line
         assert Path(args.out) == tmp_path / run_name(config)
         names.add(args.out)
     assert len(names) == len(jobs), "two runs would share a folder"
@@ -69,18 +72,36 @@ def test_chapter5_commands_rebuild_the_notebooks_configs(capsys, tmp_path):
 
 def test_the_full_plan_is_the_thesis_comparison():
     plan = chapter5_plan("full")
-    assert plan.main_envs == plan.mixing_envs == ("walker", "kicker", "striker2d", "panda") and plan.seeds == 5
-    jobs = chapter5_jobs(search_budget("full"), plan)
-    assert len(jobs) == 4 * 7 * 5 + 4 * 4 * 5 + 2 * 2 * 5
+    tasks = ("walker", "kicker", "striker2d", "panda")
+    assert plan.study("core-kicker").envs == plan.study("mixing").envs == tasks and plan.seeds == 5
+    jobs = chapter5_jobs(plan)
+    assert len(jobs) == 4 * 9 * 5 + 4 * 4 * 5 + 2 * 2 * 5 + 4 + 1  # + the sigma sweep and the variance run
     assert all(c.n_init == 2000 and n == 50 and c.iterations_per_loop == 100 for c, n in jobs)
     with pytest.raises(ValueError, match="seeds must be a positive integer"):
         chapter5_plan("book", seeds=0)
 
 
+def test_the_book_plan_gives_the_core_comparison_budgets_that_can_decide():
+    plan = chapter5_plan("book")
+    for env, after_init in (("kicker", 20_000), ("striker2d", 10_000)):
+        study = plan.study(f"core-{env}")
+        b = study.budget
+        assert study.methods == ("poms", "poms-pinv", "dde", "mape-iso") and study.seeds >= 3
+        assert b.batch_size * b.iterations_per_loop * b.loops >= after_init and b.loops >= 2
+    jobs = chapter5_jobs(plan)
+    assert len({run_name(c) for c, _ in jobs}) == len(jobs)
+    core = [c for c, _ in jobs if c.env == "kicker" and c.method == "poms" and c.seed == 0][0]
+    assert (core.scaling, core.sigma, core.latent, core.ae_init) == ("transpose", 0.01, 100, "xavier")
+    pinv = [c for c, _ in jobs if c.env == "kicker" and c.method == "poms-pinv" and c.seed == 0][0]
+    assert (pinv.scaling, pinv.sigma) == ("pinv-matched", 0.01)
+    nojac = [c for c, _ in jobs if c.method == "poms-no-jacobian"][0]
+    assert (nojac.scaling, nojac.mixing) == ("none", "none")
+    assert {c.method for c, _ in jobs} >= {"ps-glorot", "ps-uniform", "poms-pca", "mape-isolinedd"}
+
+
 def test_missing_runs_names_what_is_absent():
-    jobs = chapter5_jobs(search_budget("smoke"), chapter5_plan("smoke", seeds=1))
-    runs = [{"env": c.env, "method": c.method, "mixing": c.mixing or "region",
-             "seed": c.seed, "loops": n} for c, n in jobs[1:]]
+    jobs = chapter5_jobs(chapter5_plan("smoke", seeds=1))
+    runs = [{"env": c.env, "method": c.method, "variant": variant(c), "seed": c.seed, "loops": n} for c, n in jobs[1:]]
     runs[0]["loops"] = 0  # unfinished
     assert missing_runs(runs, jobs) == [run_name(jobs[0][0]), run_name(jobs[1][0])]
 
@@ -92,9 +113,9 @@ def test_notebook_04_plots_a_runs_folder_made_by_the_command_line(tmp_path, smok
     cmd = [sys.executable, "-m", "thesislib", "chapter5", "--scale", "smoke", "--out", str(runs), "--run"]
     first = subprocess.run(cmd, env=smoke_env, capture_output=True, text=True, timeout=900)
     assert first.returncode == 0, first.stderr[-3000:]
-    assert len(list(runs.rglob("state.json"))) == 38
+    assert len(list(runs.rglob("state.json"))) == N_SMOKE
     again = subprocess.run(cmd, env=smoke_env, capture_output=True, text=True, timeout=300)
-    assert again.returncode == 0 and again.stdout.splitlines()[-1].startswith("[38/38]")
+    assert again.returncode == 0 and again.stdout.splitlines()[-1].startswith(f"[{N_SMOKE}/{N_SMOKE}]")
     assert "loop/s" not in again.stderr and "s/loop" not in again.stderr, "a finished run was run again"
 
     target = tmp_path / "04.ipynb"
@@ -107,7 +128,7 @@ def test_notebook_04_plots_a_runs_folder_made_by_the_command_line(tmp_path, smok
     assert proc.returncode == 0, proc.stderr[-4000:]
     cells = json.loads(out.read_text(encoding="utf-8"))["cells"]
     text = "".join("".join(o.get("text", "")) for c in cells if c["cell_type"] == "code" for o in c["outputs"])
-    assert "38 runs read from" in text and "the Kicker PoMS run's own AE" in text
+    assert f"{N_SMOKE} runs read from" in text and "the Kicker PoMS run's own AE" in text
     assert " runs in " not in text, "the notebook ran its own runs"
     claims = json.loads((tmp_path / "results" / "smoke-runs" / "claims_ch5_policy_manifold_search.json").read_text())
     assert "runs read from THESISLIB_RUNS, smoke scale" in claims["claims"][0]["measured"]

@@ -30,7 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["VERDICTS", "ALPHA", "MIN_SEEDS", "Evidence", "Claim", "ClaimsTable", "compare", "exact", "beyond_budget"]
+__all__ = ["VERDICTS", "ALPHA", "MIN_SEEDS", "Evidence", "Claim", "ClaimsTable", "compare", "similar", "exact",
+           "beyond_budget"]
 
 VERDICTS = ("holds", "holds weakly", "not at this scale", "contradicted")
 #: significance level of the one-sided permutation tests, unless the seeds cannot reach it
@@ -276,6 +277,61 @@ def compare(a, b, expect: str, *, paired: bool = False, names: tuple[str, str] =
         else:
             reason = "outside the seeds' spread" if not overlap else "no evidence that scale would change it"
             verdict, rule, p = "contradicted", f"{what}, {reason}", p_thesis
+    return Evidence(verdict, rule, f"{summary}; {spread}", seeds=seeds, spread=spread, p=float(p), n=n)
+
+
+def similar(a, b, tolerance: float, *, names: tuple[str, str] = ("a", "b"), unit: str = "", fmt: str = ".3g",
+            per: str = "seeds") -> Evidence:
+    """Judge the claim "``a`` performs like ``b``" (within ``tolerance``, relative to ``b``'s median).
+
+    With ``r = |median(a) - median(b)| / |median(b)|`` and the two one-sided permutation tests of
+    :func:`compare` (independent seeds):
+
+    * ``"holds"``: ``r <= tolerance``, neither direction significant, at least :data:`MIN_SEEDS`
+      seeds on each side;
+    * ``"holds weakly"``: ``r <= tolerance`` with fewer seeds;
+    * ``"contradicted"``: either direction significant, or ``r > tolerance``.
+
+    Args:
+        a, b: per-seed numbers (NaN dropped and counted).
+        tolerance: the largest relative difference still called similar (e.g. 0.1 for 10 %).
+    """
+    try:
+        tol = float(tolerance)
+    except (TypeError, ValueError):
+        raise ValueError(f"tolerance must be a number; got {tolerance!r}") from None
+    if not tol > 0:
+        raise ValueError(f"tolerance must be positive (a relative difference, e.g. 0.1); got {tolerance!r}")
+    if len(names) != 2:
+        raise ValueError(f"names must be two labels (for a and b); got {names!r}")
+    A, B = _values("a", a), _values("b", b)
+    dropped = int(np.isnan(A).sum() + np.isnan(B).sum())
+    A, B = A[~np.isnan(A)], B[~np.isnan(B)]
+    if A.size == 0 or B.size == 0:
+        raise ValueError(f"{'a' if A.size == 0 else 'b'} has no number that is not NaN: nothing to judge")
+    ma, mb = float(np.median(A)), float(np.median(B))
+    r = abs(ma - mb) / abs(mb) if mb != 0 else (0.0 if ma == 0 else math.inf)
+    p_up, p_down, p_min = _perm_p_unpaired(A, B)
+    n = int(min(A.size, B.size))
+    alpha = max(ALPHA, p_min)
+    enough = n >= MIN_SEEDS
+    rng = lambda x: f"{_fmt(float(x.min()), fmt, unit)}–{_fmt(float(x.max()), fmt, unit)}"  # noqa: E731
+    spread = f"ranges {rng(A)} vs {rng(B)}"
+    seeds = f"{A.size} vs {_count(B.size, per)}" if A.size != B.size else f"{_count(A.size, per)} each"
+    if dropped:
+        seeds += f", {dropped} NaN dropped"
+    p = min(p_up, p_down)
+    significant = enough and p <= alpha + 1e-12
+    within = r <= tol
+    if significant:
+        verdict, rule = "contradicted", f"one side significantly larger (p = {p:.2g} ≤ {alpha:.2g})"
+    elif not within:
+        verdict, rule = "contradicted", f"medians {r:.0%} apart, more than the {tol:.0%} tolerance"
+    elif enough:
+        verdict, rule = "holds", f"medians {r:.0%} apart (tolerance {tol:.0%}), no significant difference"
+    else:
+        verdict, rule = "holds weakly", f"medians {r:.0%} apart (tolerance {tol:.0%}), {_count(n, per)}, fewer than {MIN_SEEDS}"
+    summary = f"{names[0]} {_fmt(ma, fmt, unit)} vs {names[1]} {_fmt(mb, fmt, unit)} (medians)"
     return Evidence(verdict, rule, f"{summary}; {spread}", seeds=seeds, spread=spread, p=float(p), n=n)
 
 

@@ -41,6 +41,7 @@ _FIXED = {
     # chapter 5's methods: seven (and the Glorot baseline) told apart by colour, the
     # random-search baselines also by a dashed line (see linestyle)
     "poms": EXTENDED[0],
+    "poms-pinv": EXTENDED[5],
     "mape-iso": EXTENDED[1],
     "mape-isolinedd": EXTENDED[2],
     "dde": EXTENDED[3],

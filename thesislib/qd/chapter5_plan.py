@@ -17,8 +17,8 @@ from .config import RunConfig
 from .methods import METHODS
 
 __all__ = ["SearchBudget", "search_budget", "run_config", "run_search", "run_searches", "Study", "Chapter5Plan",
-           "chapter5_plan", "chapter5_jobs", "CH5_CORE_METHODS", "CH5_OTHER_METHODS", "CH5_OTHER_MIXINGS",
-           "CH5_SWEEP_FACTORS"]
+           "chapter5_plan", "chapter5_jobs", "CH5_CORE_METHODS", "CH5_OTHER_METHODS", "CH5_ALL_METHODS",
+           "CH5_OTHER_MIXINGS", "CH5_SWEEP_FACTORS", "SMALL_SEED"]
 
 
 @dataclass(frozen=True)
@@ -75,19 +75,23 @@ def run_search(config: RunConfig, loops: int, scale: str | None = None) -> dict:
     return summarise(MapElites.from_config(config).run_loops(loops), scale=scale)
 
 
-#: the core comparison of issue 12: the thesis' PoMS, the pseudo-inverse form at a matched step, DDE, MAPE-Iso
+#: the core comparison: the thesis' PoMS, the pseudo-inverse form at a matched step, DDE, MAPE-Iso
 CH5_CORE_METHODS = ("poms", "poms-pinv", "dde", "mape-iso")
 #: the other methods (ablations A2, A3 and the remaining baselines)
 CH5_OTHER_METHODS = ("mape-isolinedd", "poms-pca", "poms-no-jacobian", "ps-uniform", "ps-glorot")
+CH5_ALL_METHODS = CH5_CORE_METHODS + CH5_OTHER_METHODS
 CH5_OTHER_MIXINGS = ("none", "fixed", "ucb", "improvement")
 #: the sigma sweep: factors applied to Table 5.1's Sigma_theta, for ``poms`` and ``poms-pinv``
 CH5_SWEEP_FACTORS = (0.1, 10.0)
+#: the first seed of the small-budget studies (their runs are independent of the core's seeds 0, 1, ...)
+SMALL_SEED = 100
 
 
 @dataclass(frozen=True)
 class Study:
-    """One comparison of chapter 5: every method on every environment, ``seeds`` seeds, at ``budget``;
-    ``variants`` are RunConfig overrides, one run per variant (``{}``: the method's defaults)."""
+    """One comparison of chapter 5: every method on every environment, ``seeds`` seeds from
+    ``first_seed`` on, at ``budget``; ``variants`` are RunConfig overrides, one run per variant
+    (``{}``: the method's defaults)."""
 
     name: str
     envs: tuple[str, ...]
@@ -95,6 +99,7 @@ class Study:
     seeds: int
     budget: SearchBudget
     variants: tuple[dict, ...] = ({},)
+    first_seed: int = 0
 
     @property
     def runs(self) -> int:
@@ -107,14 +112,16 @@ class Study:
 
 @dataclass(frozen=True)
 class Chapter5Plan:
-    """Which comparisons chapter 5 runs where, at one scale (:func:`chapter5_plan`).
+    """Which comparisons chapter 5 runs, at one scale (:func:`chapter5_plan`).
 
-    ``core``: :data:`CH5_CORE_METHODS` on the Kicker and the 2D-Striker, each at its own budget;
-    ``others``: :data:`CH5_OTHER_METHODS`; ``pairs``: PoMS and MAPE-Iso on the other tasks;
-    ``mixing``: PoMS with each of :data:`CH5_OTHER_MIXINGS` (region-based is the core run);
-    ``mixed``: PoMS and PoMS-PCA on the mixed-scale Kicker (§5.4.1); ``sweep``: ``poms`` and
-    ``poms-pinv`` at Table 5.1's Sigma_theta times :data:`CH5_SWEEP_FACTORS`; ``param_noise``:
-    PoMS with Sigma_theta read as a variance for its parameter-space children.
+    ``core-<env>``: :data:`CH5_CORE_METHODS` on the Kicker and the 2D-Striker, each at its own budget,
+    >= 3 seeds; ``small``: every method (:data:`CH5_ALL_METHODS`) on both, one seed, a small budget;
+    ``pairs``: PoMS and MAPE-Iso on the other tasks; ``mixing``: PoMS with each of
+    :data:`CH5_OTHER_MIXINGS` on the 2D-Striker (the core run is the region-based one); ``mixed``:
+    PoMS and PoMS-PCA on the mixed-scale Kicker (§5.4.1); ``sweep``: ``poms`` and ``poms-pinv`` at
+    Table 5.1's Sigma_theta times :data:`CH5_SWEEP_FACTORS`; ``param-noise``: PoMS with Sigma_theta read
+    as a variance for its parameter-space children. The small-budget studies share one budget and
+    seed (:data:`SMALL_SEED`), so each compares with the ``small`` run of its method.
     """
 
     scale: str
@@ -140,13 +147,15 @@ def _budget(base: SearchBudget, **changes) -> SearchBudget:
 def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter5Plan:
     """The comparisons of notebook 04 at ``scale``.
 
-    ``full``: the thesis' budget (2000 + 50 loops x 100 x 200) for every study, every method on all
-    four tasks, 5 seeds. ``book``: the core comparison at 20,000 (Kicker) and 10,000 (2D-Striker)
-    evaluations after 1000 initial policies, in 2 loops, 3 seeds; the other studies with one seed at
-    2,000 evaluations after the same 1000 initial policies (the mixings on the 2D-Striker at the core
-    budget, so that the core run is their region-based one).
-    ``smoke``: the same shape, tiny. ``seeds`` overrides the core comparison's seed count.
+    ``full``: the thesis' budget (2000 + 50 loops x 100 x 200) for the core comparison on all four
+    tasks and the mixing and mixed-scale studies, 5 seeds. ``book``: the core comparison at 20,000
+    (Kicker) and 10,000 (2D-Striker) evaluations after 1000 initial policies, in 2 loops, 3 seeds;
+    the small-budget studies at 2,000 evaluations after the same 1000 initial policies, one seed;
+    the mixings on the 2D-Striker at the core budget. ``smoke``: the same shape, tiny. ``seeds``
+    overrides the core comparison's seed count.
     """
+    from .methods import TABLE_5_1
+
     scale = _scale.current() if scale is None else _scale.validate(scale)
     core = search_budget(scale)
     n = core.seeds if seeds is None else int(seeds)
@@ -155,28 +164,25 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
     core = _budget(core, seeds=n)
     if scale == "full":
         envs = ("walker", "kicker", "striker2d", "panda")
-        small = core
-        studies = [Study("core-kicker", envs, CH5_CORE_METHODS, n, core),
-                   Study("others", envs, CH5_OTHER_METHODS, n, core),
+        small = _budget(core, seeds=1)
+        studies = [Study("core-kicker", envs, CH5_ALL_METHODS, n, core),
                    Study("mixing", envs, ("poms",), n, core, tuple({"mixing": m} for m in CH5_OTHER_MIXINGS)),
                    Study("mixed", ("walker-mixed", "kicker-mixed"), ("poms", "poms-pca"), n, core)]
     else:
-        half = max(1, core.iterations_per_loop // 2)
-        striker = _budget(core, iterations_per_loop=half)
+        striker = _budget(core, iterations_per_loop=max(1, core.iterations_per_loop // 2))
         small = _budget(core, iterations_per_loop=5 if scale == "book" else 1, seeds=1)
         studies = [Study("core-kicker", ("kicker",), CH5_CORE_METHODS, n, core),
                    Study("core-striker2d", ("striker2d",), CH5_CORE_METHODS, n, striker),
-                   Study("others", ("kicker", "striker2d"), CH5_OTHER_METHODS, 1, small),
-                   Study("pairs", ("walker", "panda"), ("poms", "mape-iso"), 1, small),
+                   Study("small", ("kicker", "striker2d"), CH5_ALL_METHODS, 1, small, first_seed=SMALL_SEED),
+                   Study("pairs", ("walker", "panda"), ("poms", "mape-iso"), 1, small, first_seed=SMALL_SEED),
                    Study("mixing", ("striker2d",), ("poms",), 1, striker,
                          tuple({"mixing": m} for m in CH5_OTHER_MIXINGS)),
-                   Study("mixed", ("kicker-mixed",), ("poms", "poms-pca"), 1, small)]
-    from .methods import TABLE_5_1
-
+                   Study("mixed", ("kicker-mixed",), ("poms", "poms-pca"), 1, small, first_seed=SMALL_SEED)]
     sigma = TABLE_5_1["kicker"][1]
     studies += [Study("sweep", ("kicker",), ("poms", "poms-pinv"), 1, small,
-                      tuple({"sigma": sigma * f} for f in CH5_SWEEP_FACTORS)),
-                Study("param-noise", ("kicker",), ("poms",), 1, small, ({"param_noise": "variance"},))]
+                      tuple({"sigma": sigma * f} for f in CH5_SWEEP_FACTORS), first_seed=SMALL_SEED),
+                Study("param-noise", ("kicker",), ("poms",), 1, small, ({"param_noise": "variance"},),
+                      first_seed=SMALL_SEED)]
     return Chapter5Plan(scale, tuple(studies))
 
 
@@ -190,7 +196,7 @@ def chapter5_jobs(plan: Chapter5Plan) -> list[tuple[RunConfig, int]]:
         for env in study.envs:
             for method in study.methods:
                 for variant in study.variants:
-                    for seed in range(study.seeds):
+                    for seed in range(study.first_seed, study.first_seed + study.seeds):
                         config = run_config(env, method, seed, study.budget, **variant)
                         name = run_name(config)
                         if name in names:

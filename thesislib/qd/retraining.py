@@ -61,9 +61,7 @@ class Retraining:
         if hasattr(self.model, "fit"):
             self.model.fit(X, allow_fewer=True)  # early collections may hold fewer policies than M
         else:
-            seed = int(seed_sequence(self.seed, "train", str(loop)).generate_state(1)[0])
-            cfg = replace(self.train_config, seed=seed, **({"test_fraction": 0.0} if loop == 0 else {}))
-            epochs = train(self.model, X, cfg, order=archive.ids).epochs
+            epochs = train(self.model, X, self.loop_train_config(loop), order=archive.ids).epochs
         self.errors = self.reconstruction_errors(X)
         after = self.errors / norms
         self.history.append({"loop": int(loop), "elites": int(X.shape[0]), "epochs": int(epochs),
@@ -71,6 +69,11 @@ class Retraining:
                              "relative_error_before_mean": float(before.mean()),
                              "relative_error_median": float(np.median(after)),
                              "relative_error_mean": float(after.mean())})
+
+    def loop_train_config(self, loop: int) -> TrainConfig:
+        """Loop ``loop``'s training: its own batch-order seed; no held-out set in loop 0 (the authors' code)."""
+        seed = int(seed_sequence(self.seed, "train", str(loop)).generate_state(1)[0])
+        return replace(self.train_config, seed=seed, **({"test_fraction": 0.0} if loop == 0 else {}))
 
     def reconstruct(self, X) -> np.ndarray:
         """``(B, P)`` reconstructions ``f_D(f_E(X))`` of ``X`` (B, P), float64."""
