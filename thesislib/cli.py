@@ -6,6 +6,8 @@
     python -m thesislib poms --env walker --scheduler tcp://host:8786 ...  # evaluate on a Dask cluster
     python -m thesislib chapter5 --scale full --out runs/full            # print chapter 5's runs, one per line
     python -m thesislib chapter5 --scale full --out runs/full --run --workers 2   # or run them all here
+    python -m thesislib chapter5 --scale book --study core-kicker --budget-factor 5 --out runs/k5 --run
+    python -m thesislib summarise --runs runs/k5 --out book/precomputed/kicker-5x.json   # commit this file
     THESISLIB_RUNS=runs/full make book                                   # notebook 04 plots those runs
 
 Every run writes a checkpoint after each loop into ``--out`` (see
@@ -207,16 +209,25 @@ def _command_line(config, loops: int, scale: str, folder: Path) -> str:
 
 
 def cmd_chapter5(args) -> int:
-    from .qd.chapter5_plan import chapter5_jobs, chapter5_plan
+    import datetime as dt
+    import time
+
+    from .qd.chapter5_plan import chapter5_jobs, chapter5_plan, select
     from .qd.checkpoints import CheckpointError, one_line, resume
     from .qd.loop import MapElites
+    from .qd.precomputed import record_call
     from .qd.runs import run_name
 
     scale = _scale.validate(args.scale, "--scale")
     if args.seeds is not None and args.seeds < 1:
         print(f"thesislib: --seeds must be a positive integer; got {args.seeds}", file=sys.stderr)
         return 2
-    jobs = chapter5_jobs(chapter5_plan(scale, seeds=args.seeds))
+    try:
+        plan = select(chapter5_plan(scale, seeds=args.seeds), args.study, args.budget_factor)
+    except ValueError as err:
+        print(f"thesislib: {str(err).replace('budget_factor', '--budget-factor')}", file=sys.stderr)
+        return 2
+    jobs = chapter5_jobs(plan)
     root = Path(args.out)
     if not args.run:
         for config, loops in jobs:
@@ -224,6 +235,7 @@ def cmd_chapter5(args) -> int:
         return 0
     failed: list[str] = []
     current = None
+    started, t0, done = dt.datetime.now(dt.timezone.utc), time.perf_counter(), 0
     try:
         with _stop_on_signals(), _executor(args) as executor:
             for k, (config, loops) in enumerate(jobs, 1):
@@ -243,9 +255,11 @@ def cmd_chapter5(args) -> int:
                     failed.append(f"{run_name(config)}: {one_line(err)}")
                     print(f"[{k}/{len(jobs)}] {run_name(config)}: FAILED ({one_line(err)})", file=sys.stderr, flush=True)
                     continue
+                done += 1
                 print(f"[{k}/{len(jobs)}] {run_name(config)}: {run.log[-1].evaluations} evaluations, "
                       f"{100 * run.log[-1].coverage:.2f} % coverage", flush=True)
     except Interrupted as stop:
+        record_call(root, args.argv, started, time.perf_counter() - t0, done, len(failed), _plan_record(plan, args))
         print(f"\nthesislib: stopped by {stop} during {current.name if current else 'the start'}; "
               f"{_checkpoint_line(current) if current else 'no run started'}. Continue all runs with the same "
               f"command (finished runs are skipped, unfinished ones resumed).", file=sys.stderr)
@@ -253,10 +267,30 @@ def cmd_chapter5(args) -> int:
     except ValueError as err:  # before any run: an unreachable scheduler, a bad option
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
+    record_call(root, args.argv, started, time.perf_counter() - t0, done, len(failed), _plan_record(plan, args))
     if failed:
         print(f"thesislib: {len(failed)} of {len(jobs)} runs failed (the others are done); run the same command "
               f"again to retry them:\n  " + "\n  ".join(failed), file=sys.stderr)
         return 1
+    return 0
+
+
+def _plan_record(plan, args) -> dict:
+    """What ``provenance.json`` says about the plan a ``chapter5 --run`` call ran."""
+    return {"scale": plan.scale, "studies": [st.name for st in plan.studies], "budget_factor": args.budget_factor,
+            "seeds": plan.studies[0].seeds if plan.studies else 0}
+
+
+def cmd_summarise(args) -> int:
+    from .qd.precomputed import PrecomputedError, write
+    from .qd.runs import RunsError
+
+    try:
+        out = write(args.runs, args.out)
+    except (PrecomputedError, RunsError, ValueError) as err:
+        print(f"thesislib: {err}", file=sys.stderr)
+        return 2
+    print(f"summaries of the runs in {args.runs} with their provenance: {out} ({out.stat().st_size / 1e6:.2f} MB)")
     return 0
 
 
@@ -287,15 +321,27 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--scale", default=None, help="smoke, book or full (default: THESISLIB_SCALE)")
     c.add_argument("--seeds", type=int, default=None, help="seeds of the main comparison (default: the scale's)")
     c.add_argument("--out", required=True, help="runs folder (one sub-folder per run)")
-    c.add_argument("--run", action="store_true", help="run them here, one after another, instead of printing")
+    c.add_argument("--run", action="store_true", help="run them here, one after another, instead of printing "
+                   "(each call is recorded in --out/provenance.json: command, commit, dates, machine, wall time)")
+    c.add_argument("--study", action="append", default=None,
+                   help="only this study of the plan (repeatable; e.g. core-kicker, sweep)")
+    c.add_argument("--budget-factor", type=int, default=1,
+                   help="times as many iterations per loop as the scale gives (same loops and initial population)")
     _add_executor_args(c)
+    s = sub.add_parser("summarise", help="write the summaries of a runs folder, with its provenance, to one JSON file")
+    s.add_argument("--runs", required=True, help="a folder made by `chapter5 --run`")
+    s.add_argument("--out", required=True, help="the JSON file to write (e.g. book/precomputed/<name>.json)")
     return parser
 
 
 def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
+    args.argv = argv
     if args.command == "scale":
         return _scale.main()
+    if args.command == "summarise":
+        return cmd_summarise(args)
     if args.scale is None:
         try:
             args.scale = _scale.current()

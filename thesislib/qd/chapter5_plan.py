@@ -17,7 +17,7 @@ from .config import RunConfig
 from .methods import METHODS
 
 __all__ = ["SearchBudget", "search_budget", "run_config", "run_search", "run_searches", "Study", "Chapter5Plan",
-           "chapter5_plan", "chapter5_jobs", "CH5_CORE_METHODS", "CH5_OTHER_METHODS", "CH5_ALL_METHODS",
+           "chapter5_plan", "select", "chapter5_jobs", "CH5_CORE_METHODS", "CH5_OTHER_METHODS", "CH5_ALL_METHODS",
            "CH5_OTHER_MIXINGS", "CH5_SWEEP_FACTORS", "SMALL_SEED"]
 
 
@@ -184,6 +184,25 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
                 Study("param-noise", ("kicker",), ("poms",), 1, small, ({"param_noise": "variance"},),
                       first_seed=SMALL_SEED)]
     return Chapter5Plan(scale, tuple(studies))
+
+
+def select(plan: Chapter5Plan, studies=None, budget_factor: int = 1) -> Chapter5Plan:
+    """A plan with only the ``studies`` named (all if ``None``), each with ``budget_factor`` times as
+    many iterations per loop (the same loops and initial population): runs beyond a scale's budget,
+    e.g. the Kicker's core comparison at 5x the book's (``python -m thesislib chapter5 --study
+    core-kicker --budget-factor 5 --run``)."""
+    if isinstance(budget_factor, bool) or not isinstance(budget_factor, int) or budget_factor < 1:
+        raise ValueError(f"budget_factor must be a positive integer; got {budget_factor!r}")
+    names = [s.name for s in plan.studies]
+    chosen = names if studies is None else list(studies)
+    unknown = [n for n in chosen if n not in names]
+    if unknown:
+        raise ValueError(f"study {unknown[0]!r} is not in chapter 5's {plan.scale} plan; it has {', '.join(names)}")
+    from dataclasses import replace
+
+    kept = tuple(replace(s, budget=replace(s.budget, iterations_per_loop=s.budget.iterations_per_loop * budget_factor))
+                 for s in plan.studies if s.name in chosen)
+    return Chapter5Plan(plan.scale, kept)
 
 
 def chapter5_jobs(plan: Chapter5Plan) -> list[tuple[RunConfig, int]]:

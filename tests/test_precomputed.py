@@ -1,0 +1,72 @@
+"""Precomputed chapter-5 results: provenance recorded by `chapter5 --run`, summaries written and read back."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from thesislib.cli import main
+from thesislib.qd.chapter5_plan import chapter5_jobs, chapter5_plan, select
+from thesislib.qd.precomputed import PrecomputedError, read
+from thesislib.qd.runs import load_runs, run_name
+
+REPO = Path(__file__).resolve().parent.parent
+COMMITTED = sorted((REPO / "book" / "precomputed").glob("*.json"))
+
+
+def test_a_run_records_its_provenance_and_summaries_round_trip(tmp_path, capsys):
+    runs = tmp_path / "runs"
+    args = ["chapter5", "--scale", "smoke", "--study", "param-noise", "--budget-factor", "2", "--out", str(runs), "--run"]
+    assert main(args) == 0
+    assert main(args) == 0  # a second call skips the finished run and is recorded too
+    prov = json.loads((runs / "provenance.json").read_text())
+    assert [c["runs_done"] for c in prov["calls"]] == [1, 1] and prov["budget_factor"] == 2
+    assert prov["studies"] == ["param-noise"] and prov["scale"] == "smoke"
+    call = prov["calls"][0]
+    assert call["command"].startswith("python -m thesislib chapter5") and call["wall_seconds"] > 0
+    assert {"host", "cpus", "torch", "numpy"} <= set(call["machine"]) and call["commit"]
+    out = tmp_path / "summary.json"
+    assert main(["summarise", "--runs", str(runs), "--out", str(out)]) == 0
+    got, provenance = read(out)
+    direct = load_runs(runs)
+    assert provenance == prov and len(got) == len(direct) == 1
+    for a, b in zip(got, direct):
+        assert a["method"] == b["method"] and a["variant"] == b["variant"] == "variance"
+        for key in ("cells", "values", "fitness"):
+            np.testing.assert_array_equal(a[key], b[key])
+        assert a["log"] == b["log"]
+    (config, loops), = chapter5_jobs(select(chapter5_plan("smoke"), ["param-noise"], 2))
+    assert got[0]["log"][-1]["evaluations"] == config.n_init + config.batch_size * config.iterations_per_loop * loops
+
+
+def test_summaries_need_their_provenance(tmp_path, capsys):
+    assert main(["summarise", "--runs", str(tmp_path), "--out", str(tmp_path / "x.json")]) == 2
+    assert "has no provenance.json" in capsys.readouterr().err
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"format": 1, "provenance": {"format": 1, "calls": [{"command": "x"}]}, "runs": []}))
+    with pytest.raises(PrecomputedError, match="call 0 of the provenance lacks 'commit'"):
+        read(bad)
+    assert main(["chapter5", "--scale", "smoke", "--study", "nope", "--out", str(tmp_path)]) == 2
+    assert "study 'nope' is not in chapter 5's smoke plan" in capsys.readouterr().err
+    assert main(["chapter5", "--scale", "smoke", "--budget-factor", "0", "--out", str(tmp_path)]) == 2
+    assert "--budget-factor must be a positive integer" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("path", COMMITTED or [None], ids=[p.name for p in COMMITTED] or ["none-committed"])
+def test_committed_summaries_match_their_provenance(path):
+    """Every file under book/precomputed/ reads back, and its runs are exactly the plan its provenance names."""
+    if path is None:
+        pytest.skip("no precomputed results are committed yet (book/precomputed/ is empty)")
+    runs, prov = read(path)
+    plan = select(chapter5_plan(prov["scale"], seeds=prov["seeds"]), prov["studies"], prov["budget_factor"])
+    jobs = {run_name(c): (c, n) for c, n in chapter5_jobs(plan)}
+    assert len(runs) == len(jobs)
+    for r in runs:
+        name = f"{r['env']}/{r['method']}{'-' + r['variant'] if r['variant'] else ''}/seed-{r['seed']}"
+        config, loops = jobs[name]
+        assert r["loops"] == loops and r["scale"] == prov["scale"]
+        assert r["log"][-1]["evaluations"] == config.n_init + config.batch_size * config.iterations_per_loop * loops
+        assert r["log"][-1]["size"] == len(r["cells"])

@@ -1,0 +1,145 @@
+"""Precomputed chapter-5 results: run summaries with their provenance, small enough to commit.
+
+A long run (``python -m thesislib chapter5 ... --run``) leaves one checkpoint
+folder per run and a ``provenance.json`` that records how the folder was made:
+the exact command lines, the commit, the dates, the machine and the wall time of
+every call (a run resumed over several sessions has several calls).
+:func:`write` turns such a folder into one JSON file: per run its configuration,
+log (coverage, fitness, mixing ratio per iteration), reconstruction errors,
+matching factors and final descriptors, plus the provenance. No parameters, no
+model weights: a few MB at most. :func:`read` gives the summaries back in the
+form :func:`thesislib.qd.runs.load_runs` gives them, after checking the
+provenance; the book shows such files labelled as precomputed.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import platform
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+from .checkpoints import atomic_write_text
+
+__all__ = ["PROVENANCE", "FORMAT", "PrecomputedError", "machine", "commit", "record_call", "write", "read"]
+
+PROVENANCE = "provenance.json"
+FORMAT = 1
+_CALL_KEYS = {"command": str, "commit": str, "started": str, "finished": str, "wall_seconds": float,
+              "machine": dict, "runs_done": int, "runs_failed": int}
+
+
+class PrecomputedError(ValueError):
+    """A precomputed results file or runs folder that is incomplete or lacks its provenance."""
+
+
+def machine() -> dict:
+    """What the runs ran on: host, CPU count, OS and the versions that shape the numbers."""
+    import torch
+
+    return {"host": platform.node(), "cpus": os.cpu_count(), "platform": platform.platform(),
+            "python": platform.python_version(), "numpy": np.__version__, "torch": torch.__version__}
+
+
+def commit(repo: Path | None = None) -> str:
+    """The git commit of the code that runs (``"unknown"`` outside a git checkout), ``+dirty`` if modified."""
+    repo = Path(__file__).resolve().parents[2] if repo is None else repo
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True, timeout=10)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=repo,
+                               capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    if head.returncode != 0:
+        return "unknown"
+    return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+
+
+def record_call(folder, argv: list[str], started: _dt.datetime, wall_seconds: float, runs_done: int,
+                runs_failed: int, extra: dict | None = None) -> Path:
+    """Append one call of ``chapter5 --run`` (its arguments ``argv``) to ``folder/provenance.json`` (atomically)."""
+    import shlex
+
+    folder = Path(folder)
+    path = folder / PROVENANCE
+    record = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {"format": FORMAT, "calls": []}
+    record.update(extra or {})
+    record["calls"].append({"command": "python -m thesislib " + shlex.join(argv), "commit": commit(),
+                            "started": started.isoformat(timespec="seconds"),
+                            "finished": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+                            "wall_seconds": round(float(wall_seconds), 1), "machine": machine(),
+                            "runs_done": int(runs_done), "runs_failed": int(runs_failed)})
+    folder.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, json.dumps(record, indent=1))
+    return path
+
+
+def _jsonable(summary: dict) -> dict:
+    out = {}
+    for k, v in summary.items():
+        if k in ("params", "folder"):
+            continue
+        out[k] = v.tolist() if isinstance(v, np.ndarray) else v
+    return out
+
+
+def write(runs_folder, out) -> Path:
+    """Summarise every run under ``runs_folder`` with its provenance into the JSON file ``out``."""
+    from .runs import load_runs
+
+    runs_folder = Path(runs_folder)
+    prov_path = runs_folder / PROVENANCE
+    if not prov_path.exists():
+        raise PrecomputedError(f"{runs_folder} has no {PROVENANCE}: make the runs with "
+                               "`python -m thesislib chapter5 ... --run`, which records how they were made")
+    provenance = json.loads(prov_path.read_text(encoding="utf-8"))
+    _check_provenance(provenance, prov_path)
+    runs = load_runs(runs_folder)
+    data = {"format": FORMAT, "provenance": provenance,
+            "written": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+            "runs": [_jsonable(r) for r in runs]}
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out, json.dumps(data, separators=(",", ":")))
+    return out
+
+
+def _check_provenance(provenance, where) -> None:
+    if not isinstance(provenance, dict) or provenance.get("format") != FORMAT:
+        raise PrecomputedError(f"{where}: provenance format {provenance.get('format') if isinstance(provenance, dict) else None!r}, "
+                               f"expected {FORMAT}")
+    calls = provenance.get("calls")
+    if not isinstance(calls, list) or not calls:
+        raise PrecomputedError(f"{where}: the provenance records no call of `chapter5 --run`")
+    for i, call in enumerate(calls):
+        for key, kind in _CALL_KEYS.items():
+            if not isinstance(call.get(key), kind if kind is not float else (int, float)):
+                raise PrecomputedError(f"{where}: call {i} of the provenance lacks {key!r} ({kind.__name__})")
+        if not call["command"].startswith("python -m thesislib chapter5"):
+            raise PrecomputedError(f"{where}: call {i} ran {call['command']!r}, not `python -m thesislib chapter5`")
+
+
+def read(path) -> tuple[list[dict], dict]:
+    """``(runs, provenance)`` from a file of :func:`write`; each run as :func:`~thesislib.qd.runs.load_runs`
+    gives it (``cells``, ``values``, ``fitness`` as arrays)."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise PrecomputedError(f"{path} cannot be read ({type(err).__name__}: {err})") from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise PrecomputedError(f"{path}: format {data.get('format') if isinstance(data, dict) else None!r}, "
+                               f"expected {FORMAT}")
+    _check_provenance(data.get("provenance"), path)
+    runs = data.get("runs")
+    if not isinstance(runs, list) or not runs:
+        raise PrecomputedError(f"{path} holds no runs")
+    for r in runs:
+        for key in ("cells", "values", "fitness"):
+            r[key] = np.asarray(r[key], dtype=np.int64 if key == "cells" else np.float64)
+        r["folder"] = None
+    return runs, data["provenance"]
