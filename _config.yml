@@ -20,7 +20,7 @@ execute:
   # (_build/<scale>/), and an empty `cache` puts the cache inside that folder.
   execute_notebooks: cache
   cache: ""
-  timeout: 1200          # seconds per cell; the longest book-scale cell fits well inside
+  timeout: 3600          # seconds per cell; the longest book-scale cell (chapter 5's runs) fits inside
   allow_errors: false
   raise_on_error: true   # a failing cell fails the build
   show_tb: true
