@@ -55,7 +55,7 @@ def _chapter_pages(app) -> dict[str, str]:
 
 def summary_html(tables: list[dict], link) -> str:
     """The matrix and the per-claim list as HTML; ``link(chapter, anchor)`` gives a row's URL or None."""
-    out = ['<div class="claims-summary">', '<table class="claims-matrix"><thead><tr><th>chapter</th><th>scale</th>']
+    out = ['<div class="claims-summary">', '<table class="claims-matrix"><thead><tr><th>chapter (scale)</th>']
     out += [f"<th>{_badge(v)}</th>" for v in VERDICTS] + ["<th>claims</th></tr></thead><tbody>"]
     totals = dict.fromkeys(VERDICTS, 0)
     for data in tables:
@@ -64,10 +64,10 @@ def summary_html(tables: list[dict], link) -> str:
             counts[row["verdict"]] += 1
             totals[row["verdict"]] += 1
         out.append(f'<tr><th><a href="#{html.escape(_section_id(data["chapter"]))}">{html.escape(_title(data["chapter"]))}'
-                   f'</a></th><td>{html.escape(data["scale"])}</td>')
+                   f'</a> ({html.escape(data["scale"])})</th>')
         out += [f'<td class="count{" zero" if not counts[v] else ""}">{counts[v]}</td>' for v in VERDICTS]
         out.append(f'<td class="count">{len(data["claims"])}</td></tr>')
-    out.append("<tr><th>all chapters</th><td></td>" + "".join(f'<td class="count">{totals[v]}</td>' for v in VERDICTS)
+    out.append("<tr><th>all chapters</th>" + "".join(f'<td class="count">{totals[v]}</td>' for v in VERDICTS)
                + f'<td class="count">{sum(totals.values())}</td></tr></tbody></table>')
     for data in tables:
         out.append(f'<h3 id="{html.escape(_section_id(data["chapter"]))}">{html.escape(_title(data["chapter"]))} '
