@@ -73,3 +73,31 @@ def test_measured_step_ratio_on_a_linear_decoder(ae):
     s = np.linalg.svd(ae.W.numpy(), compute_uv=False)
     assert measured_step_ratio(ae, parents, 0.01, "transpose", make_rng(1, "m")) == pytest.approx(
         np.sum(s**4) / 5, rel=0.1)
+
+
+@pytest.mark.parametrize("scaling", ["transpose", "pinv"])
+def test_the_gram_route_gives_the_svd_routes_latent_covariance(scaling):
+    """For the fully connected AE, PoMS samples dz from the eigen-decomposition of J^T J (never forming
+    J); the covariance of dz equals the SVD route's (sigma J^T J, or sigma (J^T J)^-1)."""
+    from thesislib.manifold import make_model, xavier_init
+    from thesislib.manifold.jacobian import decoder_gram, decoder_jacobian
+    from thesislib.policies import MLPSpec
+    from thesislib.qd.poms import latent_steps, latent_steps_from_gram
+
+    spec = MLPSpec(6, 2, hidden=(4,))
+    ae = make_model("ae-fc", spec, latent=5, hidden=12)
+    xavier_init(ae, torch.Generator().manual_seed(3))
+    z = torch.randn(7, 5, generator=torch.Generator().manual_seed(4))
+    J, G = decoder_jacobian(ae.decode, z).double(), decoder_gram(ae.decode, z)
+    torch.testing.assert_close(G, J.transpose(1, 2) @ J, rtol=1e-5, atol=1e-6)  # J is float32
+
+    def covariance(step):
+        cols = [step(torch.eye(5, dtype=torch.float64)[k].expand(7, 5)) for k in range(5)]
+        return sum(c[:, :, None] * c[:, None, :] for c in cols)
+
+    via_svd = covariance(lambda e: latent_steps(J, 0.3, scaling, e)[0])
+    via_gram = covariance(lambda e: latent_steps_from_gram(G, 0.3, scaling, e)[0])
+    torch.testing.assert_close(via_gram, via_svd, rtol=1e-4, atol=1e-6)
+    expected = 0.3 * (J.transpose(1, 2) @ J if scaling == "transpose" else torch.linalg.inv(J.transpose(1, 2) @ J))
+    torch.testing.assert_close(via_gram, expected, rtol=1e-4, atol=1e-6)
+    assert decoder_gram(lambda zz: zz @ torch.ones(5, 3), z) is None  # other decoders: the Jacobian route

@@ -57,18 +57,20 @@ def test_poms_pca_differs_only_by_computing_its_errors_in_torch(monkeypatch):
     assert D.ch5_digest(config, loops) == D.recorded(key)
 
 
-def test_autoencoder_runs_differ_only_by_the_first_loops_training_set(monkeypatch):
-    """Holding out 30 % of the initial collection again (the old first training) gives the recorded
-    archives back for every run with an autoencoder, except PoMS-no-jacobian, whose mixing changed."""
+def test_autoencoder_runs_differ_only_by_the_first_loops_training_set_and_the_gram_route(monkeypatch):
+    """Holding out 30 % of the initial collection again (the old first training) and sampling latent
+    steps through the SVD of J (the old route) gives the recorded archives back for every run with an
+    autoencoder, except PoMS-no-jacobian, whose mixing changed."""
     from dataclasses import replace
 
-    from thesislib.qd import retraining
+    from thesislib.qd import poms, retraining
     from thesislib.seeding import seed_sequence
 
     def old_rule(self, loop):
         return replace(self.train_config, seed=int(seed_sequence(self.seed, "train", str(loop)).generate_state(1)[0]))
 
     monkeypatch.setattr(retraining.Retraining, "loop_train_config", old_rule)
+    monkeypatch.setattr(poms, "decoder_gram", lambda decode, z: None)
     checked = 0
     for key, config, loops in D.ch5_jobs():
         if config.manifold == "ae-fc" and config.method != "poms-no-jacobian" and "/seed-0" in key:

@@ -16,7 +16,7 @@ import numpy as np
 import torch
 from torch.func import jacfwd, vmap
 
-__all__ = ["decoder_jacobian", "decoder_jacobian_vmap", "decoder_jacobian_loop", "transformation", "latent_grid",
+__all__ = ["decoder_gram", "decoder_jacobian", "decoder_jacobian_vmap", "decoder_jacobian_loop", "transformation", "latent_grid",
            "transformation_map"]
 
 
@@ -47,6 +47,31 @@ def _chain_jacobian(net: torch.nn.Sequential, Z: torch.Tensor) -> torch.Tensor |
             else:
                 return None
     return J
+
+
+def decoder_gram(decode, Z) -> torch.Tensor | None:
+    """``(B, M, M)`` float64 Gram matrices ``J^T J`` of the decoder's Jacobians at ``Z`` (B, M), without
+    forming the ``P x M`` Jacobians, for the fully connected decoders (Linear, ELU, Linear).
+
+    With ``J = W_2 D W_1`` (``D = diag(elu'(h))``), ``J^T J = (D W_1)^T (W_2^T W_2) (D W_1)``: the
+    ``H x H`` matrix ``W_2^T W_2`` is formed once, so the cost per point no longer grows with the
+    parameter count ``P``. Returns ``None`` for any other decoder (callers then use
+    :func:`decoder_jacobian`).
+    """
+    net = getattr(getattr(decode, "__self__", None), "decoder", None)
+    if not (isinstance(net, torch.nn.Sequential) and getattr(decode, "__func__", None) is _decode_of(decode)):
+        return None
+    layers = list(net)
+    if not (len(layers) == 3 and isinstance(layers[0], torch.nn.Linear) and isinstance(layers[2], torch.nn.Linear)
+            and isinstance(layers[1], torch.nn.ELU) and layers[1].alpha == 1.0):
+        return None
+    Z = torch.as_tensor(Z, dtype=torch.float32)
+    with torch.no_grad():
+        h = layers[0](Z)
+        slope = torch.where(h > 0, torch.ones_like(h), torch.exp(torch.clamp(h, max=0.0))).double()
+        W1, W2 = layers[0].weight.double(), layers[2].weight.double()
+        A = slope[:, :, None] * W1[None]  # (B, H, M) = D W_1
+        return A.transpose(1, 2) @ (W2.T @ W2) @ A
 
 
 def decoder_jacobian(decode, Z) -> torch.Tensor:

@@ -21,6 +21,12 @@ pick ``Sigma_z``:
 Both are sampled through the SVD ``J = U S V^T``: ``dz = sqrt(sigma) V S^(+-1) eps``.
 In ``pinv`` singular values below ``rcond * s_max`` are clipped there, so an
 almost flat decoder direction cannot blow a step up; the clips are counted.
+Only ``S`` and ``V`` are needed, and they are also the eigen-decomposition of the
+Gram matrix ``J^T J = V S^2 V^T`` (M x M). For the fully connected autoencoders
+:class:`LatentMutation` takes that route (:func:`latent_steps_from_gram`, with
+:func:`~thesislib.manifold.jacobian.decoder_gram` in float64), which never forms the
+P x M Jacobians; :func:`latent_steps` on the Jacobians is the reference, and any
+other decoder uses it (``benchmarks/decoder_jacobian.py`` measures both).
 
 The thesis tuned ``Sigma_theta`` (Table 5.1) for ``transpose``. To compare the
 two forms at the same step size, :func:`matching_factor` gives the factor
@@ -34,10 +40,10 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ..manifold.jacobian import decoder_jacobian
+from ..manifold.jacobian import decoder_gram, decoder_jacobian
 
-__all__ = ["SCALINGS", "latent_steps", "expected_step_ratio", "measured_step_ratio", "matching_factor",
-           "LatentMutation"]
+__all__ = ["SCALINGS", "latent_steps", "latent_steps_from_gram", "expected_step_ratio", "measured_step_ratio",
+           "matching_factor", "LatentMutation"]
 
 #: ``pinv-matched`` is ``pinv`` with sigma times :func:`matching_factor` (see the module docstring)
 SCALINGS = ("transpose", "pinv", "pinv-matched", "none")
@@ -59,15 +65,33 @@ def latent_steps(J: torch.Tensor, sigma: float, scaling: str, eps: torch.Tensor,
         std = torch.ones(eps.shape[1]) if latent_std is None else torch.as_tensor(latent_std, dtype=eps.dtype)
         return eps * std, 0
     _, S, Vh = torch.linalg.svd(J, full_matrices=False)  # S (B, M), Vh (B, M, M)
+    return _scaled_steps(S, Vh, sigma, scaling, eps, rcond)
+
+
+def _scaled_steps(S, Vh, sigma: float, scaling: str, eps, rcond: float) -> tuple[torch.Tensor, int]:
+    """``dz = sqrt(sigma) V diag(S or 1/S) eps`` from singular values ``S`` (B, M) and ``Vh`` (B, M, M)."""
     clipped = 0
     if scaling == "transpose":
         scale = S
     else:
-        floor = rcond * S[:, :1]
+        floor = rcond * S.max(dim=1, keepdim=True).values
         clipped = int((S < floor).sum())
         scale = 1.0 / torch.maximum(S, floor)
-    dz = torch.einsum("bji,bj->bi", Vh, scale * eps) * np.sqrt(sigma)  # V diag(scale) eps
-    return dz, clipped
+    return torch.einsum("bji,bj->bi", Vh, scale * eps) * np.sqrt(sigma), clipped
+
+
+def latent_steps_from_gram(G: torch.Tensor, sigma: float, scaling: str, eps: torch.Tensor,
+                           rcond: float = 1e-4) -> tuple[torch.Tensor, int]:
+    """:func:`latent_steps` from the Gram matrices ``G = J^T J`` (B, M, M) instead of ``J``: the same
+    distribution of ``dz`` (B, M) (``transpose`` or ``pinv``). Returns ``(dz, clipped)``."""
+    if scaling not in ("transpose", "pinv"):
+        raise ValueError(f"scaling must be 'transpose' or 'pinv' for Gram matrices; got {scaling!r}")
+    if not sigma > 0:
+        raise ValueError(f"sigma must be positive; got {sigma!r}")
+    evals, V = torch.linalg.eigh(G.double())  # ascending; J = U S V^T with S^2 = evals
+    S = torch.sqrt(torch.clamp(evals, min=0.0))
+    dz, clipped = _scaled_steps(S, V.transpose(1, 2), sigma, scaling, eps.double(), rcond)
+    return dz.to(eps.dtype), clipped
 
 
 def expected_step_ratio(J: torch.Tensor, scaling: str) -> np.ndarray:
@@ -112,8 +136,12 @@ class LatentMutation:
         with torch.no_grad():
             z = self.model.encode(torch.as_tensor(parents, dtype=torch.float32))
         eps = torch.as_tensor(rng.standard_normal(tuple(z.shape)), dtype=torch.float32)
-        J = decoder_jacobian(self.model.decode, z) if self.scaling != "none" else None
-        dz, clipped = latent_steps(J, self.sigma, self.scaling, eps, self.rcond, self.latent_std)
+        G = decoder_gram(self.model.decode, z) if self.scaling != "none" else None
+        if G is not None:
+            dz, clipped = latent_steps_from_gram(G, self.sigma, self.scaling, eps, self.rcond)
+        else:
+            J = decoder_jacobian(self.model.decode, z) if self.scaling != "none" else None
+            dz, clipped = latent_steps(J, self.sigma, self.scaling, eps, self.rcond, self.latent_std)
         self.clipped += clipped
         with torch.no_grad():
             return self.model.decode(z + dz).double().numpy()
