@@ -75,7 +75,7 @@ def test_mixing_strategies():
     assert ucb.bandit.counts.sum() == 6
     with pytest.raises(ValueError, match="allowed: none, fixed, ucb, improvement, region"):
         Mixing("greedy")
-    with pytest.raises(ValueError, match="scaling of poms must be one of pinv, transpose; got 'exact'"):
+    with pytest.raises(ValueError, match="scaling of poms must be one of transpose, pinv, pinv-matched; got 'exact'"):
         RunConfig(scaling="exact")
     with pytest.raises(ValueError, match="scaling of poms-no-jacobian must be one of none"):
         RunConfig(method="poms-no-jacobian", scaling="pinv")
@@ -108,7 +108,7 @@ def test_baselines_run_and_resume_exactly(tmp_path, method):
     assert whole.config.method == method and whole.evaluations == 24 + 2 * 2 * 8
     if method == "dde":
         assert whole.emitter.bandit.counts.sum() == 9 + 4  # one update per iteration, chosen arm only
-    with pytest.raises(ValueError, match="method 'cma-me' does not exist; allowed: poms, poms-pca"):
+    with pytest.raises(ValueError, match="method .cma-me. does not exist; allowed: poms, poms-pinv, poms-pca"):
         RunConfig(**TINY, method="cma-me")
 
 
@@ -126,7 +126,7 @@ def test_configuration_fields_are_checked_against_the_method():
     with pytest.raises(ValueError, match="unknown configuration fields operator"):
         RunConfig.from_dict({**RunConfig().to_dict(), "operator": "poms"})
     c = RunConfig(env="kicker")  # the defaults are filled in from the method and Table 5.1
-    assert (c.latent, c.sigma, c.scaling, c.mixing) == (100, 0.01, "pinv", "region")
+    assert (c.latent, c.sigma, c.scaling, c.mixing) == (100, 0.01, "transpose", "region")
     assert RunConfig(env="kicker", method="mape-iso").sigma == 0.1
     assert RunConfig.from_dict(c.to_dict()) == c
 

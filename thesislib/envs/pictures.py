@@ -42,7 +42,7 @@ def _draw_box2d(ax, env) -> None:
     palette = {"ground": "#7fbf7f", "static": "#333333", "dynamic": "#6b4fb3", "ball": "#E69F00"}
     highlighted = env.highlighted_bodies() if hasattr(env, "highlighted_bodies") else ()
     for body in env.world.bodies:
-        ball = any(body is h for h in highlighted)
+        ball = any(body == h for h in highlighted)  # pybox2d hands out a new proxy per access: compare, not "is"
         colour = palette["ball"] if ball else (palette["dynamic"] if body.type == 2 else palette["static"])
         for fixture in body.fixtures:
             shape = fixture.shape
