@@ -138,3 +138,8 @@ def test_old_json_without_the_new_fields_still_loads(tmp_path):
                                 "claims": [{"claim": "c", "thesis": "t", "measured": "m", "verdict": "holds"}]}))
     table = ClaimsTable.load(path)
     assert table.claims[0].seeds == "exact" and table.claims[0].verdict in VERDICTS
+
+
+def test_numbers_rounded_to_zero_carry_no_sign():
+    ev = compare([-0.2, -0.1, -0.3], 0.5, "<", fmt=".0f")
+    assert "-0" not in ev.summary and "−0" not in ev.summary

@@ -112,7 +112,10 @@ def _values(name: str, x) -> np.ndarray:
 def _fmt(v: float, fmt: str, unit: str) -> str:
     if math.isinf(v):
         return ("" if v > 0 else "−") + "∞"
-    return f"{v:{fmt}}{unit}"
+    text = f"{v:{fmt}}"
+    if text.startswith("-") and not any(ch.isdigit() and ch != "0" for ch in text):
+        text = text[1:]  # "-0", "-0.0": a negative number rounded to zero
+    return text + unit
 
 
 def _count(n: int, per: str) -> str:
