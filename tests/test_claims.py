@@ -154,3 +154,8 @@ def test_similarity_claims_follow_their_rules():
         similar([1.0], [1.0], tolerance=0)
     with pytest.raises(ValueError, match="b has no number that is not NaN"):
         similar([1.0], [float("nan")], tolerance=0.1)
+
+
+def test_numbers_rounded_to_zero_carry_no_sign():
+    ev = compare([-0.2, -0.1, -0.3], 0.5, "<", fmt=".0f")
+    assert "-0" not in ev.summary and "−0" not in ev.summary
