@@ -73,7 +73,8 @@ def test_chapter5_commands_rebuild_the_notebooks_configs(capsys, tmp_path):
 def test_the_full_plan_is_the_thesis_comparison():
     plan = chapter5_plan("full")
     tasks = ("walker", "kicker", "striker2d", "panda")
-    assert plan.study("core-kicker").envs == plan.study("mixing").envs == tasks and plan.seeds == 5
+    assert plan.study("core-tasks").envs == plan.study("mixing").envs == tasks and plan.seeds == 5
+    assert plan.core.name == "core-tasks"
     jobs = chapter5_jobs(plan)
     assert len(jobs) == 4 * 9 * 5 + 4 * 4 * 5 + 2 * 2 * 5 + 4 + 1  # + the sigma sweep and the variance run
     assert all(c.n_init == 2000 and n == 50 and c.iterations_per_loop == 100 for c, n in jobs)

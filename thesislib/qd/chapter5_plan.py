@@ -134,8 +134,13 @@ class Chapter5Plan:
         raise ValueError(f"chapter 5's plan has no study {name!r}; it has {', '.join(s.name for s in self.studies)}")
 
     @property
+    def core(self) -> Study:
+        """The core comparison's study on the Kicker (at ``full``: on every task)."""
+        return next(s for s in self.studies if s.name.startswith("core-") and "kicker" in s.envs)
+
+    @property
     def seeds(self) -> int:
-        return self.study("core-kicker").seeds
+        return self.core.seeds
 
 
 def _budget(base: SearchBudget, **changes) -> SearchBudget:
@@ -165,7 +170,7 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
     if scale == "full":
         envs = ("walker", "kicker", "striker2d", "panda")
         small = _budget(core, seeds=1)
-        studies = [Study("core-kicker", envs, CH5_ALL_METHODS, n, core),
+        studies = [Study("core-tasks", envs, CH5_ALL_METHODS, n, core),
                    Study("mixing", envs, ("poms",), n, core, tuple({"mixing": m} for m in CH5_OTHER_MIXINGS)),
                    Study("mixed", ("walker-mixed", "kicker-mixed"), ("poms", "poms-pca"), n, core)]
     else:
