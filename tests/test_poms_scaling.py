@@ -101,3 +101,15 @@ def test_the_gram_route_gives_the_svd_routes_latent_covariance(scaling):
     expected = 0.3 * (J.transpose(1, 2) @ J if scaling == "transpose" else torch.linalg.inv(J.transpose(1, 2) @ J))
     torch.testing.assert_close(via_gram, expected, rtol=1e-4, atol=1e-6)
     assert decoder_gram(lambda zz: zz @ torch.ones(5, 3), z) is None  # other decoders: the Jacobian route
+
+
+def test_the_matching_factor_is_the_same_on_both_routes():
+    from thesislib.manifold import make_model, xavier_init
+    from thesislib.policies import MLPSpec
+    from thesislib.qd.poms import decoder_matching_factor, matching_factor
+
+    ae = make_model("ae-fc", MLPSpec(6, 2, hidden=(4,)), latent=5, hidden=12)
+    xavier_init(ae, torch.Generator().manual_seed(5))
+    z = torch.randn(9, 5, generator=torch.Generator().manual_seed(6))
+    assert decoder_matching_factor(ae.decode, z) == pytest.approx(matching_factor(decoder_jacobian(ae.decode, z)),
+                                                                  rel=1e-4)

@@ -226,17 +226,12 @@ class LatentEmitter(Emitter):
 
     def _matched_sigma(self, archive) -> float:
         """sigma times the matching factor, measured on evenly spaced elites (no random draws)."""
-        from ..manifold.jacobian import decoder_gram, decoder_jacobian
-        from .poms import matching_factor
+        from .poms import decoder_matching_factor
 
         rows = np.unique(np.linspace(0, archive.size - 1, min(archive.size, self.match_parents)).astype(int))
         with torch.no_grad():
             z = self.model.model.encode(torch.as_tensor(archive.params[rows], dtype=torch.float32))
-        G = decoder_gram(self.model.model.decode, z)
-        if G is not None:  # sum_j s_j^4 = ||J^T J||_F^2
-            factor = float(np.median(((G**2).sum(dim=(1, 2)) / G.shape[-1]).numpy()))
-        else:
-            factor = matching_factor(decoder_jacobian(self.model.model.decode, z))
+        factor = decoder_matching_factor(self.model.model.decode, z)
         self.factors.append(factor)
         return self.sigma * factor
 

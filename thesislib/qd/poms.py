@@ -43,7 +43,7 @@ import torch
 from ..manifold.jacobian import decoder_gram, decoder_jacobian
 
 __all__ = ["SCALINGS", "latent_steps", "latent_steps_from_gram", "expected_step_ratio", "measured_step_ratio",
-           "matching_factor", "LatentMutation"]
+           "matching_factor", "decoder_matching_factor", "LatentMutation"]
 
 #: ``pinv-matched`` is ``pinv`` with sigma times :func:`matching_factor` (see the module docstring)
 SCALINGS = ("transpose", "pinv", "pinv-matched", "none")
@@ -111,6 +111,15 @@ def matching_factor(J: torch.Tensor) -> float:
     sigma must grow to make first-order steps as large (in median ``E||d theta||^2``) as
     ``transpose``'s with the same sigma."""
     return float(np.median(expected_step_ratio(J, "transpose")))
+
+
+def decoder_matching_factor(decode, z: torch.Tensor) -> float:
+    """:func:`matching_factor` at the latent points ``z`` (B, M), through the Gram route where the
+    decoder has one (``sum_j s_j^4 = ||J^T J||_F^2``), else through the Jacobians."""
+    G = decoder_gram(decode, z)
+    if G is None:
+        return matching_factor(decoder_jacobian(decode, z))
+    return float(np.median(((G**2).sum(dim=(1, 2)) / G.shape[-1]).numpy()))
 
 
 class LatentMutation:
