@@ -43,9 +43,8 @@ class SearchBudget:
 _SEARCH = {  # the main comparison's budget on the Kicker (the other studies' budgets: chapter5_plan)
     "smoke": SearchBudget(n_init=40, batch_size=20, iterations_per_loop=2, loops=2, seeds=2, latent=4, epochs=5,
                           lr=1e-3),
-    # 2 x 25 x 200 = 10,000 after the initial policies on both tasks: 2 x 50 on the Kicker (issue 12's target)
-    # took the book to 53 min on this machine (chapter 5's runs 1998 s), over the 45-minute bound
-    "book": SearchBudget(n_init=500, batch_size=200, iterations_per_loop=25, loops=2, seeds=3, latent=None,
+    # the Kicker: 2 x 50 x 200 = 20,000 after the initial policies (the 2D-Striker: half as many iterations)
+    "book": SearchBudget(n_init=500, batch_size=200, iterations_per_loop=50, loops=2, seeds=3, latent=None,
                          epochs=300, lr=1e-3),
     "full": SearchBudget(n_init=2000, batch_size=200, iterations_per_loop=100, loops=50, seeds=5, latent=None,
                          epochs=10_000, lr=1e-5),
@@ -155,8 +154,8 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
     """The comparisons of notebook 04 at ``scale``.
 
     ``full``: the thesis' budget (2000 + 50 loops x 100 x 200) for the core comparison on all four
-    tasks and the mixing and mixed-scale studies, 5 seeds. ``book``: the core comparison at 10,000
-    evaluations after 500 initial policies on the Kicker and the 2D-Striker, in 2 loops, 3 seeds;
+    tasks and the mixing and mixed-scale studies, 5 seeds. ``book``: the core comparison at 20,000
+    evaluations after 500 initial policies on the Kicker and 10,000 on the 2D-Striker, in 2 loops, 3 seeds;
     the small-budget studies (every method, the other tasks, the mixings, the mixed-scale Kicker,
     the sigma sweep) at 2,000 evaluations after the same 500 initial policies, one seed. ``smoke``:
     the same shape, tiny. ``seeds`` overrides the core comparison's seed count.
@@ -176,7 +175,7 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
                    Study("mixing", envs, ("poms",), n, core, tuple({"mixing": m} for m in CH5_OTHER_MIXINGS)),
                    Study("mixed", ("walker-mixed", "kicker-mixed"), ("poms", "poms-pca"), n, core)]
     else:
-        striker = core
+        striker = _budget(core, iterations_per_loop=core.iterations_per_loop // 2) if scale == "book" else core
         small = _budget(core, iterations_per_loop=5 if scale == "book" else 1, seeds=1)
         studies = [Study("core-kicker", ("kicker",), CH5_CORE_METHODS, n, core),
                    Study("core-striker2d", ("striker2d",), CH5_CORE_METHODS, n, striker),
