@@ -23,7 +23,7 @@ def _same(a: MapElites, b: MapElites):
     assert a.emitter.state_dict() == b.emitter.state_dict()
 
 
-@pytest.mark.parametrize("method", ["poms", "poms-pca", "poms-no-jacobian"])
+@pytest.mark.parametrize("method", ["poms", "poms-pinv", "poms-pca", "poms-no-jacobian"])
 def test_a_killed_and_resumed_run_equals_an_uninterrupted_one(tmp_path, method):
     cfg = RunConfig(**TINY, **MODEL, method=method, seed=3)
     whole = MapElites.from_config(cfg).run_loops(2)

@@ -113,3 +113,44 @@ def test_the_matching_factor_is_the_same_on_both_routes():
     z = torch.randn(9, 5, generator=torch.Generator().manual_seed(6))
     assert decoder_matching_factor(ae.decode, z) == pytest.approx(matching_factor(decoder_jacobian(ae.decode, z)),
                                                                   rel=1e-4)
+
+
+def test_the_measured_matching_factor_is_the_first_order_one_on_a_linear_decoder(ae):
+    """On a linear decoder the decoded step is the first-order one, so both factors must agree once
+    each parent's mean step is averaged over enough draws for the median to be the mean."""
+    from thesislib.qd.poms import matching_factor, measured_matching_factor
+
+    parents = ae.decode(torch.randn(300, 5, generator=torch.Generator().manual_seed(1))).double().numpy()
+    k = measured_matching_factor(ae, parents, 0.01, make_rng(2, "match"), repeats=200)
+    k1 = matching_factor(decoder_jacobian(ae.decode, torch.zeros(1, 5)))  # the same J everywhere
+    assert k == pytest.approx(k1, rel=0.05)
+
+
+def test_the_measured_matching_factor_matches_the_decoded_steps_of_a_curved_decoder():
+    """An untrained fully connected AE with a flat latent direction: pinv at k sigma makes decoded
+    steps whose median squared size equals eq. 5.7's at sigma, on fresh draws."""
+    from thesislib.manifold import make_model, xavier_init
+    from thesislib.policies import MLPSpec
+    from thesislib.qd.poms import LatentMutation, measured_matching_factor
+
+    ae = make_model("ae-fc", MLPSpec(6, 2, hidden=(4,)), latent=5, hidden=12)
+    xavier_init(ae, torch.Generator().manual_seed(7))
+    with torch.no_grad():
+        ae.decoder[0].weight[:, 4] *= 1e-3  # a latent direction the decoder barely uses
+    parents = make_rng(3, "parents").uniform(-1, 1, (200, ae.decode(torch.zeros(1, 5)).shape[1]))
+    sigma = 0.05
+    k = measured_matching_factor(ae, parents, sigma, make_rng(4, "match"))
+    with torch.no_grad():
+        base = ae.decode(ae.encode(torch.as_tensor(parents, dtype=torch.float32))).double().numpy()
+
+    def median_step(mutation):
+        rng = make_rng(5, "fresh")
+        return float(np.median(np.mean([np.sum((mutation(parents, rng) - base) ** 2, axis=1) for _ in range(8)],
+                                       axis=0)))
+
+    target = median_step(LatentMutation(ae, sigma, "transpose"))
+    assert median_step(LatentMutation(ae, k * sigma, "pinv")) == pytest.approx(target, rel=0.15)
+    assert not median_step(LatentMutation(ae, 4 * k * sigma, "pinv")) == pytest.approx(target, rel=0.15)
+    assert not median_step(LatentMutation(ae, k * sigma / 4, "pinv")) == pytest.approx(target, rel=0.15)
+    with pytest.raises(ValueError, match="sigma must be positive; got nan"):
+        measured_matching_factor(ae, parents, float("nan"), make_rng(4, "match"))

@@ -29,6 +29,7 @@ from ..policies import MLPSpec, init_glorot, init_uniform
 from .archive import GridArchive
 from .bandit import UCB1
 from .mixing import Mixing
+from ..seeding import make_rng
 from .poms import LatentMutation
 
 __all__ = ["select_parents", "iso_line", "Emitter", "IsoEmitter", "IsoLineEmitter", "RandomEmitter", "DDEEmitter",
@@ -201,8 +202,9 @@ class LatentEmitter(Emitter):
             reconstruction errors that ``region`` mixing reads).
         sigma: ``Sigma_theta = sigma I`` of latent children (a variance, as in the authors' code).
         scaling: ``transpose`` (eq. 5.7), ``pinv``, ``pinv-matched`` (``pinv`` with sigma times the
-            loop's :func:`~thesislib.qd.poms.matching_factor`, measured on up to ``match_parents``
-            elites) or ``none`` (PoMS-no-jacobian: noise scaled by the codes' spread per latent dimension).
+            loop's :func:`~thesislib.qd.poms.measured_matching_factor`, measured on up to
+            ``match_parents`` evenly spaced elites with a generator of its own, from ``match_seed`` and
+            the loop) or ``none`` (PoMS-no-jacobian: noise scaled by the codes' spread per latent dimension).
         mixing: a name of :data:`~thesislib.qd.mixing.MIXINGS`.
         param_noise: how sigma sets parameter-space children: ``std`` (``theta + sigma N(0, I)``, the
             authors' code) or ``variance`` (``theta + N(0, sigma I)``, Sigma_theta as the thesis writes it).
@@ -211,7 +213,7 @@ class LatentEmitter(Emitter):
     name = "latent"
 
     def __init__(self, model, sigma: float, scaling: str = "pinv", mixing: str = "region", param_noise: str = "std",
-                 match_parents: int = 200):
+                 match_parents: int = 200, match_seed: int = 0):
         if param_noise not in ("std", "variance"):
             raise ValueError(f"param_noise must be 'std' or 'variance'; got {param_noise!r}")
         self.model = model
@@ -219,19 +221,23 @@ class LatentEmitter(Emitter):
         self.scaling = scaling
         self.mixing = Mixing(mixing)
         self.param_std = self.sigma if param_noise == "std" else float(np.sqrt(self.sigma))
-        self.match_parents = int(match_parents)
+        self.match_parents, self.match_seed = int(match_parents), int(match_seed)
         self.mutation: LatentMutation | None = None
-        self.factors: list[float] = []  # pinv-matched: the matching factor of every loop
+        self.factors: list[float] = []  # pinv-matched: the (measured) matching factor of every loop
+        self.first_order: list[float] = []  # and the first-order one, for comparison
         self._latent = np.zeros(0, dtype=bool)
 
     def _matched_sigma(self, archive) -> float:
-        """sigma times the matching factor, measured on evenly spaced elites (no random draws)."""
-        from .poms import decoder_matching_factor
+        """sigma times the matching factor, measured on evenly spaced elites."""
+        from .poms import decoder_matching_factor, measured_matching_factor
 
         rows = np.unique(np.linspace(0, archive.size - 1, min(archive.size, self.match_parents)).astype(int))
+        model = self.model.model
         with torch.no_grad():
-            z = self.model.model.encode(torch.as_tensor(archive.params[rows], dtype=torch.float32))
-        factor = decoder_matching_factor(self.model.model.decode, z)
+            z = model.encode(torch.as_tensor(archive.params[rows], dtype=torch.float32))
+        self.first_order.append(decoder_matching_factor(model.decode, z))
+        rng = make_rng(self.match_seed, "pinv-matching", str(len(self.factors)))
+        factor = measured_matching_factor(model, archive.params[rows], self.sigma, rng)
         self.factors.append(factor)
         return self.sigma * factor
 
@@ -263,8 +269,9 @@ class LatentEmitter(Emitter):
         return float((~self._latent).mean()) if self._latent.size else float("nan")
 
     def state_dict(self):
-        return {"mixing": self.mixing.state_dict(), "factors": list(self.factors)}
+        return {"mixing": self.mixing.state_dict(), "factors": list(self.factors), "first_order": list(self.first_order)}
 
     def load_state_dict(self, state):
         self.mixing.load_state_dict(state["mixing"])
         self.factors = [float(f) for f in state.get("factors", [])]
+        self.first_order = [float(f) for f in state.get("first_order", [])]

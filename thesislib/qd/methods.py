@@ -74,7 +74,7 @@ def _table_sigma(env: str) -> float:
 
 
 def _latent(c, spec, model) -> Emitter:
-    return LatentEmitter(model, c.sigma, c.scaling, c.mixing, c.param_noise)
+    return LatentEmitter(model, c.sigma, c.scaling, c.mixing, c.param_noise, match_seed=c.seed)
 
 
 _METHODS = [

@@ -29,10 +29,15 @@ P x M Jacobians; :func:`latent_steps` on the Jacobians is the reference, and any
 other decoder uses it (``benchmarks/decoder_jacobian.py`` measures both).
 
 The thesis tuned ``Sigma_theta`` (Table 5.1) for ``transpose``. To compare the
-two forms at the same step size, :func:`matching_factor` gives the factor
-``k = median_i sum_j s_ij^4 / M`` over a batch of parents: ``pinv`` with
-``k sigma`` makes first-order steps whose median ``E||d theta||^2`` equals
-``transpose``'s with ``sigma`` (``pinv-matched``, recomputed at every loop).
+two forms at the same step size, ``pinv-matched`` runs ``pinv`` with ``k sigma``,
+``k`` recomputed at every loop on a batch of parents. To first order,
+:func:`matching_factor` gives ``k = median_i sum_j s_ij^4 / M``: the median
+``E||d theta||^2`` of ``pinv``'s steps then equals ``transpose``'s. But ``pinv``
+divides by the decoder's smallest singular values, so its latent steps leave the
+region where the decoder is linear, and its decoded steps come out far larger
+than that. :func:`measured_matching_factor` therefore matches the *decoded*
+steps themselves (the median over parents of their mean squared size), starting
+its search from the first-order factor; ``pinv-matched`` uses it.
 """
 
 from __future__ import annotations
@@ -43,9 +48,10 @@ import torch
 from ..manifold.jacobian import decoder_gram, decoder_jacobian
 
 __all__ = ["SCALINGS", "latent_steps", "latent_steps_from_gram", "expected_step_ratio", "measured_step_ratio",
-           "matching_factor", "decoder_matching_factor", "LatentMutation"]
+           "matching_factor", "decoder_matching_factor", "measured_matching_factor", "decoder_steps",
+           "LatentMutation"]
 
-#: ``pinv-matched`` is ``pinv`` with sigma times :func:`matching_factor` (see the module docstring)
+#: ``pinv-matched`` is ``pinv`` with sigma times :func:`measured_matching_factor` (see the module docstring)
 SCALINGS = ("transpose", "pinv", "pinv-matched", "none")
 
 
@@ -145,15 +151,73 @@ class LatentMutation:
         with torch.no_grad():
             z = self.model.encode(torch.as_tensor(parents, dtype=torch.float32))
         eps = torch.as_tensor(rng.standard_normal(tuple(z.shape)), dtype=torch.float32)
-        G = decoder_gram(self.model.decode, z) if self.scaling != "none" else None
-        if G is not None:
-            dz, clipped = latent_steps_from_gram(G, self.sigma, self.scaling, eps, self.rcond)
-        else:
-            J = decoder_jacobian(self.model.decode, z) if self.scaling != "none" else None
-            dz, clipped = latent_steps(J, self.sigma, self.scaling, eps, self.rcond, self.latent_std)
+        dz, clipped = decoder_steps(self.model.decode, z, self.sigma, self.scaling, eps, self.rcond, self.latent_std)
         self.clipped += clipped
         with torch.no_grad():
             return self.model.decode(z + dz).double().numpy()
+
+
+def decoder_steps(decode, z: torch.Tensor, sigma: float, scaling: str, eps: torch.Tensor, rcond: float = 1e-4,
+                  latent_std=None) -> tuple[torch.Tensor, int]:
+    """Latent perturbations ``dz`` (B, M) at the codes ``z`` (B, M) of ``decode``, noise ``eps`` (B, M):
+    through the Gram route where the decoder has one (:func:`latent_steps_from_gram`), else through
+    its Jacobians (:func:`latent_steps`). Returns ``(dz, clipped)``."""
+    G = decoder_gram(decode, z) if scaling != "none" else None
+    if G is not None:
+        return latent_steps_from_gram(G, sigma, scaling, eps, rcond)
+    J = decoder_jacobian(decode, z) if scaling != "none" else None
+    return latent_steps(J, sigma, scaling, eps, rcond, latent_std)
+
+
+def measured_matching_factor(model, parents: np.ndarray, sigma: float, rng: np.random.Generator, repeats: int = 4,
+                             rcond: float = 1e-4) -> float:
+    """The factor ``k`` for which ``pinv`` at ``k sigma`` makes decoded steps whose median (over
+    ``parents`` (B, P)) mean ``||f_D(z') - f_D(z)||^2`` equals ``transpose``'s at ``sigma``.
+
+    Measured on the decoder itself, both forms from the same ``repeats`` noise draws per
+    parent; ``pinv``'s step grows with ``sqrt(k)``, and ``k`` is found by bisection in
+    ``log k`` (to 0.1 %) from the first-order :func:`matching_factor`, which it replaces
+    where the decoder is not linear over a step (see the module docstring).
+    """
+    with torch.no_grad():
+        z = model.encode(torch.as_tensor(parents, dtype=torch.float32))
+        base = model.decode(z)
+    B, M = z.shape
+    z = z.repeat(int(repeats), 1)  # (R B, M), repeat-major
+    base = base.repeat(int(repeats), 1)
+    eps = torch.as_tensor(rng.standard_normal(tuple(z.shape)), dtype=torch.float32)
+    unit, _ = decoder_steps(model.decode, z, 1.0, "pinv", eps, rcond)
+
+    def median_step(dz) -> float:
+        with torch.no_grad():
+            sq = ((model.decode(z + dz) - base) ** 2).sum(dim=1).reshape(int(repeats), B).mean(dim=0)
+        return float(torch.median(sq))
+
+    target = median_step(decoder_steps(model.decode, z, sigma, "transpose", eps, rcond)[0])
+    if not (np.isfinite(target) and target > 0):
+        raise FloatingPointError(f"eq. 5.7's median decoded step is {target!r}; no pinv step can match it")
+
+    def gap(log_k: float) -> float:
+        return median_step(unit * float(np.sqrt(np.exp(log_k) * sigma))) - target
+
+    lo = hi = float(np.log(max(decoder_matching_factor(model.decode, z[:B]), 1e-12)))
+    for _ in range(60):  # bracket the crossing, a decade at a time
+        if gap(lo) <= 0:
+            break
+        lo -= np.log(10.0)
+    for _ in range(60):
+        if gap(hi) >= 0:
+            break
+        hi += np.log(10.0)
+    if gap(lo) > 0 or gap(hi) < 0:
+        raise FloatingPointError("the pinv step could not be matched to eq. 5.7's within 60 decades")
+    while hi - lo > 1e-3:
+        mid = 0.5 * (lo + hi)
+        if gap(mid) < 0:
+            lo = mid
+        else:
+            hi = mid
+    return float(np.exp(0.5 * (lo + hi)))
 
 
 def measured_step_ratio(model, parents: np.ndarray, sigma: float, scaling: str, rng: np.random.Generator,

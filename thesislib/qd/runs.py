@@ -3,13 +3,14 @@
 A *summary* is a plain dict that the chapter's figures and claims are computed from::
 
     {"method", "env", "seed", "mixing", "variant", "sigma", "scaling", "scale", "log", "cells", "values",
-     "fitness", "timing", "n_cells", "loops", "folder", "reconstruction", "matching"}
+     "fitness", "timing", "n_cells", "loops", "folder", "reconstruction", "matching", "matching_first_order"}
 
 ``log`` is the run's :class:`~thesislib.qd.loop.LogEntry` list as dicts (evaluations,
 coverage, mixing ratio, ...); ``cells`` / ``values`` / ``fitness`` are the final elites, shapes
 ``(n,)``, ``(n, D)``, ``(n,)``; ``reconstruction`` the model's per-loop relative reconstruction errors
 (:attr:`~thesislib.qd.retraining.Retraining.history`, empty without a model); ``matching`` the
-per-loop matching factors of ``pinv-matched``. :func:`summarise` makes one from a finished
+per-loop matching factors of ``pinv-matched`` (measured on the decoded steps), ``matching_first_order``
+the first-order ones beside them. :func:`summarise` makes one from a finished
 :class:`~thesislib.qd.loop.MapElites` run; :func:`load_run` reads one from a checkpoint folder
 through :func:`thesislib.qd.checkpoints.resume` (JSON, ``.npz`` with ``allow_pickle=False``, model
 weights with ``weights_only=True``); :func:`load_runs` reads every run under a folder, which is
@@ -61,7 +62,8 @@ def summarise(run, scale: str | None = None) -> dict:
             "cells": a.cells.copy(), "values": a.values.copy(), "fitness": a.fitness.copy(),
             "timing": dict(run.timing), "n_cells": a.descriptor.n_cells, "loops": run.loop, "folder": None,
             "reconstruction": [] if run.retraining is None else [dict(r) for r in run.retraining.history],
-            "matching": list(getattr(run.emitter, "factors", []))}
+            "matching": list(getattr(run.emitter, "factors", [])),
+            "matching_first_order": list(getattr(run.emitter, "first_order", []))}
 
 
 def run_name(config) -> str:
