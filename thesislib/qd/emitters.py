@@ -26,10 +26,10 @@ import numpy as np
 import torch
 
 from ..policies import MLPSpec, init_glorot, init_uniform
+from ..seeding import make_rng
 from .archive import GridArchive
 from .bandit import UCB1
 from .mixing import Mixing
-from ..seeding import make_rng
 from .poms import LatentMutation
 
 __all__ = ["select_parents", "iso_line", "Emitter", "IsoEmitter", "IsoLineEmitter", "RandomEmitter", "DDEEmitter",
