@@ -154,3 +154,13 @@ def test_the_measured_matching_factor_matches_the_decoded_steps_of_a_curved_deco
     assert not median_step(LatentMutation(ae, k * sigma / 4, "pinv")) == pytest.approx(target, rel=0.15)
     with pytest.raises(ValueError, match="sigma must be positive; got nan"):
         measured_matching_factor(ae, parents, float("nan"), make_rng(4, "match"))
+
+
+def test_measured_step_ratio_median_on_a_linear_decoder(ae):
+    """Every parent of a linear decoder has the same step distribution: with many draws per parent the
+    median over parents of their mean is the mean; a wrong statistic is a clear error."""
+    parents = ae.decode(torch.randn(50, 5)).double().numpy()
+    med = measured_step_ratio(ae, parents, 0.01, "pinv", make_rng(1, "m"), repeats=400, statistic="median")
+    assert med == pytest.approx(1.0, rel=0.05)
+    with pytest.raises(ValueError, match="statistic must be 'mean' or 'median'; got 'max'"):
+        measured_step_ratio(ae, parents, 0.01, "pinv", make_rng(1, "m"), statistic="max")

@@ -221,21 +221,27 @@ def measured_matching_factor(model, parents: np.ndarray, sigma: float, rng: np.r
 
 
 def measured_step_ratio(model, parents: np.ndarray, sigma: float, scaling: str, rng: np.random.Generator,
-                        repeats: int = 4) -> float:
+                        repeats: int = 4, statistic: str = "mean") -> float:
     """Empirical ``E||f_D(z') - f_D(z)||^2 / (sigma M)`` of latent mutations of ``parents`` (B, P).
 
     Measured on the decoder itself (not its linearisation), from the decoded parent
     ``f_D(z)``, so reconstruction error does not count as a step. 1 is the tangent-space
     optimum (``pinv`` to first order); ``transpose`` gives ``sum s^4 / M`` to first order.
+    ``statistic="median"``: the median over parents of each parent's mean over ``repeats``
+    draws instead of the mean over all (what :func:`measured_matching_factor` matches).
     """
+    if statistic not in ("mean", "median"):
+        raise ValueError(f"statistic must be 'mean' or 'median'; got {statistic!r}")
     with torch.no_grad():
         z = model.encode(torch.as_tensor(parents, dtype=torch.float32))
         base = model.decode(z)
     J = decoder_jacobian(model.decode, z) if scaling != "none" else None
-    total, M = 0.0, z.shape[1]
+    per_parent, M = torch.zeros(z.shape[0], dtype=torch.float64), z.shape[1]
     for _ in range(int(repeats)):
         eps = torch.as_tensor(rng.standard_normal(tuple(z.shape)), dtype=torch.float32)
         dz, _ = latent_steps(J, sigma, scaling, eps)
         with torch.no_grad():
-            total += float(((model.decode(z + dz) - base) ** 2).sum(dim=1).mean())
-    return total / repeats / (sigma * M)
+            per_parent += ((model.decode(z + dz) - base) ** 2).sum(dim=1).double()
+    per_parent /= int(repeats)
+    value = float(per_parent.mean()) if statistic == "mean" else float(torch.median(per_parent))
+    return value / (sigma * M)
