@@ -156,11 +156,12 @@ def test_the_measured_matching_factor_matches_the_decoded_steps_of_a_curved_deco
         measured_matching_factor(ae, parents, float("nan"), make_rng(4, "match"))
 
 
-def test_measured_step_ratio_median_on_a_linear_decoder(ae):
-    """Every parent of a linear decoder has the same step distribution: with many draws per parent the
-    median over parents of their mean is the mean; a wrong statistic is a clear error."""
+def test_every_parent_of_a_linear_decoder_has_the_same_measured_step(ae):
+    """measured_steps gives each parent's mean step: on a linear decoder they all estimate the same
+    value (1 for pinv), so with many draws their median is 1 too."""
+    from thesislib.qd.poms import measured_steps
+
     parents = ae.decode(torch.randn(50, 5)).double().numpy()
-    med = measured_step_ratio(ae, parents, 0.01, "pinv", make_rng(1, "m"), repeats=400, statistic="median")
-    assert med == pytest.approx(1.0, rel=0.05)
-    with pytest.raises(ValueError, match="statistic must be 'mean' or 'median'; got 'max'"):
-        measured_step_ratio(ae, parents, 0.01, "pinv", make_rng(1, "m"), statistic="max")
+    steps = measured_steps(ae, parents, 0.01, "pinv", make_rng(1, "m"), repeats=400)
+    assert steps.shape == (50,)
+    assert np.median(steps) == pytest.approx(1.0, rel=0.05) and steps.min() > 0.8 and steps.max() < 1.2

@@ -237,7 +237,7 @@ class LatentEmitter(Emitter):
             z = model.encode(torch.as_tensor(archive.params[rows], dtype=torch.float32))
         self.first_order.append(decoder_matching_factor(model.decode, z))
         rng = make_rng(self.match_seed, "pinv-matching", str(len(self.factors)))
-        factor = measured_matching_factor(model, archive.params[rows], self.sigma, rng)
+        factor = measured_matching_factor(model, archive.params[rows], self.sigma, rng, start=self.first_order[-1])
         self.factors.append(factor)
         return self.sigma * factor
 

@@ -48,7 +48,7 @@ import torch
 from ..manifold.jacobian import decoder_gram, decoder_jacobian
 
 __all__ = ["SCALINGS", "latent_steps", "latent_steps_from_gram", "expected_step_ratio", "measured_step_ratio",
-           "matching_factor", "decoder_matching_factor", "measured_matching_factor", "decoder_steps",
+           "measured_steps", "matching_factor", "decoder_matching_factor", "measured_matching_factor", "decoder_steps",
            "LatentMutation"]
 
 #: ``pinv-matched`` is ``pinv`` with sigma times :func:`measured_matching_factor` (see the module docstring)
@@ -170,14 +170,14 @@ def decoder_steps(decode, z: torch.Tensor, sigma: float, scaling: str, eps: torc
 
 
 def measured_matching_factor(model, parents: np.ndarray, sigma: float, rng: np.random.Generator, repeats: int = 4,
-                             rcond: float = 1e-4) -> float:
+                             rcond: float = 1e-4, start: float | None = None) -> float:
     """The factor ``k`` for which ``pinv`` at ``k sigma`` makes decoded steps whose median (over
     ``parents`` (B, P)) mean ``||f_D(z') - f_D(z)||^2`` equals ``transpose``'s at ``sigma``.
 
     Measured on the decoder itself, both forms from the same ``repeats`` noise draws per
     parent; ``pinv``'s step grows with ``sqrt(k)``, and ``k`` is found by bisection in
-    ``log k`` (to 0.1 %) from the first-order :func:`matching_factor`, which it replaces
-    where the decoder is not linear over a step (see the module docstring).
+    ``log k`` (to 0.1 %) from ``start``, by default the first-order :func:`matching_factor`,
+    which it replaces where the decoder is not linear over a step (see the module docstring).
     """
     with torch.no_grad():
         z = model.encode(torch.as_tensor(parents, dtype=torch.float32))
@@ -200,7 +200,8 @@ def measured_matching_factor(model, parents: np.ndarray, sigma: float, rng: np.r
     def gap(log_k: float) -> float:
         return median_step(unit * float(np.sqrt(np.exp(log_k) * sigma))) - target
 
-    lo = hi = float(np.log(max(decoder_matching_factor(model.decode, z[:B]), 1e-12)))
+    k0 = decoder_matching_factor(model.decode, z[:B]) if start is None else float(start)
+    lo = hi = float(np.log(max(k0, 1e-12)))
     for _ in range(60):  # bracket the crossing, a decade at a time
         if gap(lo) <= 0:
             break
@@ -220,18 +221,15 @@ def measured_matching_factor(model, parents: np.ndarray, sigma: float, rng: np.r
     return float(np.exp(0.5 * (lo + hi)))
 
 
-def measured_step_ratio(model, parents: np.ndarray, sigma: float, scaling: str, rng: np.random.Generator,
-                        repeats: int = 4, statistic: str = "mean") -> float:
-    """Empirical ``E||f_D(z') - f_D(z)||^2 / (sigma M)`` of latent mutations of ``parents`` (B, P).
+def measured_steps(model, parents: np.ndarray, sigma: float, scaling: str, rng: np.random.Generator,
+                   repeats: int = 4) -> np.ndarray:
+    """``(B,)`` each parent's empirical ``E||f_D(z') - f_D(z)||^2 / (sigma M)`` over ``repeats`` latent
+    mutations of ``parents`` (B, P).
 
     Measured on the decoder itself (not its linearisation), from the decoded parent
     ``f_D(z)``, so reconstruction error does not count as a step. 1 is the tangent-space
     optimum (``pinv`` to first order); ``transpose`` gives ``sum s^4 / M`` to first order.
-    ``statistic="median"``: the median over parents of each parent's mean over ``repeats``
-    draws instead of the mean over all (what :func:`measured_matching_factor` matches).
     """
-    if statistic not in ("mean", "median"):
-        raise ValueError(f"statistic must be 'mean' or 'median'; got {statistic!r}")
     with torch.no_grad():
         z = model.encode(torch.as_tensor(parents, dtype=torch.float32))
         base = model.decode(z)
@@ -242,6 +240,10 @@ def measured_step_ratio(model, parents: np.ndarray, sigma: float, scaling: str, 
         dz, _ = latent_steps(J, sigma, scaling, eps)
         with torch.no_grad():
             per_parent += ((model.decode(z + dz) - base) ** 2).sum(dim=1).double()
-    per_parent /= int(repeats)
-    value = float(per_parent.mean()) if statistic == "mean" else float(torch.median(per_parent))
-    return value / (sigma * M)
+    return (per_parent / (int(repeats) * sigma * M)).numpy()
+
+
+def measured_step_ratio(model, parents: np.ndarray, sigma: float, scaling: str, rng: np.random.Generator,
+                        repeats: int = 4) -> float:
+    """The mean over ``parents`` of their :func:`measured_steps`."""
+    return float(measured_steps(model, parents, sigma, scaling, rng, repeats).mean())
