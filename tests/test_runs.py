@@ -133,7 +133,8 @@ def test_notebook_04_plots_a_runs_folder_made_by_the_command_line(tmp_path, smok
     assert f"{N_SMOKE} runs read from" in text and "the Kicker PoMS run's own AE" in text
     assert " runs in " not in text, "the notebook ran its own runs"
     claims = json.loads((tmp_path / "results" / "smoke-runs" / "claims_ch5_policy_manifold_search.json").read_text())
-    assert "runs read from THESISLIB_RUNS, smoke scale" in claims["claims"][0]["measured"]
+    own = [c for c in claims["claims"] if "(precomputed" not in c["claim"]]  # book/precomputed/ has rows of its own
+    assert "runs read from THESISLIB_RUNS, smoke scale" in own[0]["measured"]
 
 
 def test_results_from_a_runs_folder_never_mix_with_computed_ones(monkeypatch, tmp_path):
