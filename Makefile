@@ -12,15 +12,18 @@ SCALE  ?= $(if $(THESISLIB_SCALE),$(THESISLIB_SCALE),book)
 # THESISLIB_RUNS (a runs folder for chapter 5) gets its own build and cache folder: the
 # execution cache only sees code cells, so it would otherwise mix computed and loaded results.
 OUT    := _build/$(SCALE)$(if $(strip $(THESISLIB_RUNS)),-runs,)
+# The numeric libraries' CPU dispatch, pinned in every process the book and the tests start, notebook
+# kernels included, so every machine computes the same bits (thesislib.dispatch; stdlib only).
+PINS   := $(shell $(PYTHON) -c "from thesislib import dispatch; dispatch.main([])")
 
 .PHONY: book test check-scale venv browser lab clean clean-cache
 
 book: check-scale $(STAMP)
-	THESISLIB_SCALE=$(SCALE) $(VENV)/bin/jupyter-book build . --path-output $(OUT) -W --keep-going
+	env $(PINS) THESISLIB_SCALE=$(SCALE) $(VENV)/bin/jupyter-book build . --path-output $(OUT) -W --keep-going
 	@echo "The book is at $(OUT)/_build/html/index.html"
 
 test: $(STAMP) browser
-	THESISLIB_SCALE=smoke $(PY) -m pytest
+	env $(PINS) THESISLIB_SCALE=smoke $(PY) -m pytest
 
 # Fails in a second, before anything is installed, on an unknown scale.
 check-scale:
@@ -43,7 +46,7 @@ browser:
 
 # Open the chapters interactively (jupytext lets JupyterLab open the MyST notebooks).
 lab: $(STAMP)
-	$(VENV)/bin/jupyter lab notebooks/
+	env $(PINS) $(VENV)/bin/jupyter lab notebooks/
 
 # Forget executed notebooks (and Sphinx's parsed pages, else unchanged pages are not re-read).
 clean-cache:

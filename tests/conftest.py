@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import thesislib  # noqa: F401  (first: the numeric pins, before numpy and torch load; thesislib.dispatch)
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent

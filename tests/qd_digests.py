@@ -1,12 +1,16 @@
 """Digests of the archives that chapters 4 and 5 produce at smoke scale, for fixed seeds.
 
-``tests/data/qd_digests.json`` holds the digests recorded before the
-quality-diversity core was refactored (issue 11, at commit fc2d6d7) under
-``digests``, and, under ``changed``, the runs whose algorithm changed on purpose
-since, each with its new digest and why. ``tests/test_qd_regression.py``
-recomputes them all. To print the current digests:
+``tests/data/qd_digests.json`` holds, under ``pinned``, the digest every run must give on any
+machine with the numeric pins of :mod:`thesislib.dispatch` (issue 19; each entry says why it
+differs from the history below it), and the history: under ``digests`` the digests recorded before
+the quality-diversity core was refactored (issue 11, at commit fc2d6d7, on one CPU, unpinned), under
+``changed`` the runs whose algorithm changed on purpose since, each with its new digest and why.
+``tests/test_qd_regression.py`` recomputes them all; ``tests/test_dispatch.py`` recomputes them under
+the code paths other CPUs would pick. ``REVERTS`` undo the deliberate changes, so a test can show
+that undoing exactly one gives the earlier archive back.
 
-    THESISLIB_SCALE=smoke python tests/qd_digests.py
+    THESISLIB_SCALE=smoke python tests/qd_digests.py            # print the current digests (JSON)
+    THESISLIB_SCALE=smoke python tests/qd_digests.py --reverts  # the same with each revert applied
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import hashlib
 import json
 from pathlib import Path
 
+import thesislib  # noqa: F401  (first: the numeric pins, before numpy loads its kernels)
 import numpy as np
 
 FIXTURE = Path(__file__).parent / "data" / "qd_digests.json"
@@ -41,15 +46,21 @@ def _ch5_mixing_ratios(log_rows: list[dict]) -> list:
 
 
 def expected() -> dict[str, str]:
-    """The digest each run must give now: the recorded one, or its deliberate change (dropped runs left out)."""
+    """The digest each run must give now, on any machine at the pinned level (``pinned.digests``)."""
+    data = json.loads(FIXTURE.read_text())
+    return {k: v["digest"] for k, v in data["pinned"]["digests"].items()}
+
+
+def history() -> dict[str, str]:
+    """The digests of fc2d6d7 with their deliberate changes (one CPU, unpinned; dropped runs left out)."""
     data = json.loads(FIXTURE.read_text())
     return {k: data["changed"][k]["digest"] if k in data["changed"] else v for k, v in data["digests"].items()
             if k not in data.get("dropped", {})}
 
 
-def recorded(key: str) -> str:
-    """The digest recorded before the refactor."""
-    return json.loads(FIXTURE.read_text())["digests"][key]
+def recorded(key: str, revert: str) -> str:
+    """The digest of ``key`` with the deliberate change ``revert`` undone (:data:`REVERTS`), under the pins."""
+    return json.loads(FIXTURE.read_text())["pinned"]["reverted"][revert][key]
 
 
 def ch5_digest(config, loops: int) -> str:
@@ -121,7 +132,83 @@ def ch5_jobs():
 def compute() -> dict[str, str]:
     out = {f"ch4/{env}/{cond}": ch4_digest(env, cond) for env, cond in CH4_RUNS}
     out.update({key: ch5_digest(config, loops) for key, config, loops in ch5_jobs()})
+    out.update({key: fn() for key, fn in EXTRA.items()})
     return out
+
+
+# Added with issue 19 (the same numbers on every machine): the numeric paths the runs above do not
+# reach. Chapter 2's GP posterior and chapter 3's searches go through numpy's LAPACK (OpenBLAS), MuJoCo
+# and libm; chapter 4's model study trains every model kind (the CNN's convolutions are oneDNN's
+# unless turned off) and measures T(z) through the batched Jacobian.
+def _bytes_digest(*arrays) -> str:
+    h = hashlib.sha256()
+    for a in arrays:
+        h.update(np.ascontiguousarray(np.asarray(a, dtype=np.float64)).tobytes())
+    return h.hexdigest()
+
+
+def ch2_gp_digest() -> str:
+    from thesislib.gp import ExactGP, make_kernel
+
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, size=(60, 2))
+    y = np.sin(3 * X[:, 0]) * np.cos(2 * X[:, 1]) + 0.05 * rng.normal(size=60)
+    grid = np.stack(np.meshgrid(np.linspace(-1, 1, 40), np.linspace(-1, 1, 40)), -1).reshape(-1, 2)
+    out = []
+    for name in ("se", "matern52", "rq"):
+        post = ExactGP(make_kernel(name, sigma_l=0.3), noise=1e-4).fit(X, y).predict(grid)
+        out += [post.mean, post.var]
+    return _bytes_digest(*out)
+
+
+def ch3_search_digest() -> str:
+    from thesislib.envs import StrikerOneShot
+    from thesislib.informed import ParameterGrid, Search, SearchConfig, evaluate
+
+    sim2, sim5 = StrikerOneShot(2), StrikerOneShot(5)
+    h = hashlib.sha256()
+    for method in ("informed", "random", "uidf", "bo"):
+        for sim, grid, n in ((sim2, ParameterGrid.for_striker(2, 30), 20), (sim5, ParameterGrid.for_striker(5, 5), 8)):
+            s = Search(sim, grid, SearchConfig(method=method, seed=1))
+            recs = s.run(n)
+            h.update(json.dumps([(r.index, repr(r.params)) for r in recs]).encode())
+            res = evaluate(s)
+            h.update(json.dumps([repr(res.mean), repr(res.std), res.n_failed]).encode())
+    return h.hexdigest()
+
+
+def ch4_models_digest() -> str:
+    import torch
+
+    from thesislib.envs.registry import env_info
+    from thesislib.manifold import MODELS, TrainConfig, make_model, train
+    from thesislib.manifold.jacobian import transformation_map
+    from thesislib.qd.collection_study import collection_budget, run_collection
+    from thesislib.seeding import seeded_torch
+
+    archive, _ = run_collection("kicker", "fitness", 0, collection_budget("smoke"))
+    e = archive.elites()
+    spec = env_info("kicker").policy
+    out = []
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        for name in MODELS:
+            with seeded_torch(0):
+                model = make_model(name, spec, latent=4)
+            if name == "pca":
+                model.fit(e["params"])
+            else:
+                hist = train(model, e["params"], TrainConfig(lr=1e-3, max_epochs=6, min_epochs=3, window=3), order=e["ids"])
+                out += [hist.train, hist.test]
+            out += [v.detach().numpy() for v in model.state_dict().values()]
+            out.append(transformation_map(model, e["params"], n=5)[0])
+    finally:
+        torch.set_num_threads(before)
+    return _bytes_digest(*out)
+
+
+EXTRA = {"ch2/gp-posterior": ch2_gp_digest, "ch3/searches": ch3_search_digest, "ch4/models": ch4_models_digest}
 
 
 def ch4_digest(env: str, cond: str) -> str:
@@ -132,5 +219,93 @@ def ch4_digest(env: str, cond: str) -> str:
     return archive_digest(archive.elites(), [e.to_dict() for e in log])
 
 
+
+
+# ---- the deliberate changes since fc2d6d7, undone (each: a context manager and the runs it reverts) ----
+
+@contextlib.contextmanager
+def _random_search_draws_parents():
+    """The old loop drew parents for every method, then ignored them for random search."""
+    from thesislib.qd import emitters
+
+    ask = emitters.RandomEmitter.ask
+
+    def old_ask(self, archive, n, rng):
+        emitters.select_parents(archive, n, rng)
+        return ask(self, archive, n, rng)
+
+    emitters.RandomEmitter.ask = old_ask
+    try:
+        yield
+    finally:
+        emitters.RandomEmitter.ask = ask
+
+
+@contextlib.contextmanager
+def _pca_errors_in_numpy():
+    """The old PCA object's float64 numpy reconstruction errors."""
+    from thesislib.qd import retraining
+
+    errors = retraining.Retraining.reconstruction_errors
+
+    def numpy_errors(self, X):
+        m = self.model
+        X = np.asarray(X, dtype=np.float64)
+        mean, V = m.mean.numpy(), m.components.numpy()
+        return np.linalg.norm(((X - mean) @ V) @ V.T + mean - X, axis=1)
+
+    retraining.Retraining.reconstruction_errors = numpy_errors
+    try:
+        yield
+    finally:
+        retraining.Retraining.reconstruction_errors = errors
+
+
+@contextlib.contextmanager
+def _first_training_held_out_and_svd_route():
+    """The first loop's training held out 30 % of the initial collection, and latent steps were sampled
+    through the SVD of J (not the Gram matrix)."""
+    from dataclasses import replace
+
+    from thesislib.qd import poms, retraining
+    from thesislib.seeding import seed_sequence
+
+    rule, gram = retraining.Retraining.loop_train_config, poms.decoder_gram
+
+    def old_rule(self, loop):
+        return replace(self.train_config, seed=int(seed_sequence(self.seed, "train", str(loop)).generate_state(1)[0]))
+
+    retraining.Retraining.loop_train_config = old_rule
+    poms.decoder_gram = lambda decode, z: None
+    try:
+        yield
+    finally:
+        retraining.Retraining.loop_train_config, poms.decoder_gram = rule, gram
+
+
+def _revert_jobs(name: str):
+    jobs = ch5_jobs()
+    if name == "random-search-parents":
+        return [j for j in jobs if j[1].method.startswith("ps-")]
+    if name == "pca-numpy-errors":
+        return [j for j in jobs if j[0] == "ch5/striker2d/poms-pca/seed-1"]
+    return [j for j in jobs if j[1].manifold == "ae-fc" and j[1].method != "poms-no-jacobian" and "/seed-0" in j[0]]
+
+
+REVERTS = {"random-search-parents": _random_search_draws_parents, "pca-numpy-errors": _pca_errors_in_numpy,
+           "first-training-and-svd": _first_training_held_out_and_svd_route}
+
+
+def compute_reverted() -> dict[str, dict[str, str]]:
+    """``{revert: {key: digest}}``: each run a revert touches, computed with that change undone."""
+    out = {}
+    for name, undo in REVERTS.items():
+        with undo():
+            out[name] = {key: ch5_digest(config, loops) for key, config, loops in _revert_jobs(name)}
+    return out
+
+
 if __name__ == "__main__":
-    print(json.dumps(compute(), indent=1, sort_keys=True))
+    import sys
+
+    print(json.dumps(compute_reverted() if "--reverts" in sys.argv else compute(), indent=1, sort_keys=True))

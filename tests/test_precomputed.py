@@ -10,7 +10,7 @@ import pytest
 
 from thesislib.cli import main
 from thesislib.qd.chapter5_plan import chapter5_jobs, chapter5_plan, select
-from thesislib.qd.precomputed import PrecomputedError, read
+from thesislib.qd.precomputed import PrecomputedError, read, settings_differ
 from thesislib.qd.runs import load_runs, run_name
 
 REPO = Path(__file__).resolve().parent.parent
@@ -28,6 +28,10 @@ def test_a_run_records_its_provenance_and_summaries_round_trip(tmp_path, capsys)
     call = prov["calls"][0]
     assert call["command"].startswith("python -m thesislib chapter5") and call["wall_seconds"] > 0
     assert {"host", "cpus", "torch", "numpy"} <= set(call["machine"]) and call["commit"]
+    m = call["machine"]  # what decides the bits (issue 19): CPU model and flags, the pins, what ran, versions
+    assert m["cpu"]["model"] and m["dispatch"]["pins"]["MKL_CBWR"] == "COMPATIBLE" and m["versions"]["torch"]
+    assert m["dispatch"]["torch_capability"] == "AVX2" and m["dispatch"]["mkl_cbwr"] == "COMPATIBLE"
+    assert settings_differ(prov) is None  # made here, under the pins: rerunning it here gives its numbers
     out = tmp_path / "summary.json"
     assert main(["summarise", "--runs", str(runs), "--out", str(out)]) == 0
     got, provenance = read(out)
@@ -70,3 +74,29 @@ def test_committed_summaries_match_their_provenance(path):
         assert r["loops"] == loops and r["scale"] == prov["scale"]
         assert r["log"][-1]["evaluations"] == config.n_init + config.batch_size * config.iterations_per_loop * loops
         assert r["log"][-1]["size"] == len(r["cells"])
+
+
+@pytest.mark.parametrize("path", COMMITTED or [None], ids=[p.name for p in COMMITTED] or ["none-committed"])
+def test_committed_summaries_say_whether_their_numeric_settings_are_these(path):
+    """A committed file made under other numeric settings (before the pins, other pins, other library
+    versions) is reported plainly: its numbers are then not what a rerun here would give."""
+    if path is None:
+        pytest.skip("no precomputed results are committed yet")
+    _, prov = read(path)
+    note = settings_differ(prov)
+    if note is not None:
+        import warnings
+
+        warnings.warn(f"{path.name}: {note}", stacklevel=1)
+    assert note is None or "Rerunning it here gives other numbers" in note
+
+
+def test_a_provenance_from_other_settings_is_named():
+    old = {"calls": [{"commit": "ad580e5", "machine": {"host": "h", "cpus": 2}}]}
+    assert "recorded no numeric settings" in settings_differ(old)
+    from thesislib import dispatch
+
+    other = {"calls": [{"commit": "abc", "machine": {**dispatch.provenance(), "problems": ["torch runs its AVX512 kernels, not AVX2"]}}]}
+    assert "AVX512 kernels" in settings_differ(other)
+    same = {"calls": [{"commit": "abc", "machine": dispatch.provenance()}]}
+    assert settings_differ(same) is None

@@ -13,6 +13,10 @@ The package is organised one concept per module:
 * :mod:`thesislib.qd`        archive, add conditions, emitters, MAP-Elites, PoMS (thesis ch. 4-5)
 * :mod:`thesislib.manifold`  autoencoders, PCA, decoder Jacobian (thesis ch. 4)
 * :mod:`thesislib.cli`       ``python -m thesislib`` for long runs with checkpoints
+* :mod:`thesislib.dispatch`  the numeric libraries' CPU dispatch, pinned so every machine computes the same bits
+
+Importing :mod:`thesislib` sets those pins (:func:`thesislib.dispatch.apply`) before numpy or torch
+load: import it first.
 
 Importing :mod:`thesislib` itself is cheap and needs only the standard library, so
 ``python -m thesislib.scale`` can validate the scale before any heavy dependency
@@ -23,10 +27,14 @@ from __future__ import annotations
 
 import importlib
 
+from . import dispatch
+
+dispatch.apply()  # before numpy and torch load their kernels (see thesislib.dispatch)
+
 __version__ = "0.1.0"
 
 _SUBMODULES = ("scale", "seeding", "gp", "plotting", "claims", "paths", "envs", "informed", "policies", "evaluate",
-               "qd", "manifold", "cli")
+               "qd", "manifold", "cli", "dispatch")
 
 __all__ = ["__version__", *_SUBMODULES]
 

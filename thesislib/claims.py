@@ -383,7 +383,11 @@ class ClaimsTable:
         return row
 
     def to_dict(self) -> dict:
-        return {"chapter": self.chapter, "scale": self.scale, "claims": [asdict(c) for c in self.claims]}
+        """The table and, under ``machine``, what decided its numbers (:func:`thesislib.dispatch.provenance`)."""
+        from . import dispatch
+
+        return {"chapter": self.chapter, "scale": self.scale, "claims": [asdict(c) for c in self.claims],
+                "machine": dispatch.provenance()}
 
     def to_markdown(self) -> str:
         lines = ["| claim | thesis | measured | seeds | verdict |", "|---|---|---|---|---|"]

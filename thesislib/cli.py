@@ -1,6 +1,7 @@
 """Command line for long runs: ``python -m thesislib ...``.
 
     python -m thesislib scale                       # print the current THESISLIB_SCALE
+    python -m thesislib dispatch [--status]         # the numeric pins as KEY=VALUE (or what runs here, JSON)
     python -m thesislib poms --env kicker --seed 0 --out runs/kicker-poms-0 --loops 50 --workers 2
     python -m thesislib poms --out runs/kicker-poms-0 --resume           # continue a killed run
     python -m thesislib poms --env walker --scheduler tcp://host:8786 ...  # evaluate on a Dask cluster
@@ -306,6 +307,10 @@ def build_parser() -> argparse.ArgumentParser:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("scale", help="print the current THESISLIB_SCALE")
+    d = sub.add_parser("dispatch", help="print the numeric pins as KEY=VALUE words, for `env $(...) command` "
+                       "(see thesislib.dispatch)")
+    d.add_argument("--status", action="store_true", help="print this machine's CPU, the settings each library "
+                   "runs and any pin that does not hold, as JSON")
     p = sub.add_parser("poms", help="run (or resume) a chapter-5 method with checkpoints")
     for option, dest, typ, f in _option_fields():
         default = (f" (default: {_REQUIRED[dest]})" if dest in _REQUIRED
@@ -340,6 +345,10 @@ def main(argv=None) -> int:
     args.argv = argv
     if args.command == "scale":
         return _scale.main()
+    if args.command == "dispatch":
+        from . import dispatch
+
+        return dispatch.main(["--status"] if args.status else [])
     if args.command == "summarise":
         return cmd_summarise(args)
     if args.scale is None:

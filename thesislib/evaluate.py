@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import math
+import sys
 import threading
 from collections import Counter
 from dataclasses import dataclass
@@ -217,6 +218,35 @@ def _run_chunk(info: EnvInfo, params: np.ndarray, engine: str = "lean", trace: b
     return out
 
 
+_CHECKED_CLIENTS: set = set()
+
+
+def _worker_problems() -> list[str]:
+    """On a Dask worker: where it does not run the pinned numeric code (:mod:`thesislib.dispatch`)."""
+    import numpy  # noqa: F401  (so that its OpenBLAS is read)
+
+    from . import dispatch
+
+    return dispatch.problems()
+
+
+def _check_dask_workers(client) -> None:
+    """One line, once per client, naming the Dask workers whose numeric code paths are not the pinned
+    ones (a worker started without the pins in its environment follows its own CPU)."""
+    if id(client) in _CHECKED_CLIENTS:
+        return
+    _CHECKED_CLIENTS.add(id(client))
+    try:
+        found = {addr: p for addr, p in client.run(_worker_problems).items() if p}
+    except Exception:  # a worker that cannot answer is the scheduler's business, not this check's
+        return
+    if found:
+        addr, problems = next(iter(found.items()))
+        print(f"thesislib: {len(found)} Dask worker(s) do not run the pinned numeric code (e.g. {addr}: "
+              f"{'; '.join(problems)}); their results follow their CPU. Start workers with "
+              "`env $(python -m thesislib dispatch) dask worker ...`", file=sys.stderr)
+
+
 def _as_executor(executor):
     if executor is None or isinstance(executor, cf.Executor):
         return executor
@@ -225,6 +255,7 @@ def _as_executor(executor):
     except ImportError:  # pragma: no cover
         Client = ()
     if Client and isinstance(executor, Client):
+        _check_dask_workers(executor)
         return executor.get_executor(pure=False)  # every batch is computed anew, as on a process pool
     raise TypeError(
         f"executor must be None, a concurrent.futures.Executor or a dask distributed.Client; "

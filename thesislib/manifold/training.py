@@ -62,6 +62,14 @@ class TrainHistory:
         return len(self.train)
 
 
+def _slope(values) -> float:
+    """Least-squares slope of ``values`` against 0, 1, 2, ... in closed form (numpy sums, no LAPACK:
+    ``np.polyfit`` would run OpenBLAS' kernels, which differ per CPU; see :mod:`thesislib.dispatch`)."""
+    y = np.asarray(values, dtype=np.float64)
+    x = np.arange(y.size, dtype=np.float64) - (y.size - 1) / 2.0
+    return float(np.sum(x * (y - y.mean())) / np.sum(x * x))
+
+
 def _split(n: int, fraction: float) -> tuple[np.ndarray, np.ndarray]:
     n_test = int(fraction * n) if n >= 4 else 0
     return np.arange(n_test, n), np.arange(n_test)
@@ -110,8 +118,6 @@ def _epochs(model, Xtr, Xte, config: TrainConfig, gen, opt, hist: TrainHistory) 
             with torch.no_grad():
                 hist.test.append(float(((model(Xte) - Xte) ** 2).sum(dim=1).mean()))
             if epoch + 1 >= config.min_epochs and len(hist.test) >= config.window:
-                y = np.asarray(hist.test[-config.window :])
-                slope = np.polyfit(np.arange(y.size), y, 1)[0]
-                if slope > config.slope_tol:
+                if _slope(hist.test[-config.window :]) > config.slope_tol:
                     hist.stopped_early = True
                     break

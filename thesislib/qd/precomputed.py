@@ -25,7 +25,8 @@ import numpy as np
 
 from .checkpoints import atomic_write_text
 
-__all__ = ["PROVENANCE", "FORMAT", "PrecomputedError", "machine", "commit", "record_call", "write", "read"]
+__all__ = ["PROVENANCE", "FORMAT", "PrecomputedError", "machine", "settings_differ", "commit", "record_call", "write",
+           "read"]
 
 PROVENANCE = "provenance.json"
 FORMAT = 1
@@ -38,11 +39,43 @@ class PrecomputedError(ValueError):
 
 
 def machine() -> dict:
-    """What the runs ran on: host, CPU count, OS and the versions that shape the numbers."""
+    """What the runs ran on: host, CPU count, OS and the versions that shape the numbers, and what
+    decides the bits (:func:`thesislib.dispatch.provenance`: CPU model and flags, the numeric pins
+    and what each library ran, library versions, their fingerprint)."""
     import torch
 
+    from .. import dispatch
+
     return {"host": platform.node(), "cpus": os.cpu_count(), "platform": platform.platform(),
-            "python": platform.python_version(), "numpy": np.__version__, "torch": torch.__version__}
+            "python": platform.python_version(), "numpy": np.__version__, "torch": torch.__version__,
+            **dispatch.provenance()}
+
+
+def settings_differ(provenance: dict) -> str | None:
+    """One sentence saying how the numeric settings of a file's calls differ from this process'
+    (None when every call ran the pinned settings that hold here, with the same library versions,
+    so that rerunning it here gives its numbers)."""
+    from .. import dispatch
+
+    here_pins, here_problems, here_versions = dispatch.PINS if dispatch.enabled() else {}, dispatch.problems(), \
+        dispatch.versions()
+    notes = []
+    for i, call in enumerate(provenance.get("calls", [])):
+        m, name = call.get("machine", {}), f"call {i} ({str(call.get('commit', '?'))[:7]})"
+        if "dispatch" not in m:
+            notes.append(f"{name} recorded no numeric settings: it ran before the pins of thesislib.dispatch, "
+                         "so its numbers follow its CPU's own code paths")
+            continue
+        why = list(m.get("problems") or [])
+        if m["dispatch"].get("pins") != here_pins:
+            why.append("other pins")
+        why += [f"{k} {m['versions'].get(k)} there, {v} here" for k, v in here_versions.items()
+                if m.get("versions", {}).get(k) != v]
+        if why:
+            notes.append(f"{name} ran other numeric settings ({'; '.join(why)})")
+    if here_problems:
+        notes.append(f"this process does not run the pinned code ({'; '.join(here_problems)})")
+    return None if not notes else "; ".join(notes) + ". Rerunning it here gives other numbers."
 
 
 def commit(repo: Path | None = None) -> str:

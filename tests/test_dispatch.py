@@ -1,0 +1,153 @@
+"""The same digests under the code paths another CPU would pick (issue 19).
+
+Each case below is a fresh process whose environment makes the numeric libraries choose what
+another CPU would make them choose: torch's kernel level (``ATEN_CPU_CAPABILITY``), MKL's code path
+(``MKL_ENABLE_INSTRUCTIONS``), OpenBLAS's core type (``OPENBLAS_CORETYPE``), numpy's SIMD loops
+(``NPY_DISABLE_CPU_FEATURES``) and oneDNN's ISA (``ONEDNN_MAX_CPU_ISA``). Every digest of
+``tests/qd_digests.py`` must come out as recorded. The pins of :mod:`thesislib.dispatch` either
+override the choice at the process' start (torch, OpenBLAS, numpy, oneDNN) or make it irrelevant
+(MKL's branch under conditional reproducibility). A control case runs the same choices with the pins
+off and must *differ*: the cases can tell one CPU from another.
+
+Each case covers several libraries at once, as a real CPU would; together they cover every level of
+each that this CPU can run (an AVX-512 level is skipped where the CPU lacks it).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import qd_digests as D
+from thesislib import dispatch
+
+HERE = Path(__file__).resolve().parent
+FLAGS = set(dispatch.cpu()["flags"].split())
+AVX512 = {"avx512f", "avx512bw", "avx512vl", "avx512dq"} <= FLAGS
+NO_AVX512 = "X86_V4,AVX512_ICL,AVX512_SPR"
+
+# name: (environment, needs AVX-512). ATEN x MKL x OpenBLAS x numpy x oneDNN, as one CPU would pick them.
+CASES = {
+    "sse-only": ({"ATEN_CPU_CAPABILITY": "default", "MKL_ENABLE_INSTRUCTIONS": "SSE4_2",
+                  "OPENBLAS_CORETYPE": "Prescott", "NPY_DISABLE_CPU_FEATURES": "X86_V3," + NO_AVX512,
+                  "ONEDNN_MAX_CPU_ISA": "SSE41"}, False),
+    "sandybridge": ({"ATEN_CPU_CAPABILITY": "default", "MKL_ENABLE_INSTRUCTIONS": "AVX",
+                     "OPENBLAS_CORETYPE": "Sandybridge", "NPY_DISABLE_CPU_FEATURES": "X86_V3," + NO_AVX512}, False),
+    "haswell": ({"ATEN_CPU_CAPABILITY": "avx2", "MKL_ENABLE_INSTRUCTIONS": "AVX2", "OPENBLAS_CORETYPE": "Haswell",
+                 "NPY_DISABLE_CPU_FEATURES": NO_AVX512, "ONEDNN_MAX_CPU_ISA": "AVX2"}, False),
+    "zen": ({"ATEN_CPU_CAPABILITY": "avx2", "MKL_ENABLE_INSTRUCTIONS": "AVX2", "OPENBLAS_CORETYPE": "Zen",
+             "NPY_DISABLE_CPU_FEATURES": NO_AVX512, "ONEDNN_MAX_CPU_ISA": "AVX2"}, False),
+    "skylakex": ({"ATEN_CPU_CAPABILITY": "avx512", "MKL_ENABLE_INSTRUCTIONS": "AVX512",
+                  "OPENBLAS_CORETYPE": "SkylakeX", "ONEDNN_MAX_CPU_ISA": "AVX512_CORE"}, True),
+    "cooperlake": ({"ATEN_CPU_CAPABILITY": "avx512", "MKL_ENABLE_INSTRUCTIONS": "AVX512_E1",
+                    "OPENBLAS_CORETYPE": "Cooperlake", "ONEDNN_MAX_CPU_ISA": "AVX512_CORE_BF16"}, True),
+    "this-cpu": ({}, False),  # whatever this CPU picks by itself (here: the highest levels it has)
+}
+CONTROL = "zen"  # with the pins off, this case must give other digests than this CPU's own
+
+
+def _digests(env_extra: dict, pins: bool) -> dict:
+    env = {k: v for k, v in os.environ.items() if k not in dispatch.PINS and k != dispatch.SWITCH}
+    env.update(env_extra, THESISLIB_SCALE="smoke", PYTHONPATH=str(HERE.parent))
+    if not pins:
+        env[dispatch.SWITCH] = "native"
+    out = subprocess.run([sys.executable, str(HERE / "qd_digests.py")], env=env, capture_output=True, text=True,
+                         timeout=1200)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return json.loads(out.stdout)
+
+
+def _cases() -> list[str]:
+    return [name for name, (_, needs_avx512) in CASES.items() if AVX512 or not needs_avx512]
+
+
+@pytest.fixture(scope="module")
+def results():
+    """Every case's digests, two processes at a time (the machine has two cores)."""
+    jobs = [(name, CASES[name][0], True) for name in _cases()]
+    jobs += [("control-pinned-off", CASES[CONTROL][0], False), ("this-cpu-pinned-off", {}, False)]
+    with cf.ThreadPoolExecutor(2) as pool:
+        futures = {name: pool.submit(_digests, env, pins) for name, env, pins in jobs}
+        return {name: f.result() for name, f in futures.items()}
+
+
+@pytest.mark.skipif(dispatch.level_holds() is False, reason=f"this CPU is below {dispatch.LEVEL}: the pins cannot hold")
+@pytest.mark.parametrize("case", _cases())
+def test_digests_are_the_recorded_ones_whatever_the_cpu_would_pick(case, results):
+    expected = D.expected()
+    got = results[case]
+    differing = sorted(k for k in expected if got.get(k) != expected[k])
+    assert not differing, f"{case}: {len(differing)} digests differ: {differing[:6]}"
+
+
+@pytest.mark.skipif(not AVX512, reason="this CPU has no AVX-512: its own choices may equal the control's")
+def test_the_cases_can_tell_cpus_apart(results):
+    """With the pins off, an AVX2 CPU's choices (AMD Zen's OpenBLAS kernels) give other autoencoder,
+    PCA, Panda and GP digests than this AVX-512 CPU's: the cases above test something."""
+    a, b = results["control-pinned-off"], results["this-cpu-pinned-off"]
+    differing = {k for k in a if a[k] != b[k]}
+    assert "ch5/panda/mape-iso/seed-0" in differing and "ch2/gp-posterior" in differing
+    assert "ch5/kicker/poms/seed-0" in differing and "ch5/striker2d/poms-pca/seed-0" in differing
+    assert "ch4/kicker/fitness" not in differing  # model-free Box2D: float32 actions hide OpenBLAS' roundings
+
+
+@pytest.mark.skipif(dispatch.level_holds() is False, reason=f"this CPU is below {dispatch.LEVEL}: the pins cannot hold")
+def test_workers_inherit_the_pins():
+    """A spawned pool worker runs the pinned code even when the parent's environment asked for other
+    code before thesislib was imported (the pins override it)."""
+    code = ("import thesislib, json; from thesislib.pool import process_pool; from thesislib import dispatch\n"
+            "def probe():\n"
+            "    import numpy, torch; import thesislib.manifold; from thesislib import dispatch\n"
+            "    return dispatch.problems()\n"
+            "if __name__ == '__main__':\n"
+            "    with process_pool(1) as pool:\n"
+            "        print(json.dumps(pool.submit(probe).result()))\n")
+    env = {k: v for k, v in os.environ.items() if k != dispatch.SWITCH}
+    env.update(CASES["skylakex"][0], PYTHONPATH=str(HERE.parent))
+    script = HERE.parent / "_build" / "dispatch_probe.py"
+    script.parent.mkdir(exist_ok=True)
+    script.write_text(code)
+    out = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == []
+
+
+def test_numpy_loaded_first_is_reported_in_one_line():
+    env = {k: v for k, v in os.environ.items() if k not in dispatch.PINS and k != dispatch.SWITCH}
+    env.update(OPENBLAS_CORETYPE="Zen", PYTHONPATH=str(HERE.parent))
+    out = subprocess.run([sys.executable, "-c", "import numpy, thesislib"], env=env, capture_output=True, text=True,
+                         timeout=120)
+    lines = out.stderr.strip().splitlines()
+    assert out.returncode == 0 and len(lines) == 1
+    assert "numpy was imported before thesislib" in lines[0] and "tests/test_qd_regression.py" in lines[0]
+    quiet = subprocess.run([sys.executable, "-c", "import thesislib, numpy"], env=env, capture_output=True, text=True,
+                           timeout=120)
+    assert quiet.returncode == 0 and quiet.stderr.strip() == ""
+
+
+def test_dask_workers_without_the_pins_are_named_in_one_line(capsys):
+    """Workers of a LocalCluster inherit the pins; a worker started without them is reported once."""
+    import numpy as np
+    from distributed import Client, LocalCluster
+
+    from thesislib.evaluate import evaluate
+    from thesislib.envs.registry import env_info
+    from thesislib.policies import init_uniform
+
+    P = init_uniform(env_info("striker2d").policy, 2, np.random.default_rng(0))
+    for worker_env, expect in (({}, False), ({dispatch.SWITCH: "native"}, True)):
+        with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+                          env=worker_env) as cluster, Client(cluster) as client:
+            evaluate("striker2d", P, executor=client)
+            evaluate("striker2d", P, executor=client)
+        err = capsys.readouterr().err
+        lines = [line for line in err.splitlines() if "Dask worker" in line]
+        assert len(lines) == (1 if expect else 0), err[-1500:]
+        if expect:
+            assert "THESISLIB_DISPATCH=native" in lines[0] and "env $(python -m thesislib dispatch)" in lines[0]
