@@ -26,31 +26,22 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 
+_TRAIN = """
+import torch
+from thesislib.envs.registry import env_info
+from thesislib.manifold import TrainConfig, make_model, train
+torch.set_num_threads(1)
+spec = env_info("kicker").policy
+X = np.random.default_rng(0).uniform(-1, 1, size=({n}, spec.n_params)) * 0.3
+torch.manual_seed(0)
+model = make_model("{model}", spec, latent=10)
+t = time.perf_counter()
+train(model, X, TrainConfig(lr=1e-3, max_epochs={epochs}, min_epochs={min_epochs}, window={min_epochs}))
+"""
+
 WORKLOADS = {
-    "train": """
-import torch
-from thesislib.envs.registry import env_info
-from thesislib.manifold import TrainConfig, make_model, train
-torch.set_num_threads(1)
-spec = env_info("kicker").policy
-X = np.random.default_rng(0).uniform(-1, 1, size=(1000, spec.n_params)) * 0.3
-torch.manual_seed(0)
-model = make_model("ae-fc", spec, latent=10)
-t = time.perf_counter()
-train(model, X, TrainConfig(lr=1e-3, max_epochs=300, min_epochs=100, window=100))
-""",
-    "cnn": """
-import torch
-from thesislib.envs.registry import env_info
-from thesislib.manifold import TrainConfig, make_model, train
-torch.set_num_threads(1)
-spec = env_info("kicker").policy
-X = np.random.default_rng(0).uniform(-1, 1, size=(300, spec.n_params)) * 0.3
-torch.manual_seed(0)
-model = make_model("ae-cnn", spec, latent=10)
-t = time.perf_counter()
-train(model, X, TrainConfig(lr=1e-3, max_epochs=20, min_epochs=20, window=20))
-""",
+    "train": _TRAIN.format(n=1000, model="ae-fc", epochs=300, min_epochs=100),
+    "cnn": _TRAIN.format(n=300, model="ae-cnn", epochs=20, min_epochs=20),
     "latent": """
 import torch
 from thesislib.envs.registry import env_info

@@ -151,3 +151,21 @@ def test_dask_workers_without_the_pins_are_named_in_one_line(capsys):
         assert len(lines) == (1 if expect else 0), err[-1500:]
         if expect:
             assert "THESISLIB_DISPATCH=native" in lines[0] and "env $(python -m thesislib dispatch)" in lines[0]
+
+
+def test_claims_files_record_what_decided_their_numbers():
+    from thesislib.claims import ClaimsTable
+
+    m = ClaimsTable("ch0_example", "smoke").to_dict()["machine"]
+    assert m["dispatch"]["pins"] == dispatch.PINS and m["cpu"]["arch"] and m["versions"]["numpy"]
+    assert m["fingerprint"] == dispatch.fingerprint() and m["problems"] == dispatch.problems()
+
+
+def test_the_pins_can_be_printed_for_a_shell_and_turned_off():
+    words = subprocess.run([sys.executable, "-m", "thesislib", "dispatch"], capture_output=True, text=True,
+                           env=dict(os.environ, PYTHONPATH=str(HERE.parent)), check=True).stdout.split()
+    assert dict(w.split("=", 1) for w in words) == dispatch.PINS
+    off = subprocess.run([sys.executable, "-c", "import thesislib, os, json; print(json.dumps(thesislib.dispatch.problems()))"],
+                         capture_output=True, text=True, check=True,
+                         env=dict(os.environ, PYTHONPATH=str(HERE.parent), THESISLIB_DISPATCH="native"))
+    assert json.loads(off.stdout) == ["THESISLIB_DISPATCH=native: the pins are off"]

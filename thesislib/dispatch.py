@@ -116,6 +116,10 @@ def apply() -> None:
     if _state["applied"] or not enabled():
         return
     _state["applied"] = True
+    if platform.machine().lower() not in ("x86_64", "amd64"):  # the pins name x86 code paths: nothing to pin
+        if _main_process():
+            report(quick=True)
+        return
     for key, value in PINS.items():
         if os.environ.get(key) != value:
             _state["before"][key] = os.environ.get(key)
@@ -124,10 +128,14 @@ def apply() -> None:
         _state["late"].append("numpy")  # it loaded before the pins: it keeps the CPU's own choice
     if "torch" in sys.modules:
         pin_torch()
+    if _main_process():  # one line at start, in the main process only
+        report(quick=True)
+
+
+def _main_process() -> bool:
     import multiprocessing
 
-    if multiprocessing.parent_process() is None:  # one line at start, in the main process only
-        report(quick=True)
+    return multiprocessing.parent_process() is None
 
 
 def _mkl():

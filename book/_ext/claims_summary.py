@@ -69,6 +69,7 @@ def summary_html(tables: list[dict], link) -> str:
         out.append(f'<td class="count">{len(data["claims"])}</td></tr>')
     out.append("<tr><th>all chapters</th>" + "".join(f'<td class="count">{totals[v]}</td>' for v in VERDICTS)
                + f'<td class="count">{sum(totals.values())}</td></tr></tbody></table>')
+    out.append(_machine_html(tables))
     for data in tables:
         out.append(f'<h3 id="{html.escape(_section_id(data["chapter"]))}">{html.escape(_title(data["chapter"]))} '
                    f'<small>({html.escape(data["scale"])} scale)</small></h3><ul class="claims-list">')
@@ -83,6 +84,24 @@ def summary_html(tables: list[dict], link) -> str:
         out.append("</ul>")
     out.append("</div>")
     return "".join(out)
+
+
+def _machine_html(tables: list[dict]) -> str:
+    """One paragraph: the CPU and numeric settings the chapters ran (``machine`` in each claims file)."""
+    machines = [d["machine"] for d in tables if d.get("machine")]
+    if not machines:
+        return '<p class="claims-machine">The claims files record no numeric settings (written before thesislib.dispatch).</p>'
+    cpus = sorted({m["cpu"]["model"] or m["cpu"]["arch"] for m in machines})
+    problems = sorted({p for m in machines for p in m.get("problems", [])})
+    pins = machines[0]["dispatch"].get("pins") or {}
+    text = (f"Computed on {html.escape(', '.join(cpus))}, with the numeric libraries pinned to "
+            f"{html.escape(machines[0]['dispatch'].get('level', ''))} ("
+            + html.escape(", ".join(f"{k}={v}" for k, v in pins.items())) + "; thesislib.dispatch): "
+            "a rebuild on any CPU at that level gives these numbers.")
+    if problems or not pins:
+        text = (f"Computed on {html.escape(', '.join(cpus))}, <strong>not under the pinned numeric settings</strong> ("
+                + html.escape("; ".join(problems) or "pins off") + "): a rebuild elsewhere may give other numbers.")
+    return f'<p class="claims-machine">{text}</p>'
 
 
 def _title(chapter: str) -> str:
