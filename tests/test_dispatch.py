@@ -100,7 +100,7 @@ def test_the_cases_can_tell_cpus_apart(results):
 
 
 @pytest.mark.skipif(dispatch.level_holds() is False, reason=f"this CPU is below {dispatch.LEVEL}: the pins cannot hold")
-def test_workers_inherit_the_pins():
+def test_workers_inherit_the_pins(tmp_path):
     """A spawned pool worker runs the pinned code even when the parent's environment asked for other
     code before thesislib was imported (the pins override it)."""
     code = ("import thesislib, json; from thesislib.pool import process_pool; from thesislib import dispatch\n"
@@ -112,8 +112,7 @@ def test_workers_inherit_the_pins():
             "        print(json.dumps(pool.submit(probe).result()))\n")
     env = {k: v for k, v in os.environ.items() if k != dispatch.SWITCH}
     env.update(CASES["skylakex"][0], PYTHONPATH=str(HERE.parent))
-    script = HERE.parent / "_build" / "dispatch_probe.py"
-    script.parent.mkdir(exist_ok=True)
+    script = tmp_path / "dispatch_probe.py"
     script.write_text(code)
     out = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
