@@ -73,7 +73,7 @@ SWITCH = "THESISLIB_DISPATCH"
 # CPU flags (Linux /proc/cpuinfo names) the level needs
 _LEVEL_FLAGS = ("avx", "avx2", "fma", "bmi1", "bmi2", "f16c", "movbe")
 _MKL_COMPATIBLE = 3  # MKL_CBWR_COMPATIBLE in mkl_service.h; MKL_CBWR_BRANCH = 1 asks for the branch
-_state = {"applied": False, "before": {}, "late": [], "reported": False}
+_state = {"applied": False, "overridden": set(), "late": [], "reported": False}
 
 
 def enabled() -> bool:
@@ -122,9 +122,9 @@ def apply() -> None:
         return
     for key, value in PINS.items():
         if os.environ.get(key) != value:
-            _state["before"][key] = os.environ.get(key)
+            _state["overridden"].add(key)
             os.environ[key] = value
-    if "numpy" in sys.modules and {"OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES"} & set(_state["before"]):
+    if "numpy" in sys.modules and {"OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES"} & _state["overridden"]:
         _state["late"].append("numpy")  # it loaded before the pins: it keeps the CPU's own choice
     if "torch" in sys.modules:
         pin_torch()
@@ -179,15 +179,13 @@ def settings() -> dict:
     out = {"pins": dict(PINS) if enabled() else {}, "switch": os.environ.get(SWITCH) or None,
            "level": LEVEL, "level_holds": level_holds()}
     if "numpy" in sys.modules:
-        import numpy as np
-
         try:
             from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
 
             out["numpy_simd"] = [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
         except ImportError:
             out["numpy_simd"] = None
-        out["openblas"] = _openblas_core(np)
+        out["openblas"] = _openblas_core()
     if "torch" in sys.modules:
         import torch
 
@@ -200,19 +198,16 @@ def settings() -> dict:
     return out
 
 
-def _openblas_core(np) -> str | None:
+def _openblas_core() -> str | None:
+    """The core type numpy's OpenBLAS runs (threadpoolctl reads it), or None."""
     try:
         from threadpoolctl import threadpool_info
 
-        for lib in threadpool_info():
-            if lib.get("internal_api") == "openblas" and "numpy" in (lib.get("filepath") or ""):
-                return lib.get("architecture")
-        for lib in threadpool_info():
-            if lib.get("internal_api") == "openblas":
-                return lib.get("architecture")
+        libs = [lib for lib in threadpool_info() if lib.get("internal_api") == "openblas"]
     except Exception:  # threadpoolctl missing or a library it cannot read
         return None
-    return None
+    libs.sort(key=lambda lib: "numpy" not in (lib.get("filepath") or ""))  # numpy's own first
+    return libs[0].get("architecture") if libs else None
 
 
 def problems(now: dict | None = None) -> list[str]:
