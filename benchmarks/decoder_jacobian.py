@@ -10,7 +10,7 @@ Jacobian J(z) (2180 x 100) for 200 latent points:
 Prints both times (best of ``--repeats``), the ratio and the largest difference. Then PoMS's
 latent step for a batch of parents, the part of a PoMS iteration that needs the Jacobian:
 
-* SVD route:  the batched Jacobian, then its SVD (``thesislib.qd.poms.latent_steps``, the reference)
+* SVD route:  the batched Jacobian, then its SVD (``thesislib.qd.core.latent.latent_steps``, the reference)
 * Gram route: ``J^T J = (D W_1)^T (W_2^T W_2) (D W_1)`` in float64 and its eigen-decomposition,
   never forming J (``decoder_gram`` + ``latent_steps_from_gram``, what ``LatentMutation`` runs)
 
@@ -28,7 +28,7 @@ import torch
 
 from thesislib.manifold import decoder_jacobian, decoder_jacobian_loop, make_model
 from thesislib.manifold.jacobian import decoder_gram, decoder_jacobian_vmap
-from thesislib.qd.poms import latent_steps, latent_steps_from_gram
+from thesislib.qd.core.latent import latent_steps, latent_steps_from_gram
 from thesislib.policies import MLPSpec
 from thesislib.seeding import torch_generator
 

@@ -47,7 +47,7 @@ import torch
 from thesislib.envs.registry import env_info
 from thesislib.manifold import make_model
 from thesislib.manifold.jacobian import decoder_gram
-from thesislib.qd.poms import latent_steps_from_gram
+from thesislib.qd.core.latent import latent_steps_from_gram
 torch.set_num_threads(1)
 spec = env_info("kicker").policy
 torch.manual_seed(0)

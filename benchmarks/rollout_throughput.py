@@ -40,8 +40,8 @@ from thesislib.envs import lean_bipeds
 from thesislib.envs.registry import env_info
 from thesislib.evaluate import evaluate
 from thesislib.policies import init_glorot, init_uniform
-from thesislib.qd.emitters import IsoEmitter
-from thesislib.qd.loop import MapElites
+from thesislib.qd.core.emitters import IsoEmitter
+from thesislib.qd.core.loop import MapElites
 from thesislib.seeding import make_rng
 
 
@@ -158,7 +158,7 @@ def engine_overhead(args, rng) -> None:
     import pickle
 
     from thesislib.envs.registry import make_env
-    from thesislib.evaluate import _run_chunk
+    from thesislib.rollout import run_chunk as _run_chunk
 
     print("4. The evaluation engine's own cost (Kicker, lean engine)")
     info = env_info("kicker")

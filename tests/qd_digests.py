@@ -64,10 +64,10 @@ def recorded(key: str, revert: str) -> str:
 
 
 def ch5_digest(config, loops: int) -> str:
-    from thesislib.qd.loop import MapElites
+    from thesislib.qd import make_run
 
     with old_kicker():
-        run = MapElites.from_config(config).run_loops(loops)
+        run = make_run(config).run_loops(loops)
     rows = [e.to_dict() for e in run.log]
     h = hashlib.sha256(archive_digest(run.archive.elites(), rows).encode())
     h.update(json.dumps(_ch5_mixing_ratios(rows)).encode())
@@ -98,7 +98,7 @@ def old_kicker():
 
 def _old_config(env: str, method: str, seed: int, **extra):
     from thesislib.manifold import TrainConfig
-    from thesislib.qd.config import RunConfig
+    from thesislib.qd.methods.config import RunConfig
     from thesislib.qd.methods import get_method
 
     b = _OLD_BUDGET
@@ -183,7 +183,7 @@ def ch4_models_digest() -> str:
     from thesislib.envs.registry import env_info
     from thesislib.manifold import MODELS, TrainConfig, make_model, train
     from thesislib.manifold.jacobian import transformation_map
-    from thesislib.qd.collection_study import collection_budget, run_collection
+    from thesislib.qd.studies.chapter4 import collection_budget, run_collection
     from thesislib.seeding import seeded_torch
 
     archive, _ = run_collection("kicker", "fitness", 0, collection_budget("smoke"))
@@ -208,11 +208,68 @@ def ch4_models_digest() -> str:
     return _bytes_digest(*out)
 
 
-EXTRA = {"ch2/gp-posterior": ch2_gp_digest, "ch3/searches": ch3_search_digest, "ch4/models": ch4_models_digest}
+# Added with issue 20 (the library's new layout): one evaluation batch per environment and engine,
+# through the public entry point, with the failure paths (a NaN policy) and the traces.
+EVAL_ENVS = ("walker", "walker-mixed", "walker-normal", "kicker", "kicker-mixed", "striker2d", "panda", "puck")
+
+
+def eval_digest(env: str, engine: str) -> str:
+    """sha256 of one batch (5 uniform policies and one NaN one) evaluated on ``env`` by ``engine``."""
+    from thesislib.envs.registry import ENVIRONMENTS, env_info, register_env, unregister_env
+    from thesislib.evaluate import evaluate
+    from thesislib.policies import init_uniform
+
+    own = env not in ENVIRONMENTS
+    if own:
+        register_env(env, "thesislib.examples.sliding_puck:SlidingPuck", friction=0.8)
+    try:
+        spec = env_info(env).policy
+        params = init_uniform(spec, 3 if env == "panda" else 5, np.random.default_rng(7))
+        params = np.concatenate([params, np.full((1, spec.n_params), np.nan)])
+        batch = evaluate(env, params, None, engine=engine, trace=True)
+    finally:
+        if own:
+            unregister_env(env)
+    h = hashlib.sha256(_bytes_digest(batch.cells, batch.descriptors, batch.fitness, batch.lengths,
+                                     batch.ok).encode())
+    h.update(json.dumps([e.reason for e in batch]).encode())
+    for e in batch:
+        h.update(np.ascontiguousarray(e.trace, dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
+#: claims whose measured text is a timing (a ratio of wall times): not a digest's business
+TIMING_CLAIMS = ("Exact GP inference over the whole grid after every trial is affordable",
+                 "Book-keeping (AE training, Jacobians, selection, archive)")
+
+
+def claims_digest(path) -> str:
+    """sha256 of a chapter's saved claims (``claims_<chapter>.json``): every row but the timing ones
+    (:data:`TIMING_CLAIMS`), without the anchors (row numbers) and in a fixed order, so that moving a
+    row next to its evidence in the notebook does not change it, and a changed number or verdict does."""
+    rows = json.loads(Path(path).read_text(encoding="utf-8"))["claims"]
+    kept = sorted(json.dumps({k: v for k, v in r.items() if k != "anchor"}, sort_keys=True) for r in rows
+                  if not r["claim"].startswith(TIMING_CLAIMS))
+    return hashlib.sha256(json.dumps(kept).encode()).hexdigest()
+
+
+def expected_layout() -> dict[str, str]:
+    """The digests recorded before issue 20's new layout (``layout.digests``): evaluation batches and claims."""
+    return dict(json.loads(FIXTURE.read_text())["layout"]["digests"])
+
+
+def _eval_jobs():
+    for env in EVAL_ENVS:
+        for engine in (("lean",) if env in ("panda", "puck") else ("lean", "gymnasium")):
+            yield f"eval/{env}/{engine}", (lambda env=env, engine=engine: eval_digest(env, engine))
+
+
+EXTRA = {"ch2/gp-posterior": ch2_gp_digest, "ch3/searches": ch3_search_digest, "ch4/models": ch4_models_digest,
+         **dict(_eval_jobs())}
 
 
 def ch4_digest(env: str, cond: str) -> str:
-    from thesislib.qd.collection_study import collection_budget, run_collection
+    from thesislib.qd.studies.chapter4 import collection_budget, run_collection
 
     with old_kicker():
         archive, log = run_collection(env, cond, 0, collection_budget("smoke"))
@@ -226,7 +283,7 @@ def ch4_digest(env: str, cond: str) -> str:
 @contextlib.contextmanager
 def _random_search_draws_parents():
     """The old loop drew parents for every method, then ignored them for random search."""
-    from thesislib.qd import emitters
+    from thesislib.qd.core import emitters
 
     ask = emitters.RandomEmitter.ask
 
@@ -244,7 +301,7 @@ def _random_search_draws_parents():
 @contextlib.contextmanager
 def _pca_errors_in_numpy():
     """The old PCA object's float64 numpy reconstruction errors."""
-    from thesislib.qd import retraining
+    from thesislib.qd.core import retraining
 
     errors = retraining.Retraining.reconstruction_errors
 
@@ -267,7 +324,7 @@ def _first_training_held_out_and_svd_route():
     through the SVD of J (not the Gram matrix)."""
     from dataclasses import replace
 
-    from thesislib.qd import poms, retraining
+    from thesislib.qd.core import latent as poms, retraining
     from thesislib.seeding import seed_sequence
 
     rule, gram = retraining.Retraining.loop_train_config, poms.decoder_gram

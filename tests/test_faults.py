@@ -1,7 +1,7 @@
 """Long runs survive faults: a lost worker, an interrupt, a checkpoint that cannot be written or read.
 
 Every fault is driven from inside the test, never by a timer: a worker dies on a
-marker file (:data:`thesislib.pool.FAULT_MARKER_VARIABLE`), a signal is raised
+marker file (:mod:`faults`, installed in the test's worker processes only), a signal is raised
 at a chosen evaluation, a write fails on the call the test picks.
 """
 
@@ -14,15 +14,21 @@ import signal
 import numpy as np
 import pytest
 
+import cloudpickle
+import faults
+from faults import MARKER_VARIABLE, FaultPlugin, FaultyPool, plain_pool
+
+cloudpickle.register_pickle_by_value(faults)  # Dask workers need not find the tests folder
+
 from thesislib import cli
 from thesislib.envs.registry import env_info
 from thesislib.evaluate import evaluate
 from thesislib.manifold import TrainConfig
 from thesislib.policies import init_uniform
-from thesislib.pool import FAULT_MARKER_VARIABLE, WorkerLost, WorkerPool
-from thesislib.qd import checkpoints, loop as qd_loop
-from thesislib.qd import MapElites, RunConfig
-from thesislib.qd.checkpoints import CheckpointError, resume
+from thesislib.pool import WorkerLost
+from thesislib.qd import MapElites, RunConfig, checkpoints, make_run, run_loops
+from thesislib.qd.core import loop as qd_loop
+from thesislib.qd.io.checkpoints import CheckpointError, resume
 from thesislib.seeding import make_rng
 
 TINY = dict(env="striker2d", latent=4, hidden=16, sigma=0.1, n_init=24, batch_size=8, iterations_per_loop=2,
@@ -40,7 +46,7 @@ def _same_archive(a, b) -> None:
 def kill_marker(tmp_path, monkeypatch):
     """``arm(n)``: the next ``n`` chunks started by worker processes kill their worker (one each)."""
     prefix = tmp_path / "kill-worker"
-    monkeypatch.setenv(FAULT_MARKER_VARIABLE, str(prefix))
+    monkeypatch.setenv(MARKER_VARIABLE, str(prefix))
 
     def arm(n: int = 1) -> None:
         for k in range(n):
@@ -64,7 +70,7 @@ def kill_marker(tmp_path, monkeypatch):
 def test_a_batch_survives_a_killed_pool_worker(kill_marker):
     P = init_uniform(env_info("striker2d").policy, 24, make_rng(0, "faults"))
     undisturbed = evaluate("striker2d", P)
-    with WorkerPool(2) as pool:
+    with FaultyPool(2) as pool:
         kill_marker(1)
         batch = evaluate("striker2d", P, executor=pool)
         assert kill_marker.left() == 0  # the marker was used: a worker really died
@@ -74,7 +80,7 @@ def test_a_batch_survives_a_killed_pool_worker(kill_marker):
 
 def test_a_pool_that_keeps_losing_workers_gives_up_with_one_line(kill_marker):
     P = init_uniform(env_info("striker2d").policy, 16, make_rng(1, "faults"))
-    with WorkerPool(2, max_restarts=2) as pool:
+    with FaultyPool(2, max_restarts=2) as pool:
         kill_marker(40)  # every chunk, every policy: something other than one policy is wrong
         with pytest.raises(WorkerLost, match=r"3 policies killed their process-pool worker twice each in one "
                                              r"batch on striker2d \(max_restarts=2\)") as info:
@@ -88,7 +94,7 @@ def test_a_policy_that_always_kills_its_worker_becomes_a_failed_evaluation(kill_
     P = init_uniform(env_info("striker2d").policy, 12, make_rng(4, "faults"))
     undisturbed = evaluate("striker2d", P)
     kill_marker.crash_on(float(P[5, 0]))
-    with WorkerPool(2) as pool:
+    with FaultyPool(2) as pool:
         batch = evaluate("striker2d", P, executor=pool)
     assert batch.ok.tolist() == [i != 5 for i in range(12)]
     assert batch[5].reason == "worker process died evaluating this policy (twice)" and batch.cells[5] == -1
@@ -97,11 +103,8 @@ def test_a_policy_that_always_kills_its_worker_becomes_a_failed_evaluation(kill_
 
 
 def test_a_plain_process_pool_says_what_to_use_instead(kill_marker):
-    import concurrent.futures as cf
-    import multiprocessing
-
     P = init_uniform(env_info("striker2d").policy, 8, make_rng(2, "faults"))
-    with cf.ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+    with plain_pool(2) as pool:
         kill_marker(1)
         with pytest.raises(WorkerLost, match="use thesislib.pool.WorkerPool"):
             evaluate("striker2d", P, executor=pool)
@@ -109,10 +112,10 @@ def test_a_plain_process_pool_says_what_to_use_instead(kill_marker):
 
 def test_a_poms_run_with_a_killed_worker_equals_an_undisturbed_run(kill_marker):
     cfg = RunConfig(**TINY, seed=4)
-    undisturbed = MapElites.from_config(cfg).run_loops(1)
-    with WorkerPool(2) as pool:
+    undisturbed = make_run(cfg).run_loops(1)
+    with FaultyPool(2) as pool:
         kill_marker(2)  # two deaths: in two batches (two restarts), or at once in one (one restart)
-        disturbed = MapElites.from_config(cfg, pool).run_loops(1)
+        disturbed = make_run(cfg, pool).run_loops(1)
         assert kill_marker.left() == 0 and 1 <= pool.restarts <= 2
     _same_archive(undisturbed.archive, disturbed.archive)
     assert json.dumps([e.to_dict() for e in undisturbed.log]) == json.dumps([e.to_dict() for e in disturbed.log])
@@ -124,14 +127,15 @@ def test_a_dask_cluster_reschedules_a_killed_worker(kill_marker):
     P = init_uniform(env_info("striker2d").policy, 24, make_rng(3, "faults"))
     undisturbed = evaluate("striker2d", P)
     cfg = RunConfig(**TINY, seed=7)
-    undisturbed_run = MapElites.from_config(cfg).run_loops(1)
+    undisturbed_run = make_run(cfg).run_loops(1)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
+        client.register_plugin(FaultPlugin())  # the workers (and their replacements) obey the markers
         kill_marker(1)
         batch = evaluate("striker2d", P, executor=client, chunksize=3)
         assert kill_marker.left() == 0
         kill_marker(1)
-        disturbed_run = MapElites.from_config(cfg, client).run_loops(1)
+        disturbed_run = make_run(cfg, client).run_loops(1)
         assert kill_marker.left() == 0
     assert all(a.same_as(b) for a, b in zip(undisturbed.items, batch.items))
     _same_archive(undisturbed_run.archive, disturbed_run.archive)
@@ -154,7 +158,7 @@ def test_an_ignored_sigint_stays_ignored(tmp_path, monkeypatch):
     before = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         _interrupt_at(monkeypatch, signal.SIGINT, call=4)
-        assert cli.main(["poms", *CLI_RUN, "--out", str(tmp_path / "r")]) == 0  # ran to the end
+        assert cli.main(["run", *CLI_RUN, "--out", str(tmp_path / "r")]) == 0  # ran to the end
         assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
     finally:
         signal.signal(signal.SIGINT, before)
@@ -178,18 +182,18 @@ def _interrupt_at(monkeypatch, signum: int, call: int) -> None:
 def test_an_interrupted_cli_run_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch, capsys, signum, workers,
                                                                    default_signals):
     whole, cut = tmp_path / "whole", tmp_path / "cut"
-    assert cli.main(["poms", *CLI_RUN, "--out", str(whole)]) == 0
+    assert cli.main(["run", *CLI_RUN, "--out", str(whole)]) == 0
     # smoke: 1 initial batch, then 2 loops x 2 iterations; batch 4 is inside loop 2
     _interrupt_at(monkeypatch, signum, call=4)
-    assert cli.main(["poms", *CLI_RUN, "--workers", str(workers), "--out", str(cut)]) == 128 + signum
+    assert cli.main(["run", *CLI_RUN, "--workers", str(workers), "--out", str(cut)]) == 128 + signum
     err = capsys.readouterr().err
     assert f"stopped by {signal.Signals(signum).name}; the checkpoint in {cut} holds loop 1 of 2" in err
-    assert f"python -m thesislib poms --out {cut} --resume" in err
+    assert f"python -m thesislib run --out {cut} --resume" in err
     assert sorted(p.name for p in cut.iterdir()) == ["loop-0001.npz", "loop-0001.pt", "state.json"]
     monkeypatch.undo()
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handlers restored
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
-    assert cli.main(["poms", "--out", str(cut), "--resume", "--workers", str(workers)]) == 0
+    assert cli.main(["run", "--out", str(cut), "--resume", "--workers", str(workers)]) == 0
     a, b = resume(whole), resume(cut)
     _same_archive(a.archive, b.archive)
     assert [e.size for e in a.log] == [e.size for e in b.log]
@@ -200,19 +204,19 @@ def test_an_interrupted_run_on_a_dask_cluster_resumes_to_the_uninterrupted_resul
     from distributed import LocalCluster
 
     whole, cut = tmp_path / "whole", tmp_path / "cut"
-    assert cli.main(["poms", *CLI_RUN, "--out", str(whole)]) == 0
+    assert cli.main(["run", *CLI_RUN, "--out", str(whole)]) == 0
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         dask = ["--scheduler", cluster.scheduler_address]
         _interrupt_at(monkeypatch, signal.SIGINT, call=4)
-        assert cli.main(["poms", *CLI_RUN, *dask, "--out", str(cut)]) == 130
+        assert cli.main(["run", *CLI_RUN, *dask, "--out", str(cut)]) == 130
         assert f"the checkpoint in {cut} holds loop 1 of 2" in capsys.readouterr().err
         monkeypatch.undo()
-        assert cli.main(["poms", "--out", str(cut), "--resume", *dask]) == 0
+        assert cli.main(["run", "--out", str(cut), "--resume", *dask]) == 0
     _same_archive(resume(whole).archive, resume(cut).archive)
 
 
 def test_a_signal_during_a_checkpoint_write_waits_for_it(tmp_path, monkeypatch, default_signals):
-    run = MapElites.from_config(RunConfig(**TINY, seed=5)).run_loops(1, checkpoint_dir=tmp_path)
+    run = run_loops(make_run(RunConfig(**TINY, seed=5)), 1, tmp_path)
     real = checkpoints.atomic_write_text
 
     def write_with_signal(path, text):
@@ -222,7 +226,7 @@ def test_a_signal_during_a_checkpoint_write_waits_for_it(tmp_path, monkeypatch, 
     monkeypatch.setattr(checkpoints, "atomic_write_text", write_with_signal)
     run.loop += 1
     with pytest.raises(KeyboardInterrupt):
-        run.save_checkpoint(tmp_path)
+        checkpoints.save(run, tmp_path)
     assert json.loads((tmp_path / "state.json").read_text())["tag"] == "loop-0002"  # written whole first
     assert sorted(p.name for p in tmp_path.iterdir()) == ["loop-0002.npz", "loop-0002.pt", "state.json"]
 
@@ -234,7 +238,7 @@ def test_a_checkpoint_that_cannot_be_written_keeps_the_previous_one(tmp_path, mo
     run as root, for whom chmod does not block writes, so the failure is raised where the file would
     be written, with the errno a read-only folder gives."""
     out = tmp_path / "run"
-    first = MapElites.from_config(RunConfig(**TINY, seed=6)).run_loops(0, checkpoint_dir=out)
+    first = run_loops(make_run(RunConfig(**TINY, seed=6)), 0, out)
     before = {p.name: p.read_bytes() for p in out.iterdir()}
 
     def refuse(*args, **kwargs):
@@ -248,7 +252,7 @@ def test_a_checkpoint_that_cannot_be_written_keeps_the_previous_one(tmp_path, mo
               "weights-full": (qd_loop.torch, "save", torch_full)}[failing]
     monkeypatch.setattr(*target)
     with pytest.raises(CheckpointError) as info:
-        first.run_loops(1, checkpoint_dir=out)
+        run_loops(first, 1, out)
     message = str(info.value)
     reason = "RuntimeError: [enforce fail" if failing == "weights-full" else "Permission denied"
     assert f"could not write the checkpoint of loop 1 into {out}: {reason}" in message
@@ -263,7 +267,7 @@ def test_the_cli_reports_a_failed_checkpoint_write_in_one_line(tmp_path, monkeyp
         raise OSError(errno.ENOSPC, "No space left on device")
 
     monkeypatch.setattr(checkpoints, "atomic_write_text", full)
-    assert cli.main(["poms", *CLI_RUN, "--out", str(tmp_path / "r")]) == 2
+    assert cli.main(["run", *CLI_RUN, "--out", str(tmp_path / "r")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("thesislib: could not write the checkpoint of loop 0 into ")
     assert err[-1].endswith("No space left on device; there is no earlier checkpoint there")
@@ -273,24 +277,24 @@ def test_the_cli_reports_a_failed_checkpoint_write_in_one_line(tmp_path, monkeyp
 @pytest.mark.parametrize("name", ["state.json", "loop-0001.npz", "loop-0001.pt"])
 def test_a_truncated_checkpoint_file_is_a_one_line_error_naming_it(tmp_path, capsys, name):
     out = tmp_path / "run"
-    assert cli.main(["poms", *CLI_RUN, "--loops", "1", "--out", str(out)]) == 0
+    assert cli.main(["run", *CLI_RUN, "--loops", "1", "--out", str(out)]) == 0
     path = out / name
     data = path.read_bytes()
     path.write_bytes(data[: len(data) // 2])
     capsys.readouterr()
-    assert cli.main(["poms", "--out", str(out), "--resume"]) == 2
+    assert cli.main(["run", "--out", str(out), "--resume"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"thesislib: {path} is damaged or truncated (")
 
 
 def test_a_state_json_without_a_field_is_a_one_line_error_naming_it(tmp_path, capsys):
     out = tmp_path / "run"
-    assert cli.main(["poms", *CLI_RUN, "--loops", "1", "--out", str(out)]) == 0
+    assert cli.main(["run", *CLI_RUN, "--loops", "1", "--out", str(out)]) == 0
     state = json.loads((out / "state.json").read_text())
     del state["rng"]
     (out / "state.json").write_text(json.dumps(state))
     capsys.readouterr()
-    assert cli.main(["poms", "--out", str(out), "--resume"]) == 2
+    assert cli.main(["run", "--out", str(out), "--resume"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"thesislib: {out / 'state.json'} is damaged or truncated (KeyError: 'rng'); delete the run's "
                    f"folder to start it again, or restore the file"]
@@ -298,9 +302,9 @@ def test_a_state_json_without_a_field_is_a_one_line_error_naming_it(tmp_path, ca
 
 def test_a_missing_archive_is_named(tmp_path, capsys):
     out = tmp_path / "run"
-    assert cli.main(["poms", *CLI_RUN, "--loops", "1", "--out", str(out)]) == 0
+    assert cli.main(["run", *CLI_RUN, "--loops", "1", "--out", str(out)]) == 0
     (out / "loop-0001.npz").unlink()
-    assert cli.main(["poms", "--out", str(out), "--resume"]) == 2
+    assert cli.main(["run", "--out", str(out), "--resume"]) == 2
     assert f"{out / 'loop-0001.npz'} is missing" in capsys.readouterr().err
 
 
@@ -315,7 +319,7 @@ def test_an_unreachable_scheduler_is_a_one_line_error_within_the_timeout(tmp_pat
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     t = time.perf_counter()
-    rc = cli.main(["poms", *CLI_RUN, "--scheduler", f"tcp://127.0.0.1:{port}", "--connect-timeout", "2",
+    rc = cli.main(["run", *CLI_RUN, "--scheduler", f"tcp://127.0.0.1:{port}", "--connect-timeout", "2",
                    "--out", str(tmp_path / "r")])
     elapsed = time.perf_counter() - t
     err = capsys.readouterr().err.strip().splitlines()
@@ -326,12 +330,12 @@ def test_an_unreachable_scheduler_is_a_one_line_error_within_the_timeout(tmp_pat
 
 # -- chapter5 --run ---------------------------------------------------------------------------------
 def test_chapter5_goes_on_past_a_failed_run_and_a_second_call_retries_it(tmp_path, monkeypatch, capsys):
-    from thesislib.qd import chapter5_plan
+    from thesislib.qd.studies import chapter5
 
-    budget = chapter5_plan.search_budget("smoke")
-    jobs = [(chapter5_plan.run_config("striker2d", m, 0, budget), budget.loops)
+    budget = chapter5.search_budget("smoke")
+    jobs = [(chapter5.run_config("striker2d", m, 0, budget), budget.loops)
             for m in ("mape-iso", "ps-uniform", "mape-isolinedd")]
-    monkeypatch.setattr(chapter5_plan, "chapter5_jobs", lambda plan: jobs)
+    monkeypatch.setattr(cli, "chapter5_jobs", lambda plan: jobs)
     real = MapElites.run_loop
     state = {"broken": True}
 
@@ -352,6 +356,6 @@ def test_chapter5_goes_on_past_a_failed_run_and_a_second_call_retries_it(tmp_pat
     out = capsys.readouterr().out
     assert out.count("evaluations") == 3
     for config, loops in jobs:
-        from thesislib.qd.runs import run_name
+        from thesislib.qd.io.runs import run_name
 
         assert resume(tmp_path / run_name(config)).loop == loops

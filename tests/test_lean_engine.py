@@ -15,9 +15,9 @@ from thesislib import scale
 from thesislib.envs.registry import env_info, make_env
 from thesislib.evaluate import evaluate
 from thesislib.policies import init_glorot, init_uniform
-from thesislib.qd.emitters import IsoEmitter
-from thesislib.qd.collection_study import collection_budget
-from thesislib.qd.loop import MapElites
+from thesislib.qd.core.emitters import IsoEmitter
+from thesislib.qd.studies.chapter4 import collection_budget
+from thesislib.qd.core.loop import MapElites
 from thesislib.seeding import make_rng
 
 IDENTITY_ENVS = ("walker", "kicker", "kicker-mixed", "walker-normal", "striker2d")
@@ -56,7 +56,7 @@ def test_evolved_elites_give_identical_evaluations(name):
 
 def test_an_elite_run_is_the_same_archive_on_both_engines(monkeypatch):
     """The search itself: a MAP-Elites run on the gymnasium engine equals the run on the lean one."""
-    import thesislib.qd.loop as loop
+    import thesislib.qd.core.loop as loop
 
     def run(engine):
         real = loop.evaluate

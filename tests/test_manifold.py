@@ -67,7 +67,7 @@ def test_pca_is_a_linear_autoencoder():
 def test_torch_global_generator_is_left_alone():
     """Model initialisation and training draw from torch's global generator only inside a scope that
     restores it (thesislib.seeding.torch_scope): a caller's torch.rand sequence is unchanged."""
-    from thesislib.qd import MapElites, RunConfig
+    from thesislib.qd import RunConfig, make_run
 
     vae = make_model("vae", SPEC, latent=4, hidden=8)  # (built by the test itself: nn.Linear's own draws)
     torch.manual_seed(123)
@@ -75,7 +75,7 @@ def test_torch_global_generator_is_left_alone():
     torch.manual_seed(123)
     cfg = RunConfig(env="striker2d", latent=4, hidden=16, n_init=16, batch_size=8, iterations_per_loop=1,
                     train=TrainConfig(lr=1e-3, max_epochs=3, min_epochs=2, window=2))
-    MapElites.from_config(cfg).run_loops(1)
+    make_run(cfg).run_loops(1)
     train(vae, np.zeros((8, SPEC.n_params)), TrainConfig(max_epochs=2))  # draws its sampling noise
     assert torch.equal(torch.rand(3), expected)
 

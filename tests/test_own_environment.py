@@ -12,7 +12,7 @@ from thesislib.evaluate import evaluate
 from thesislib.manifold import TrainConfig
 from thesislib.policies import init_uniform
 from thesislib.pool import WorkerPool
-from thesislib.qd import IsoEmitter, MapElites, RunConfig
+from thesislib.qd import IsoEmitter, MapElites, RunConfig, make_run
 from thesislib.seeding import make_rng
 
 
@@ -45,10 +45,10 @@ def test_evaluate_map_elites_and_poms_in_process_and_on_a_pool_agree(drifter):
         me.run(3)
         return me.archive.elites()
 
-    in_process_me, in_process_poms = map_elites(None), MapElites.from_config(cfg).run_loops(1)
+    in_process_me, in_process_poms = map_elites(None), make_run(cfg).run_loops(1)
     with WorkerPool(2) as pool:
         pooled = evaluate("own-drifter", P, executor=pool)
-        pooled_me, pooled_poms = map_elites(pool), MapElites.from_config(cfg, pool).run_loops(1)
+        pooled_me, pooled_poms = map_elites(pool), make_run(cfg, pool).run_loops(1)
     assert all(a.same_as(b) for a, b in zip(serial.items, pooled.items))
     _same(in_process_me, pooled_me)
     _same(in_process_poms.archive.elites(), pooled_poms.archive.elites())

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from thesislib.manifold import TrainConfig
-from thesislib.qd.mixing import Mixing
-from thesislib.qd import MapElites, RunConfig
-from thesislib.qd.checkpoints import CheckpointError, resume
+from thesislib.qd.core.mixing import Mixing
+from thesislib.qd import MapElites, RunConfig, make_run, run_loops
+from thesislib.qd.io.checkpoints import CheckpointError, resume
 
 TINY = dict(env="striker2d", n_init=24, batch_size=8, iterations_per_loop=2,
             train=TrainConfig(lr=1e-3, max_epochs=5, min_epochs=2, window=2))
@@ -26,9 +26,9 @@ def _same(a: MapElites, b: MapElites):
 @pytest.mark.parametrize("method", ["poms", "poms-pinv", "poms-pca", "poms-no-jacobian"])
 def test_a_killed_and_resumed_run_equals_an_uninterrupted_one(tmp_path, method):
     cfg = RunConfig(**TINY, **MODEL, method=method, seed=3)
-    whole = MapElites.from_config(cfg).run_loops(2)
-    first = MapElites.from_config(cfg).run_loops(1, checkpoint_dir=tmp_path)  # "killed" after loop 1
-    resumed = resume(tmp_path, expect=cfg).run_loops(2, checkpoint_dir=tmp_path)
+    whole = make_run(cfg).run_loops(2)
+    first = run_loops(make_run(cfg), 1, tmp_path)  # "killed" after loop 1
+    resumed = run_loops(resume(tmp_path, expect=cfg), 2, tmp_path)
     assert resumed.loop == whole.loop == 2 and first.loop == 1
     _same(whole, resumed)
     assert sorted(p.name for p in tmp_path.iterdir())[-1] == "state.json"
@@ -36,7 +36,7 @@ def test_a_killed_and_resumed_run_equals_an_uninterrupted_one(tmp_path, method):
 
 
 def test_logs_record_the_mixing_ratio():
-    run = MapElites.from_config(RunConfig(**TINY, **MODEL, mixing="fixed", seed=1)).run_loops(1)
+    run = make_run(RunConfig(**TINY, **MODEL, mixing="fixed", seed=1)).run_loops(1)
     ratios = [e.mixing_ratio for e in run.log[1:]]
     assert len(ratios) == 2 and all(0.0 <= r <= 1.0 for r in ratios)
     assert run.evaluations == 24 + 2 * 8
@@ -46,7 +46,7 @@ def test_resume_errors(tmp_path):
     with pytest.raises(CheckpointError, match="no checkpoint to resume"):
         resume(tmp_path)
     cfg = RunConfig(**TINY, seed=0)
-    MapElites.from_config(cfg).run_loops(0, checkpoint_dir=tmp_path)
+    run_loops(make_run(cfg), 0, tmp_path)
     other = RunConfig(**{**TINY, "env": "kicker"})
     with pytest.raises(CheckpointError, match="is a poms run on striker2d, not poms on kicker"):
         resume(tmp_path, expect=other)
@@ -87,22 +87,22 @@ def test_command_line_runs_resumes_and_refuses_clearly(tmp_path, capsys):
     from thesislib.cli import main
 
     out = tmp_path / "run"
-    args = ["poms", "--env", "striker2d", "--scale", "smoke", "--loops", "1", "--latent", "4", "--out", str(out)]
+    args = ["run", "--env", "striker2d", "--scale", "smoke", "--loops", "1", "--latent", "4", "--out", str(out)]
     assert main(args) == 0
     assert main(args) == 2 and "use --resume" in capsys.readouterr().err
-    assert main(["poms", "--out", str(out), "--resume", "--loops", "2"]) == 0
+    assert main(["run", "--out", str(out), "--resume", "--loops", "2"]) == 0
     state = json.loads((out / "state.json").read_text())
     assert state["loop"] == 2 and state["method"] == "poms"
-    assert main(["poms", "--out", str(tmp_path / "empty"), "--resume"]) == 2
+    assert main(["run", "--out", str(tmp_path / "empty"), "--resume"]) == 2
     assert "no checkpoint to resume" in capsys.readouterr().err
-    assert main(["poms", "--env", "striker2d", "--scale", "huge", "--out", str(tmp_path / "x")]) == 2
+    assert main(["run", "--env", "striker2d", "--scale", "huge", "--out", str(tmp_path / "x")]) == 2
 
 
 @pytest.mark.parametrize("method", ["mape-iso", "mape-isolinedd", "dde", "ps-uniform", "ps-glorot"])
 def test_baselines_run_and_resume_exactly(tmp_path, method):
     cfg = RunConfig(**TINY, **(MODEL if method == "dde" else {}), method=method, seed=2)
-    whole = MapElites.from_config(cfg).run_loops(2)
-    MapElites.from_config(cfg).run_loops(1, checkpoint_dir=tmp_path)
+    whole = make_run(cfg).run_loops(2)
+    run_loops(make_run(cfg), 1, tmp_path)
     resumed = resume(tmp_path, expect=cfg).run_loops(2)
     _same(whole, resumed)
     assert whole.config.method == method and whole.evaluations == 24 + 2 * 2 * 8
@@ -137,18 +137,18 @@ def test_serial_pool_and_dask_give_the_same_archive():
     from distributed import Client, LocalCluster
 
     cfg = RunConfig(**TINY, **MODEL, seed=5)
-    serial = MapElites.from_config(cfg).run_loops(1)
+    serial = make_run(cfg).run_loops(1)
     with cf.ProcessPoolExecutor(2) as pool:
-        pooled = MapElites.from_config(cfg, executor=pool).run_loops(1)
+        pooled = make_run(cfg, executor=pool).run_loops(1)
     with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster, Client(cluster) as c:
-        dasked = MapElites.from_config(cfg, executor=c).run_loops(1)
+        dasked = make_run(cfg, executor=c).run_loops(1)
     _same(serial, pooled)
     _same(serial, dasked)
     assert serial.timing["rollouts"] > 0 and serial.timing["other"] > 0
 
 
 def test_statistics_helpers():
-    from thesislib.qd.stats import curve, mann_whitney, quartiles
+    from thesislib.qd.studies.stats import curve, mann_whitney, quartiles
 
     logs = [[{"evaluations": 10, "coverage": 0.1}, {"evaluations": 30, "coverage": 0.3}],
             [{"evaluations": 20, "coverage": 0.2}]]
@@ -168,10 +168,10 @@ def test_a_run_sets_its_own_torch_thread_count_and_restores_it():
     before = torch.get_num_threads()
     torch.set_num_threads(2)
     try:
-        a = MapElites.from_config(cfg).run_loops(1)
+        a = make_run(cfg).run_loops(1)
         assert torch.get_num_threads() == 2
         torch.set_num_threads(1)
-        b = MapElites.from_config(cfg).run_loops(1)
+        b = make_run(cfg).run_loops(1)
     finally:
         torch.set_num_threads(before)
     _same(a, b)

@@ -3,7 +3,7 @@ import pytest
 import torch
 
 from thesislib.manifold.jacobian import decoder_jacobian
-from thesislib.qd.poms import LatentMutation, expected_step_ratio, latent_steps, measured_step_ratio
+from thesislib.qd.core.latent import LatentMutation, expected_step_ratio, latent_steps, measured_step_ratio
 from thesislib.seeding import make_rng
 
 
@@ -82,7 +82,7 @@ def test_the_gram_route_gives_the_svd_routes_latent_covariance(scaling):
     from thesislib.manifold import make_model, xavier_init
     from thesislib.manifold.jacobian import decoder_gram, decoder_jacobian
     from thesislib.policies import MLPSpec
-    from thesislib.qd.poms import latent_steps, latent_steps_from_gram
+    from thesislib.qd.core.latent import latent_steps, latent_steps_from_gram
 
     spec = MLPSpec(6, 2, hidden=(4,))
     ae = make_model("ae-fc", spec, latent=5, hidden=12)
@@ -106,7 +106,7 @@ def test_the_gram_route_gives_the_svd_routes_latent_covariance(scaling):
 def test_the_matching_factor_is_the_same_on_both_routes():
     from thesislib.manifold import make_model, xavier_init
     from thesislib.policies import MLPSpec
-    from thesislib.qd.poms import decoder_matching_factor, matching_factor
+    from thesislib.qd.core.latent import decoder_matching_factor, matching_factor
 
     ae = make_model("ae-fc", MLPSpec(6, 2, hidden=(4,)), latent=5, hidden=12)
     xavier_init(ae, torch.Generator().manual_seed(5))
@@ -118,7 +118,7 @@ def test_the_matching_factor_is_the_same_on_both_routes():
 def test_the_measured_matching_factor_is_the_first_order_one_on_a_linear_decoder(ae):
     """On a linear decoder the decoded step is the first-order one, so both factors must agree once
     each parent's mean step is averaged over enough draws for the median to be the mean."""
-    from thesislib.qd.poms import matching_factor, measured_matching_factor
+    from thesislib.qd.core.latent import matching_factor, measured_matching_factor
 
     parents = ae.decode(torch.randn(300, 5, generator=torch.Generator().manual_seed(1))).double().numpy()
     k = measured_matching_factor(ae, parents, 0.01, make_rng(2, "match"), repeats=200)
@@ -131,7 +131,7 @@ def test_the_measured_matching_factor_matches_the_decoded_steps_of_a_curved_deco
     steps whose median squared size equals eq. 5.7's at sigma, on fresh draws."""
     from thesislib.manifold import make_model, xavier_init
     from thesislib.policies import MLPSpec
-    from thesislib.qd.poms import LatentMutation, measured_matching_factor
+    from thesislib.qd.core.latent import LatentMutation, measured_matching_factor
 
     ae = make_model("ae-fc", MLPSpec(6, 2, hidden=(4,)), latent=5, hidden=12)
     xavier_init(ae, torch.Generator().manual_seed(7))
@@ -159,7 +159,7 @@ def test_the_measured_matching_factor_matches_the_decoded_steps_of_a_curved_deco
 def test_every_parent_of_a_linear_decoder_has_the_same_measured_step(ae):
     """measured_steps gives each parent's mean step: on a linear decoder they all estimate the same
     value (1 for pinv), so with many draws their median is 1 too."""
-    from thesislib.qd.poms import measured_steps
+    from thesislib.qd.core.latent import measured_steps
 
     parents = ae.decode(torch.randn(50, 5)).double().numpy()
     steps = measured_steps(ae, parents, 0.01, "pinv", make_rng(1, "m"), repeats=400)

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from thesislib.cli import main
-from thesislib.qd.chapter5_plan import chapter5_jobs, chapter5_plan, select
-from thesislib.qd.precomputed import PrecomputedError, read, settings_differ
-from thesislib.qd.runs import load_runs, run_name
+from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan, select
+from thesislib.qd.io.precomputed import PrecomputedError, read, settings_differ
+from thesislib.qd.io.runs import load_runs, run_name
 
 REPO = Path(__file__).resolve().parent.parent
 COMMITTED = sorted((REPO / "book" / "precomputed").glob("*.json"))

@@ -10,7 +10,7 @@ from thesislib.qd import (
     MapElites,
     average_fitness,
     correlation_spread,
-    coverage,
+    coverage_percent,
     neighbour_distance_map,
     parameter_correlation,
     qd_score,
@@ -72,7 +72,7 @@ def test_neighbours_are_two_rings_and_categorical_dimensions_must_match():
 def test_coverage_and_neighbour_distance_on_a_hand_made_archive():
     arch = GridArchive(GRID, 2, "fitness")
     arch.add([[0.0, 0.0], [3.0, 4.0], [6.0, 8.0]], [cell(0, 0), cell(0, 1), cell(4, 4)], np.zeros((3, 2)), [1, 2, 3])
-    assert coverage(arch) == (3, 12.0)
+    assert coverage_percent(arch) == 12.0 and arch.size == 3
     d = neighbour_distance_map(arch)
     assert d[cell(0, 0)] == pytest.approx(5.0) and d[cell(0, 1)] == pytest.approx(5.0)
     assert np.isnan(d[cell(4, 4)]) and np.isnan(d[cell(2, 2)])
@@ -131,7 +131,7 @@ def test_the_archive_shows_its_filled_cells_only():
 
 
 def test_ucb1_tries_each_arm_then_exploits():
-    from thesislib.qd.bandit import UCB1
+    from thesislib.qd.core.bandit import UCB1
 
     b = UCB1(3)
     rewards = {0: 0.1, 1: 0.9, 2: 0.2}

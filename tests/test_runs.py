@@ -13,21 +13,21 @@ import numpy as np
 import pytest
 
 from thesislib.cli import _config, build_parser, main
-from thesislib.qd.chapter5_plan import chapter5_jobs, chapter5_plan, run_config, search_budget
-from thesislib.qd.runs import variant
+from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan, run_config, search_budget
+from thesislib.qd.io.runs import variant
 
 N_SMOKE = 49  # runs in chapter 5's smoke plan
-from thesislib.qd import MapElites
-from thesislib.qd.runs import RunsError, load_model, load_run, load_runs, missing_runs, run_name, runs_scale, summarise
+from thesislib.qd import make_run, run_loops
+from thesislib.qd.io.runs import RunsError, load_model, load_run, load_runs, missing_runs, run_name, runs_scale, summarise
 
 NOTEBOOK = Path(__file__).resolve().parent.parent / "notebooks" / "04_policy_manifold_search.md"
 
 
 def test_a_loaded_run_equals_the_summary_of_the_run_in_memory(tmp_path):
     cfg = run_config("striker2d", "poms", 1, search_budget("smoke"))
-    run = MapElites.from_config(cfg)
+    run = make_run(cfg)
     run.meta["scale"] = "smoke"
-    run.run_loops(2, checkpoint_dir=tmp_path)
+    run_loops(run, 2, tmp_path)
     mine, read = summarise(run), load_run(tmp_path, params=True)
     for key in ("cells", "values", "fitness"):
         np.testing.assert_array_equal(mine[key], read[key])
@@ -50,7 +50,7 @@ def test_runs_folder_errors(tmp_path):
         runs_scale([{"scale": "smoke"}, {"scale": "full"}])
     with pytest.raises(RunsError, match="which has no manifold model"):
         cfg = run_config("striker2d", "mape-iso", 0, search_budget("smoke"))
-        MapElites.from_config(cfg).run_loops(0, checkpoint_dir=tmp_path / "iso")
+        run_loops(make_run(cfg), 0, tmp_path / "iso")
         load_model(tmp_path / "iso")
 
 

@@ -9,7 +9,11 @@ The package is organised one concept per module:
 * :mod:`thesislib.claims`    the closing "thesis claim vs. measured" table of each chapter
 * :mod:`thesislib.envs`      MuJoCo, Box2D and PyBullet environments
 * :mod:`thesislib.informed`  Informed Search (thesis ch. 3)
-* :mod:`thesislib.policies`, :mod:`thesislib.evaluate`  MLP policies and batch evaluation on any executor
+* :mod:`thesislib.policies`  MLP policies <-> flat parameter vectors
+* :mod:`thesislib.evaluate`  batch evaluation on any executor (it dispatches: :mod:`thesislib.rollout` runs
+  one episode, :mod:`thesislib.outcomes` holds the results, :mod:`thesislib.executors` and
+  :mod:`thesislib.pool` say where it runs and recover lost workers)
+* :mod:`thesislib.files`, :mod:`thesislib.interrupts`  the one atomic writer, the one signal mechanism
 * :mod:`thesislib.qd`        archive, add conditions, emitters, MAP-Elites, PoMS (thesis ch. 4-5)
 * :mod:`thesislib.manifold`  autoencoders, PCA, decoder Jacobian (thesis ch. 4)
 * :mod:`thesislib.cli`       ``python -m thesislib`` for long runs with checkpoints
@@ -34,7 +38,7 @@ dispatch.apply()  # before numpy and torch load their kernels (see thesislib.dis
 __version__ = "0.1.0"
 
 _SUBMODULES = ("scale", "seeding", "gp", "plotting", "claims", "paths", "envs", "informed", "policies", "evaluate",
-               "qd", "manifold", "cli", "dispatch")
+               "rollout", "outcomes", "executors", "pool", "files", "interrupts", "qd", "manifold", "cli", "dispatch")
 
 __all__ = ["__version__", *_SUBMODULES]
 

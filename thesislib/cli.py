@@ -12,10 +12,10 @@
     THESISLIB_RUNS=runs/full make book                                   # notebook 04 plots those runs
 
 Every run writes a checkpoint after each loop into ``--out`` (see
-:mod:`thesislib.qd.checkpoints`); ``--resume`` continues from it. ``--method``
+:mod:`thesislib.qd.io.checkpoints`); ``--resume`` continues from it. ``--method``
 is one of :data:`thesislib.qd.methods.METHODS` (the subcommand keeps its name,
 ``poms``, for every method). The ``poms`` options are the fields of
-:class:`thesislib.qd.config.RunConfig` and :class:`thesislib.manifold.TrainConfig`
+:class:`thesislib.qd.methods.config.RunConfig` and :class:`thesislib.manifold.TrainConfig`
 (``--train-...``), with their documentation as help; an option left out takes
 the scale's budget (``--scale``: ``smoke``, ``book`` or ``full``, the thesis')
 or the method's default (Table 5.1 for the environment).
@@ -28,8 +28,8 @@ the file; an unreachable ``--scheduler`` is one after ``--connect-timeout``
 seconds. ``chapter5 --run`` goes on past a run that fails, lists the failures
 at the end (exit code 1), and a second call retries them.
 
-``chapter5`` lists the runs behind notebook 04 (:func:`thesislib.qd.chapter5_plan.chapter5_jobs`) as
-``poms`` command lines, each with its own folder (:func:`thesislib.qd.runs.run_name`), ready for a
+``chapter5`` lists the runs behind notebook 04 (:func:`thesislib.qd.studies.chapter5.chapter5_jobs`) as
+``poms`` command lines, each with its own folder (:func:`thesislib.qd.io.runs.run_name`), ready for a
 cluster's job array or GNU parallel; with ``--run`` it runs them one after another, resuming any
 that a previous call left unfinished and skipping finished ones.
 """
@@ -37,14 +37,25 @@ that a previous call left unfinished and skipping finished ones.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
-import signal
+import datetime as dt
 import sys
+import time
 import typing
 from pathlib import Path
 
+from . import dispatch
 from . import scale as _scale
+from .executors import open_executor
+from .interrupts import Interrupted, stop_on_signals
+from .manifold import TrainConfig
+from .pool import WorkerLost
+from .qd.io.checkpoints import CheckpointError, read_state
+from .qd.io.precomputed import PrecomputedError, record_call, write
+from .qd.io.runs import RunsError, run_name
+from .qd.methods.config import RunConfig
+from .qd.studies.batch import Batch, start_or_resume
+from .qd.studies.chapter5 import chapter5_jobs, chapter5_plan, run_config, search_budget, select
 
 _REQUIRED = {"env": "kicker", "method": "poms", "seed": 0}  # RunConfig fields run_config takes positionally
 _FROM_BUDGET = {"latent", "n_init", "batch_size", "iterations_per_loop", "train_lr", "train_max_epochs",
@@ -52,10 +63,7 @@ _FROM_BUDGET = {"latent", "n_init", "batch_size", "iterations_per_loop", "train_
 
 
 def _option_fields():
-    """``[(option, dest, type, field), ...]``: the ``poms`` options, one per RunConfig / TrainConfig field."""
-    from .manifold import TrainConfig
-    from .qd.config import RunConfig
-
+    """``[(option, dest, type, field), ...]``: the ``run`` options, one per RunConfig / TrainConfig field."""
     out = []
     for cls, prefix in ((RunConfig, ""), (TrainConfig, "train_")):
         hints = typing.get_type_hints(cls)
@@ -71,8 +79,6 @@ def _option_fields():
 
 
 def _config(args):
-    from .qd.chapter5_plan import run_config, search_budget
-
     budget = search_budget(_scale.validate(args.scale, "--scale"))
     given = {dest: getattr(args, dest) for _, dest, _, _ in _option_fields() if getattr(args, dest) is not None}
     train = {k[len("train_"):]: given.pop(k) for k in list(given) if k.startswith("train_")}
@@ -83,69 +89,8 @@ def _config(args):
     return config, args.loops or budget.loops
 
 
-class Interrupted(KeyboardInterrupt):
-    """SIGINT or SIGTERM during a run."""
-
-    def __init__(self, signum: int):
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
-class SchedulerUnreachable(ValueError):
-    """``--scheduler`` did not answer within ``--connect-timeout``."""
-
-
-@contextlib.contextmanager
-def _stop_on_signals():
-    """SIGINT and SIGTERM raise :class:`Interrupted` in the main thread (the handlers are restored after).
-
-    A signal the process was started ignoring (SIGINT for a background job of a script, say) stays ignored.
-    """
-    def stop(signum, frame):
-        raise Interrupted(signum)
-
-    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)
-                if signal.getsignal(sig) is not signal.SIG_IGN}
-    try:
-        yield
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-
-
-@contextlib.contextmanager
-def _executor(args):
-    """The evaluation executor of ``--scheduler`` / ``--workers`` (None: serial), closed on exit."""
-    if args.scheduler:
-        from distributed import Client
-
-        try:
-            executor = Client(args.scheduler, timeout=args.connect_timeout)
-        except (OSError, TimeoutError) as err:
-            raise SchedulerUnreachable(f"no Dask scheduler answered at {args.scheduler} within "
-                                       f"{args.connect_timeout:g} s ({type(err).__name__})") from None
-    elif args.workers and args.workers > 1:
-        from .pool import process_pool
-
-        executor = process_pool(args.workers)  # spawn, restarted if a worker dies (thesislib.pool)
-    else:
-        executor = None
-    try:
-        yield executor
-    except BaseException:
-        if executor is not None and not hasattr(executor, "close"):  # abandon the batch: cancel what is queued
-            executor.shutdown(wait=True, cancel_futures=True)
-            executor = None
-        raise
-    finally:
-        if executor is not None:
-            (executor.close if hasattr(executor, "close") else executor.shutdown)()
-
-
 def _checkpoint_line(folder: Path) -> str:
     """Which loop the checkpoint in ``folder`` holds, as the user should read it."""
-    from .qd.checkpoints import read_state
-
     try:
         state = read_state(folder / "state.json")
         return f"the checkpoint in {folder} holds loop {state['loop']} of {state['target_loops']}"
@@ -153,34 +98,26 @@ def _checkpoint_line(folder: Path) -> str:
         return f"{folder} holds no checkpoint yet"
 
 
-def cmd_poms(args) -> int:
-    from .pool import WorkerLost
-    from .qd.checkpoints import CheckpointError, resume
-    from .qd.loop import MapElites
+def _executor(args):
+    return open_executor(args.workers, args.scheduler, args.connect_timeout)
 
+
+def cmd_run(args) -> int:
     if args.loops is not None and args.loops < 1:
         print(f"thesislib: --loops must be a positive integer (the total number of loops); got {args.loops}",
               file=sys.stderr)
         return 2
     out = Path(args.out)
     try:
-        with _stop_on_signals():
-            if not args.resume:
-                config, loops = _config(args)
-                if (out / "state.json").exists():
-                    print(f"thesislib: {out} already holds a checkpoint; use --resume to continue it", file=sys.stderr)
-                    return 2
+        with stop_on_signals():
+            config, loops = (None, args.loops) if args.resume else _config(args)
+            if config is not None and (out / "state.json").exists():  # before any worker starts
+                raise CheckpointError(f"{out} already holds a checkpoint; use --resume to continue it")
             with _executor(args) as executor:
-                if args.resume:
-                    run = resume(out, executor)
-                    loops = args.loops or run.target_loops
-                else:
-                    run = MapElites.from_config(config, executor)
-                    run.meta["scale"] = args.scale
-                run.run_loops(loops, checkpoint_dir=out, progress=True)
+                run = start_or_resume(out, config, loops, executor, args.scale, progress=True)
     except Interrupted as stop:
         print(f"\nthesislib: stopped by {stop}; {_checkpoint_line(out)}. Continue with:\n"
-              f"  python -m thesislib poms --out {out} --resume", file=sys.stderr)
+              f"  python -m thesislib run --out {out} --resume", file=sys.stderr)
         return 128 + stop.signum
     except (CheckpointError, ValueError, WorkerLost) as err:
         print(f"thesislib: {err}", file=sys.stderr)
@@ -192,11 +129,9 @@ def cmd_poms(args) -> int:
 
 
 def _command_line(config, loops: int, scale: str, folder: Path) -> str:
-    """The ``poms`` command line that makes ``config`` at ``scale``: the options that differ from the defaults."""
-    from .qd.chapter5_plan import run_config, search_budget
-
+    """The ``run`` command line that makes ``config`` at ``scale``: the options that differ from the defaults."""
     base = run_config(config.env, config.method, config.seed, search_budget(scale))
-    parts = ["python -m thesislib poms", f"--method {config.method}", f"--env {config.env}", f"--seed {config.seed}",
+    parts = ["python -m thesislib run", f"--method {config.method}", f"--env {config.env}", f"--seed {config.seed}",
              f"--scale {scale}", f"--loops {loops}"]
     for option, dest, _, _ in _option_fields():
         if dest in _REQUIRED:
@@ -210,15 +145,6 @@ def _command_line(config, loops: int, scale: str, folder: Path) -> str:
 
 
 def cmd_chapter5(args) -> int:
-    import datetime as dt
-    import time
-
-    from .qd.chapter5_plan import chapter5_jobs, chapter5_plan, select
-    from .qd.checkpoints import CheckpointError, one_line, resume
-    from .qd.loop import MapElites
-    from .qd.precomputed import record_call
-    from .qd.runs import run_name
-
     scale = _scale.validate(args.scale, "--scale")
     if args.seeds is not None and args.seeds < 1:
         print(f"thesislib: --seeds must be a positive integer; got {args.seeds}", file=sys.stderr)
@@ -234,33 +160,20 @@ def cmd_chapter5(args) -> int:
         for config, loops in jobs:
             print(_command_line(config, loops, scale, root / run_name(config)))
         return 0
-    failed: list[str] = []
-    current = None
-    started, t0, done = dt.datetime.now(dt.timezone.utc), time.perf_counter(), 0
+    batch = Batch(jobs, root, scale, report=lambda line, ok: print(line, file=sys.stdout if ok else sys.stderr,
+                                                                    flush=True))
+    started, t0 = dt.datetime.now(dt.timezone.utc), time.perf_counter()
+
+    def record() -> None:
+        record_call(root, args.argv, started, time.perf_counter() - t0, batch.done, len(batch.failed),
+                    _plan_record(plan, args))
+
     try:
-        with _stop_on_signals(), _executor(args) as executor:
-            for k, (config, loops) in enumerate(jobs, 1):
-                folder = current = root / run_name(config)
-                try:
-                    if (folder / "state.json").exists():
-                        run = resume(folder, executor, expect=config)
-                        if run.config != config:
-                            raise CheckpointError(f"{folder} holds a run with another configuration than chapter 5's "
-                                                  f"at {scale} scale; move it away or use another --out")
-                    else:
-                        run = MapElites.from_config(config, executor)
-                        run.meta["scale"] = scale
-                    if run.loop < loops:
-                        run.run_loops(loops, checkpoint_dir=folder, progress=True)
-                except Exception as err:  # this run's own fault (WorkerLost included): record it, run the others
-                    failed.append(f"{run_name(config)}: {one_line(err)}")
-                    print(f"[{k}/{len(jobs)}] {run_name(config)}: FAILED ({one_line(err)})", file=sys.stderr, flush=True)
-                    continue
-                done += 1
-                print(f"[{k}/{len(jobs)}] {run_name(config)}: {run.log[-1].evaluations} evaluations, "
-                      f"{100 * run.log[-1].coverage:.2f} % coverage", flush=True)
+        with stop_on_signals(), _executor(args) as executor:
+            batch.run(executor)
     except Interrupted as stop:
-        record_call(root, args.argv, started, time.perf_counter() - t0, done, len(failed), _plan_record(plan, args))
+        record()
+        current = batch.current
         print(f"\nthesislib: stopped by {stop} during {current.name if current else 'the start'}; "
               f"{_checkpoint_line(current) if current else 'no run started'}. Continue all runs with the same "
               f"command (finished runs are skipped, unfinished ones resumed).", file=sys.stderr)
@@ -268,10 +181,10 @@ def cmd_chapter5(args) -> int:
     except ValueError as err:  # before any run: an unreachable scheduler, a bad option
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
-    record_call(root, args.argv, started, time.perf_counter() - t0, done, len(failed), _plan_record(plan, args))
-    if failed:
-        print(f"thesislib: {len(failed)} of {len(jobs)} runs failed (the others are done); run the same command "
-              f"again to retry them:\n  " + "\n  ".join(failed), file=sys.stderr)
+    record()
+    if batch.failed:
+        print(f"thesislib: {len(batch.failed)} of {len(jobs)} runs failed (the others are done); run the same "
+              f"command again to retry them:\n  " + "\n  ".join(batch.failed), file=sys.stderr)
         return 1
     return 0
 
@@ -283,9 +196,6 @@ def _plan_record(plan, args) -> dict:
 
 
 def cmd_summarise(args) -> int:
-    from .qd.precomputed import PrecomputedError, write
-    from .qd.runs import RunsError
-
     try:
         out = write(args.runs, args.out)
     except (PrecomputedError, RunsError, ValueError) as err:
@@ -311,7 +221,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "(see thesislib.dispatch)")
     d.add_argument("--status", action="store_true", help="print this machine's CPU, the settings each library "
                    "runs and any pin that does not hold, as JSON")
-    p = sub.add_parser("poms", help="run (or resume) a chapter-5 method with checkpoints")
+    p = sub.add_parser("run", aliases=["poms"], help="run (or resume) one chapter-5 run, any method, with "
+                       "checkpoints (`poms` is its old name)")
     for option, dest, typ, f in _option_fields():
         default = (f" (default: {_REQUIRED[dest]})" if dest in _REQUIRED
                    else " (default: the scale's budget)" if dest in _FROM_BUDGET else "")
@@ -346,8 +257,6 @@ def main(argv=None) -> int:
     if args.command == "scale":
         return _scale.main()
     if args.command == "dispatch":
-        from . import dispatch
-
         return dispatch.main(["--status"] if args.status else [])
     if args.command == "summarise":
         return cmd_summarise(args)
@@ -357,7 +266,7 @@ def main(argv=None) -> int:
         except _scale.ScaleError as err:
             print(f"thesislib: {err}", file=sys.stderr)
             return 2
-    return cmd_chapter5(args) if args.command == "chapter5" else cmd_poms(args)
+    return cmd_chapter5(args) if args.command == "chapter5" else cmd_run(args)
 
 
 if __name__ == "__main__":

@@ -4,9 +4,9 @@ A long search sends thousands of batches to its workers, and on a reader's
 machine a worker can die: the kernel's OOM killer, a simulator that segfaults,
 a stray ``kill``. A plain ``concurrent.futures.ProcessPoolExecutor`` is then
 broken for good (``BrokenProcessPool``), and the whole run stops.
-:class:`WorkerPool` is a process pool that :func:`thesislib.evaluate.evaluate`
-can *restart*: it rebuilds the workers and re-runs the chunks the dead worker
-took with it. Episodes are deterministic, so the batch's results are the ones an
+:class:`WorkerPool` is a process pool that can *restart*: it rebuilds the
+workers, and :func:`run_chunks` (through which :func:`thesislib.evaluate.evaluate`
+sends every batch to an executor) re-runs the chunks the dead worker took with it. Episodes are deterministic, so the batch's results are the ones an
 undisturbed pool would have given. Each restart is counted
 (:attr:`WorkerPool.restarts`, and ``EvaluationBatch.restarts`` per batch). A
 second loss in one batch may be a policy that crashes its simulator every time:
@@ -24,17 +24,11 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing
-import os
 import signal
+from concurrent.futures.process import BrokenProcessPool
+from typing import Callable
 
-__all__ = ["WorkerPool", "WorkerLost", "FAULT_MARKER_VARIABLE", "process_pool"]
-
-#: Fault injection for the test suite: a path prefix ``P``. A worker that starts a chunk claims one
-#: file ``P.<k>`` (by deleting it: atomic, so each file kills exactly one worker) and exits at once, as
-#: if killed. A file ``P.policy`` holding a number kills every worker that gets a policy whose first
-#: parameter equals it, every time (a policy that crashes the simulator). Unset: nothing happens.
-FAULT_MARKER_VARIABLE = "THESISLIB_FAULT_KILL_WORKER"
-
+__all__ = ["WorkerPool", "WorkerLost", "process_pool", "run_chunks"]
 
 class WorkerLost(RuntimeError):
     """Workers kept dying: the batch could not be finished."""
@@ -42,30 +36,6 @@ class WorkerLost(RuntimeError):
 
 def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def maybe_die(params) -> None:
-    """The fault-injection hook (see :data:`FAULT_MARKER_VARIABLE`); a no-op in the main process."""
-    prefix = os.environ.get(FAULT_MARKER_VARIABLE)
-    if not prefix or multiprocessing.parent_process() is None:
-        return
-    folder, stem = os.path.split(prefix)
-    try:
-        names = sorted(os.listdir(folder or "."))
-    except OSError:
-        return
-    for name in names:
-        if name == f"{stem}.policy":
-            with open(os.path.join(folder, name), encoding="utf-8") as fh:
-                value = float(fh.read())
-            if any(float(p[0]) == value for p in params):
-                os._exit(70)
-        elif name.startswith(f"{stem}.") and name[len(stem) + 1:].isdigit():
-            try:
-                os.unlink(os.path.join(folder, name))
-            except OSError:
-                continue  # another worker claimed it first
-            os._exit(70)
 
 
 class WorkerPool(cf.Executor):
@@ -114,3 +84,76 @@ def process_pool(workers: int = 2) -> WorkerPool:
     their time outside rollouts instead of 7-8 % and took 2.5x as long
     (``benchmarks/poms_time_split.py``)."""
     return WorkerPool(workers)
+
+
+def run_chunks(pool, fn: Callable, chunks: list, name: str, lost: Callable,
+               done: Callable | None = None) -> tuple[list, int]:
+    """``[fn(chunk) for chunk in chunks]`` on ``pool`` (any executor), re-running what a lost worker took.
+
+    ``fn(chunk)`` returns one result per policy of ``chunk`` (a ``(b, P)`` array); ``lost(p)`` is the
+    result of a policy that killed its worker twice; ``done(i)`` is called as chunk ``i`` completes;
+    ``name`` (the environment) goes into the errors. Returns ``(results per chunk, pool restarts)``.
+
+    A first loss restarts the pool and re-runs the lost chunks. A second one in the same batch may be
+    a policy that crashes its worker every time (episodes are deterministic): the lost policies then
+    run one at a time, so a worker that dies points at its policy. Such a policy gets a second try;
+    if it kills a worker again it becomes ``lost(p)``. More than ``max_restarts`` such policies in one
+    batch is :class:`WorkerLost`, as is a plain ``ProcessPoolExecutor`` that lost a worker (it cannot
+    restart) or a Dask task that lost its worker on every try.
+    """
+    done = done or (lambda i: None)
+    results: list = [None] * len(chunks)
+    todo = list(range(len(chunks)))
+    restarts = 0
+    while todo:
+        futures: dict = {}
+        try:
+            for i in todo:  # a pool broken by an earlier batch fails here already
+                futures[pool.submit(fn, chunks[i])] = i
+            for fut in cf.as_completed(futures):
+                i = futures[fut]
+                results[i] = fut.result()
+                done(i)
+            return results, restarts
+        except BrokenProcessPool:
+            for fut, i in futures.items():  # chunks that finished before the worker died keep their results
+                if results[i] is None and fut.done() and not fut.cancelled() and fut.exception() is None:
+                    results[i] = fut.result()
+                    done(i)
+            todo = [i for i in todo if results[i] is None]
+            if not hasattr(pool, "restart"):
+                raise WorkerLost(f"a worker of the process pool died while evaluating on {name}; a plain "
+                                 f"ProcessPoolExecutor cannot recover: use thesislib.pool.WorkerPool, which "
+                                 f"restarts its workers") from None
+            pool.restart()
+            restarts += 1
+            if restarts >= 2:
+                break
+        except BaseException as err:
+            for fut in futures:  # leave nothing of an abandoned batch running
+                fut.cancel()
+            if type(err).__name__ == "KilledWorker":  # Dask gave up on a task after its allowed failures
+                raise WorkerLost(f"the Dask cluster lost a worker on every try of a task on {name}: "
+                                 f"{str(err).splitlines()[0]}") from None
+            raise
+    blamed = 0
+    for i in todo:  # one policy at a time: a worker that dies now names its policy
+        out = []
+        for p in chunks[i]:
+            for _attempt in (1, 2):
+                try:
+                    out.extend(pool.submit(fn, p[None, :]).result())
+                    break
+                except BrokenProcessPool:
+                    pool.restart()
+                    restarts += 1
+            else:
+                blamed += 1
+                if blamed > pool.max_restarts:
+                    raise WorkerLost(f"{blamed} policies killed their process-pool worker twice each in one batch "
+                                     f"on {name} (max_restarts={pool.max_restarts}); giving up (out of memory? or "
+                                     f"workers that cannot start: a script needs `if __name__ == '__main__':`)")
+                out.append(lost(p))
+        results[i] = out
+        done(i)
+    return results, restarts

@@ -48,8 +48,9 @@ from Box2D import _Box2D
 from gymnasium.envs.box2d import bipedal_walker as bw
 
 from . import bipeds
+from .episode import NonFiniteAction
 
-__all__ = ["LeanWalker", "LeanKicker", "NonFiniteAction", "forward"]
+__all__ = ["LeanWalker", "LeanKicker", "forward"]
 
 _FPS = bw.FPS
 _DT = 1.0 / bw.FPS
@@ -98,10 +99,6 @@ def forward(spec, layers):
 def _abs_change(speeds, prev) -> float:
     """``sum_j |speeds_j - prev_j|`` over 4 joints, summed left to right as numpy sums 4 values (the reference)."""
     return ((abs(speeds[0] - prev[0]) + abs(speeds[1] - prev[1])) + abs(speeds[2] - prev[2])) + abs(speeds[3] - prev[3])
-
-
-class NonFiniteAction(ArithmeticError):
-    """The policy produced NaN or inf: the episode is a failed evaluation."""
 
 
 @functools.cache

@@ -31,6 +31,7 @@ from Box2D.b2 import circleShape, fixtureDef, polygonShape
 from gymnasium import spaces
 
 from .descriptors import GridDescriptor, wall_code
+from .episode import NonFiniteAction
 
 __all__ = ["Striker2DEnv", "LeanStriker2D"]
 
@@ -157,10 +158,8 @@ class LeanStriker2D(Striker2DEnv):
     def episode(self, spec, layers, keep_trace: bool = True, trace_every: int = 5):
         """One episode of the MLP ``layers``: ``(behaviour (3,), sum |dq|, length, trace points)``.
 
-        Raises :class:`~thesislib.envs.lean_bipeds.NonFiniteAction` if the policy outputs NaN or inf.
+        Raises :class:`~thesislib.envs.episode.NonFiniteAction` if the policy outputs NaN or inf.
         """
-        from .lean_bipeds import NonFiniteAction
-
         obs, _ = self.reset()
         world, striker, puck = self.world, self.striker, self.puck
         x0, y0 = _PUCK_START

@@ -11,10 +11,10 @@ from __future__ import annotations
 import concurrent.futures as cf
 from dataclasses import dataclass
 
-from .. import scale as _scale
-from .archive import GridArchive
-from .emitters import IsoEmitter
-from .loop import LogEntry, MapElites
+from ... import scale as _scale
+from ..core.archive import GridArchive
+from ..core.emitters import IsoEmitter
+from ..core.loop import LogEntry, MapElites
 
 __all__ = ["CollectionBudget", "collection_budget", "run_collection", "run_collections"]
 

@@ -2,8 +2,9 @@
 
 A :class:`Method` says which emitter makes a method's offspring, whether it has
 a manifold model (and which), which latent scaling it runs, and its defaults.
-The run configuration (:class:`~thesislib.qd.config.RunConfig`), the command
-line, the chapter-5 plan and the runs reader all read :data:`METHODS`.
+The run configuration (:class:`~thesislib.qd.methods.config.RunConfig`), building a
+run (:func:`~thesislib.qd.methods.build.make_run`), the command line, the chapter-5
+plan and the runs reader all read :data:`METHODS`.
 
 ==================  ============================================================================
 ``poms``            PoMS as the thesis ran it: eq. 5.7 (Sigma_z = J^T Sigma_theta J), Table 5.1's Sigma_theta,
@@ -24,7 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from .emitters import DDEEmitter, Emitter, IsoEmitter, IsoLineEmitter, LatentEmitter, RandomEmitter
+from ..core.emitters import DDEEmitter, Emitter, IsoEmitter, IsoLineEmitter, LatentEmitter, RandomEmitter
 
 __all__ = ["Method", "METHODS", "METHOD_NAMES", "TABLE_5_1", "get_method"]
 
@@ -42,7 +43,7 @@ class Method:
         name: the registry key (also the CLI's ``--method`` and the runs folder's name).
         summary: one line for listings.
         emitter: ``(config, spec, retraining) -> Emitter``; ``retraining`` is the run's
-            :class:`~thesislib.qd.retraining.Retraining` hook (``None`` without a model).
+            :class:`~thesislib.qd.core.retraining.Retraining` hook (``None`` without a model).
         model: the manifold model's name (``ae-fc``, ``pca``) or ``None``.
         scalings: the latent scalings it accepts, its default first (empty: not a latent method).
         mixings: the mixing strategies it accepts, its default first.

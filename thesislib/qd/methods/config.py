@@ -3,7 +3,7 @@
 The command line builds its ``poms`` options from these fields
 (:func:`thesislib.cli.build_parser`): each field's ``metadata["help"]`` is its
 help text, ``metadata["choices"]`` its allowed values. A field left ``None``
-takes the method's default (:mod:`thesislib.qd.methods`, Table 5.1), so a
+takes the method's default (:mod:`thesislib.qd.methods.registry`, Table 5.1), so a
 stored configuration is always complete.
 """
 
@@ -11,12 +11,12 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, fields
 
-from ..envs.registry import env_info
-from ..manifold import TrainConfig
-from .archive import ADD_CONDITIONS
-from .methods import METHOD_NAMES, get_method, table_latent
-from .mixing import MIXINGS
-from .poms import SCALINGS
+from ...envs.registry import env_info
+from ...manifold import TrainConfig
+from ..core.archive import ADD_CONDITIONS
+from ..core.latent import SCALINGS
+from ..core.mixing import MIXINGS
+from .registry import METHOD_NAMES, get_method, table_latent
 
 __all__ = ["RunConfig"]
 
@@ -31,7 +31,7 @@ class RunConfig:
 
     env: str = field(default="kicker", metadata=_doc("environment name (thesislib.envs.registry, or registered "
                                                      "with register_env)"))
-    method: str = field(default="poms", metadata=_doc("the method (thesislib.qd.methods)", METHOD_NAMES))
+    method: str = field(default="poms", metadata=_doc("the method (thesislib.qd.methods.registry)", METHOD_NAMES))
     seed: int = field(default=0, metadata=_doc("run seed; every generator of the run derives from it"))
     latent: int | None = field(default=None, metadata=_doc("latent size of the manifold model (default: Table "
                                                            "5.1's for the environment)"))

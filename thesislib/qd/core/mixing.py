@@ -5,7 +5,7 @@ the latent space (``True``) or from a parameter-space mutation (``False``):
 
 ``none``         always latent
 ``fixed``        a fair coin per parent (half / half)
-``ucb``          a UCB1 bandit (:mod:`thesislib.qd.bandit`) over the latent fraction
+``ucb``          a UCB1 bandit (:mod:`thesislib.qd.core.bandit`) over the latent fraction
                  {0, .25, .5, .75, 1}, rewarded by the share of the batch that entered the archive
 ``improvement``  the whole batch latent if the previous iteration discovered a new behaviour
                  (filled an empty cell), else the whole batch in parameter space (thesis
@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .archive import AddStatus
 from .bandit import UCB1
 
 __all__ = ["MIXINGS", "Mixing"]
@@ -37,7 +38,8 @@ class Mixing:
         self.name = name
         self.bandit = UCB1(_ARMS.size)
         self.arm: int | None = None
-        self.latent_improved: bool | None = None
+        #: ``improvement``: whether the last batch filled an empty cell (``None`` before the first batch)
+        self.filled_new_cell: bool | None = None
 
     def decide(self, errors: np.ndarray, threshold: float, rng: np.random.Generator) -> np.ndarray:
         """``(n,)`` True for latent children, given the parents' reconstruction ``errors`` (n,)
@@ -51,9 +53,9 @@ class Mixing:
             self.arm = self.bandit.select()
             return rng.random(n) < _ARMS[self.arm]
         if self.name == "improvement":
-            if self.latent_improved is None:
+            if self.filled_new_cell is None:
                 return np.full(n, bool(rng.random() < 0.5))
-            return np.full(n, self.latent_improved)
+            return np.full(n, self.filled_new_cell)
         return errors < threshold  # region
 
     def update(self, latent: np.ndarray, status: np.ndarray) -> None:
@@ -62,14 +64,16 @@ class Mixing:
         if self.name == "ucb" and self.arm is not None:
             self.bandit.update(self.arm, float(improved.mean()) if improved.size else 0.0)
         if self.name == "improvement":  # Algorithm 5: n_new = |C_t| - |C_{t-1}| > 0, whoever found it
-            self.latent_improved = bool((status == 1).any())
+            self.filled_new_cell = bool((status == AddStatus.NEW).any())
 
     def state_dict(self) -> dict:
         return {"name": self.name, "bandit": self.bandit.state_dict(), "arm": self.arm,
-                "latent_improved": self.latent_improved}
+                "filled_new_cell": self.filled_new_cell}
 
     def load_state_dict(self, state: dict) -> None:
         if state["name"] != self.name:
             raise ValueError(f"mixing state is for {state['name']!r}, not {self.name!r}")
         self.bandit.load_state_dict(state["bandit"])
-        self.arm, self.latent_improved = state["arm"], state["latent_improved"]
+        self.arm = state["arm"]
+        # "latent_improved": its name in checkpoints written before issue 20 (the same flag)
+        self.filled_new_cell = state["filled_new_cell"] if "filled_new_cell" in state else state["latent_improved"]

@@ -1,37 +1,27 @@
-"""The closing table of every chapter: thesis claim, thesis number, measured number, verdict.
+"""The verdict rules: how a row's numbers become "holds", "holds weakly", "not at this scale" or "contradicted".
 
-Each row is computed in the notebook from the run that produced the chapter's
-figures; nothing is typed in by hand. A row is one claim (a compound claim of
-the thesis becomes several rows), and its verdict comes from one of two
-functions, so that every chapter is judged by the same rules (written out on
-the book's reproduction page and in :func:`compare`)::
+Every chapter judges its claims with these functions, so that every row follows
+the same written rules (the book's reproduction page shows them):
 
-    table = ClaimsTable("ch5_policy_manifold_search")
-    table.add("PoMS reaches a higher coverage than MAPE-Iso on the Kicker", "Fig. 5.3",
-              compare(poms_cov, iso_cov, ">", names=("PoMS", "MAPE-Iso"), unit=" %"))
-    table.add("Our posterior equals gpytorch's", "eq. 2.17",
-              exact(err < 1e-6, f"largest difference {err:.0e}"))
-    table            # renders as an HTML table in the notebook and the book
-    table.save()     # JSON in thesislib.paths.results_dir(), for the reproduction page
+* :func:`compare`: a direction between per-seed numbers (or paired units), by
+  an exact one-sided permutation test (:mod:`thesislib.claims.statistics`);
+* :func:`similar`: two numbers within a stated tolerance;
+* :func:`exact`: a deterministic check;
+* :func:`beyond_budget`: a number the thesis reached at a budget this run does not have.
 
-A verdict is one of :data:`VERDICTS`.
+Each returns an :class:`Evidence`, which :class:`~thesislib.claims.table.ClaimsTable` turns into a row.
 """
 
 from __future__ import annotations
 
-import html
-import itertools
-import json
 import math
-import os
-import tempfile
-from dataclasses import asdict, dataclass, fields
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["VERDICTS", "ALPHA", "MIN_SEEDS", "Evidence", "Claim", "ClaimsTable", "compare", "similar", "exact",
-           "beyond_budget"]
+from .statistics import permutation_p_signed, permutation_p_unpaired
+
+__all__ = ["VERDICTS", "ALPHA", "MIN_SEEDS", "Evidence", "compare", "similar", "exact", "beyond_budget"]
 
 VERDICTS = ("holds", "holds weakly", "not at this scale", "contradicted")
 #: significance level of the one-sided permutation tests, unless the seeds cannot reach it
@@ -39,8 +29,6 @@ ALPHA = 0.05
 #: seeds needed (on each side of a comparison) before a direction can "hold"
 MIN_SEEDS = 3
 _EXPECT = {">": 1, "<": -1}
-_MAX_ENUMERATE = 200_000  # permutations enumerated exactly; more are sampled (fixed seed)
-_SAMPLES = 20_000
 
 
 @dataclass(frozen=True)
@@ -123,48 +111,6 @@ def _count(n: int, per: str) -> str:
     return f"{n} {per[:-1] if n == 1 and per.endswith('s') else per}"
 
 
-def _perm_p_unpaired(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
-    """One-sided p-values (a larger, a smaller) of an exact permutation test on pooled ranks, and p_min."""
-    from scipy.stats import rankdata
-
-    pooled = np.concatenate([a, b])
-    ranks = rankdata(pooled)
-    n, N = a.size, pooled.size
-    observed = ranks[:n].sum()
-    total = math.comb(N, n)
-    if total <= _MAX_ENUMERATE:
-        sums = np.fromiter((ranks[list(c)].sum() for c in itertools.combinations(range(N), n)), float, total)
-        ge, le, count = (sums >= observed - 1e-9).sum(), (sums <= observed + 1e-9).sum(), total
-    else:
-        rng = np.random.default_rng(0)
-        sums = np.array([rng.permutation(ranks)[:n].sum() for _ in range(_SAMPLES)])
-        ge, le, count = (sums >= observed - 1e-9).sum() + 1, (sums <= observed + 1e-9).sum() + 1, _SAMPLES + 1
-    return ge / count, le / count, 1.0 / total
-
-
-def _perm_p_signed(d: np.ndarray) -> tuple[float, float, float]:
-    """One-sided p-values (d > 0, d < 0) of an exact sign-flip test on signed ranks, and p_min."""
-    from scipy.stats import rankdata
-
-    n = d.size
-    nonzero = d != 0
-    ranks = np.zeros(n)
-    if nonzero.any():
-        ranks[nonzero] = rankdata(np.abs(d[nonzero]))
-    signs = np.sign(d)
-    observed = float((signs * ranks).sum())
-    if n <= 17:
-        flips = np.array(list(itertools.product((1.0, -1.0), repeat=n)))
-        stats_ = flips @ ranks
-        count = flips.shape[0]
-        ge, le = (stats_ >= observed - 1e-9).sum(), (stats_ <= observed + 1e-9).sum()
-    else:
-        rng = np.random.default_rng(0)
-        stats_ = rng.choice((1.0, -1.0), size=(_SAMPLES, n)) @ ranks
-        ge, le, count = (stats_ >= observed - 1e-9).sum() + 1, (stats_ <= observed + 1e-9).sum() + 1, _SAMPLES + 1
-    return ge / count, le / count, 0.5**n
-
-
 def compare(a, b, expect: str, *, paired: bool = False, names: tuple[str, str] = ("a", "b"), unit: str = "",
             fmt: str = ".3g", at_scale: str | None = None, per: str = "seeds") -> Evidence:
     """Judge the claim "``a`` ``expect`` ``b``" from per-seed numbers, by the book's verdict rules.
@@ -231,7 +177,7 @@ def compare(a, b, expect: str, *, paired: bool = False, names: tuple[str, str] =
         diffs = np.where(np.isnan(diffs), 0.0, diffs)  # inf - inf: a tie
         d = float(np.median(diffs))
         n = int(diffs.size)
-        p_up, p_down, p_min = _perm_p_signed(diffs)
+        p_up, p_down, p_min = permutation_p_signed(diffs)
         overlap = bool(diffs.min() <= 0 <= diffs.max())
         spread = f"{names[0]} − {names[1]} per {per[:-1] if per.endswith('s') else per}: " \
                  f"{_fmt(float(diffs.min()), fmt, unit)} to {_fmt(float(diffs.max()), fmt, unit)}"
@@ -254,7 +200,7 @@ def compare(a, b, expect: str, *, paired: bool = False, names: tuple[str, str] =
             d = ma - mb
         d = 0.0 if np.isnan(d) else float(d)
         n = int(min(A.size, B.size))
-        p_up, p_down, p_min = _perm_p_unpaired(A, B)
+        p_up, p_down, p_min = permutation_p_unpaired(A, B)
         overlap = bool(max(A.min(), B.min()) <= min(A.max(), B.max()))
         rng = lambda x: f"{_fmt(float(x.min()), fmt, unit)}–{_fmt(float(x.max()), fmt, unit)}"  # noqa: E731
         spread = f"ranges {rng(A)} vs {rng(B)}"
@@ -314,7 +260,7 @@ def similar(a, b, tolerance: float, *, names: tuple[str, str] = ("a", "b"), unit
         raise ValueError(f"{'a' if A.size == 0 else 'b'} has no number that is not NaN: nothing to judge")
     ma, mb = float(np.median(A)), float(np.median(B))
     r = abs(ma - mb) / abs(mb) if mb != 0 else (0.0 if ma == 0 else math.inf)
-    p_up, p_down, p_min = _perm_p_unpaired(A, B)
+    p_up, p_down, p_min = permutation_p_unpaired(A, B)
     n = int(min(A.size, B.size))
     alpha = max(ALPHA, p_min)
     enough = n >= MIN_SEEDS
@@ -336,99 +282,3 @@ def similar(a, b, tolerance: float, *, names: tuple[str, str] = ("a", "b"), unit
         verdict, rule = "holds weakly", f"medians {r:.0%} apart (tolerance {tol:.0%}), {_count(n, per)}, fewer than {MIN_SEEDS}"
     summary = f"{names[0]} {_fmt(ma, fmt, unit)} vs {names[1]} {_fmt(mb, fmt, unit)} (medians)"
     return Evidence(verdict, rule, f"{summary}; {spread}", seeds=seeds, spread=spread, p=float(p), n=n)
-
-
-@dataclass(frozen=True)
-class Claim:
-    """One row: the claim, the thesis' number, what the notebook measured, the verdict and what it rests on."""
-
-    claim: str
-    thesis: str
-    measured: str
-    verdict: str
-    rule: str = ""
-    seeds: str = "exact"
-    spread: str = ""
-    p: float | None = None
-    anchor: str = ""
-
-    def __post_init__(self):
-        if self.verdict not in VERDICTS:
-            raise ValueError(f"verdict must be one of {', '.join(VERDICTS)}; got {self.verdict!r}")
-
-
-def _slug(text: str) -> str:
-    return "".join(ch if ch.isalnum() else "-" for ch in text.lower()).strip("-")
-
-
-class ClaimsTable:
-    """The claims of one chapter, rendered as a table and saved as JSON."""
-
-    def __init__(self, chapter: str, scale: str | None = None):
-        from . import scale as _scale
-
-        self.chapter = str(chapter)
-        self.scale = _scale.current() if scale is None else _scale.validate(scale)
-        self.claims: list[Claim] = []
-
-    def add(self, claim: str, thesis: str, evidence: Evidence, measured: str = "") -> Claim:
-        """Append one row; ``measured`` (optional) adds context to the evidence's summary."""
-        if not isinstance(evidence, Evidence):
-            raise ValueError("evidence must come from claims.compare(...) or claims.exact(...); "
-                             f"got {type(evidence).__name__}")
-        text = "; ".join(x for x in (evidence.summary, str(measured)) if x)
-        row = Claim(str(claim), str(thesis), text, evidence.verdict, evidence.rule, evidence.seeds,
-                    evidence.spread, evidence.p, f"claim-{_slug(self.chapter.split('_', 1)[0])}-{len(self.claims) + 1}")
-        self.claims.append(row)
-        return row
-
-    def to_dict(self) -> dict:
-        """The table and, under ``machine``, what decided its numbers (:func:`thesislib.dispatch.provenance`)."""
-        from . import dispatch
-
-        return {"chapter": self.chapter, "scale": self.scale, "claims": [asdict(c) for c in self.claims],
-                "machine": dispatch.provenance()}
-
-    def to_markdown(self) -> str:
-        lines = ["| claim | thesis | measured | seeds | verdict |", "|---|---|---|---|---|"]
-        for c in self.claims:
-            cells = (c.claim, c.thesis, c.measured, c.seeds, c.verdict)
-            lines.append("| " + " | ".join(x.replace("|", "\\|") for x in cells) + " |")
-        return "\n".join(lines)
-
-    def _repr_html_(self) -> str:
-        head = "".join(f"<th>{h}</th>" for h in ("#", "Thesis claim", "Thesis", f"Measured ({self.scale} scale)",
-                                                 "Seeds", "Verdict"))
-        rows = []
-        for i, c in enumerate(self.claims, 1):
-            cells = "".join(f"<td>{html.escape(x)}</td>" for x in (c.claim, c.thesis, c.measured, c.seeds))
-            badge = (f'<span class="verdict-badge verdict-{c.verdict.replace(" ", "-")}">{c.verdict}</span>'
-                     f'<br><small>{html.escape(c.rule)}</small>')
-            rows.append(f'<tr id="{c.anchor}"><td>{i}</td>{cells}'
-                        f'<td class="verdict verdict-{c.verdict.replace(" ", "-")}">{badge}</td></tr>')
-        return (
-            f'<div class="claims-wrap"><table class="claims-table"><thead><tr>{head}</tr></thead>'
-            f"<tbody>{''.join(rows)}</tbody></table></div>"
-        )
-
-    def save(self, folder: str | os.PathLike | None = None) -> Path:
-        """Write ``claims_<chapter>.json`` atomically (temp file + rename); returns its path."""
-        from .paths import results_dir
-
-        target_dir = Path(folder) if folder is not None else results_dir(self.scale)
-        target_dir.mkdir(parents=True, exist_ok=True)
-        target = target_dir / f"claims_{self.chapter}.json"
-        fd, tmp = tempfile.mkstemp(dir=target_dir, prefix=".claims-", suffix=".json")
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(self.to_dict(), fh, indent=2)
-        os.replace(tmp, target)
-        return target
-
-    @classmethod
-    def load(cls, path: str | os.PathLike) -> "ClaimsTable":
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-        table = cls(data["chapter"], data["scale"])
-        known = {f.name for f in fields(Claim)}
-        for row in data["claims"]:
-            table.claims.append(Claim(**{k: v for k, v in row.items() if k in known}))
-        return table

@@ -3,28 +3,30 @@
 :class:`MapElites` owns one archive, one emitter and one generator:
 initialise (``n_init`` random policies), then ask -> evaluate -> tell. A
 *loop* is ``iterations_per_loop`` iterations followed by the loop hook: with a
-manifold model (PoMS, DDE) the :class:`~thesislib.qd.retraining.Retraining`
+manifold model (PoMS, DDE) the :class:`~thesislib.qd.core.retraining.Retraining`
 hook retrains it on the archive, and the emitter's ``begin_loop`` sees the new
-model. Chapter 4 runs it with an :class:`~thesislib.qd.emitters.IsoEmitter` and
-no model; chapter 5 builds it from a :class:`~thesislib.qd.config.RunConfig`
-(:meth:`MapElites.from_config`), which also makes it checkpointable
-(:mod:`thesislib.qd.checkpoints`). Evaluation goes through
-:func:`thesislib.evaluate.evaluate`, so any executor works.
+model. Chapter 4 runs it with an :class:`~thesislib.qd.core.emitters.IsoEmitter` and
+no model; chapter 5 builds it from a :class:`~thesislib.qd.methods.config.RunConfig`
+(:func:`thesislib.qd.methods.build.make_run`), which also makes it checkpointable
+(:mod:`thesislib.qd.io.checkpoints`). Evaluation goes through
+:func:`thesislib.evaluate.evaluate`, so any executor works. This module knows
+nothing of method names, configurations or files: those layers sit above it.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
+from typing import Callable
 
 import numpy as np
 import torch
 
-from ..envs.registry import env_class, env_info
-from ..evaluate import evaluate
-from ..policies import init_glorot, init_uniform
-from ..seeding import make_rng, torch_generator, torch_scope
-from .archive import GridArchive
+from ...envs.registry import env_class, env_info
+from ...evaluate import evaluate
+from ...policies import init_glorot, init_uniform
+from ...seeding import make_rng
+from .archive import AddStatus, GridArchive
 from .retraining import Retraining
 
 __all__ = ["LogEntry", "MapElites"]
@@ -56,7 +58,7 @@ class MapElites:
 
     Args:
         env: environment name (see :mod:`thesislib.envs.registry`).
-        emitter: a :class:`~thesislib.qd.emitters.Emitter`.
+        emitter: a :class:`~thesislib.qd.core.emitters.Emitter`.
         add_condition: the archive's add condition (§4.3.2).
         batch_size: offspring per iteration (the thesis: 200).
         n_init: initial random policies (the thesis: 2000).
@@ -90,7 +92,7 @@ class MapElites:
                                    rng=archive_rng if archive_rng is not None else make_rng(seed, "archive", env,
                                                                                             add_condition),
                                    env=self.info.name)
-        self.config = None  # the RunConfig of from_config (what a checkpoint stores)
+        self.config = None  # the RunConfig of make_run (what a checkpoint stores)
         self.loop = 0
         self.target_loops = 0
         self.iteration = 0
@@ -98,29 +100,6 @@ class MapElites:
         self.log: list[LogEntry] = []
         self.timing = {"rollouts": 0.0, "other": 0.0}  # seconds in evaluations vs everything else
         self.meta: dict = {}  # free-form labels saved with a checkpoint (the CLI stores the scale)
-
-    @classmethod
-    def from_config(cls, config, executor=None) -> "MapElites":
-        """The run of ``config`` (a :class:`~thesislib.qd.config.RunConfig`): its method's emitter,
-        model and defaults from :mod:`thesislib.qd.methods`."""
-        from ..manifold import make_model, xavier_init
-        from .methods import get_method
-
-        method = get_method(config.method)
-        spec = env_info(config.env).policy
-        retraining = None
-        if method.uses_model:
-            with torch_scope(config.seed, "poms-model"):  # nn.Linear's default init draws from torch's generator
-                model = make_model(method.model, spec, config.latent, config.hidden)
-            if config.ae_init == "xavier":
-                xavier_init(model, torch_generator(config.seed, "poms-model", "xavier"))
-            retraining = Retraining(model, config.train, config.seed)
-        run = cls(config.env, method.emitter(config, spec, retraining), config.add_condition, config.batch_size,
-                  config.n_init, method.init, config.seed, executor, iterations_per_loop=config.iterations_per_loop,
-                  retraining=retraining, rng=make_rng(config.seed, "poms", config.env, config.method),
-                  archive_rng=make_rng(config.seed, "poms-archive", config.env), torch_threads=config.torch_threads)
-        run.config = config
-        return run
 
     @property
     def model(self):
@@ -136,7 +115,7 @@ class MapElites:
         fit = self.archive.fitness
         empty = fit.size == 0  # every initial policy failed
         entry = LogEntry(self.loop, self.iteration, self.evaluations, self.archive.size, self.archive.coverage,
-                         int((status == 1).sum()), int((status == 2).sum()), failed,
+                         int((status == AddStatus.NEW).sum()), int((status == AddStatus.REPLACED).sum()), failed,
                          self.emitter.mixing_ratio if self.iteration else float("nan"), float(fit.sum()),
                          float("nan") if empty else float(fit.mean()), float("nan") if empty else float(fit.min()))
         self.log.append(entry)
@@ -203,49 +182,37 @@ class MapElites:
             self.retraining.fit(self.archive, self.loop)
             self.timing["other"] += time.perf_counter() - t
 
-    def run_loops(self, loops: int, checkpoint_dir=None, progress: bool = False) -> "MapElites":
-        """Run until ``loops`` loops are done (counting loops already done), checkpointing after each
-        into ``checkpoint_dir`` if given (:func:`thesislib.qd.checkpoints.save`)."""
+    def run_loops(self, loops: int, after_each: Callable[["MapElites"], None] | None = None,
+                  progress: bool = False) -> "MapElites":
+        """Run until ``loops`` loops are done (counting loops already done), with ``torch_threads``
+        torch threads. ``after_each(self)`` runs after the initial batch (if this call makes it) and
+        after every loop: :func:`thesislib.qd.io.checkpoints.run_loops` writes a checkpoint there."""
         before = torch.get_num_threads()
         torch.set_num_threads(self.torch_threads)
         try:
-            return self._run_loops(int(loops), checkpoint_dir, progress)
+            return self._run_loops(int(loops), after_each, progress)
         finally:
             torch.set_num_threads(before)
 
-    def _run_loops(self, loops: int, checkpoint_dir, progress: bool) -> "MapElites":
-        from . import checkpoints
-
+    def _run_loops(self, loops: int, after_each, progress: bool) -> "MapElites":
         self.target_loops = loops
         if self.archive.size == 0:
             self.initialise()
-            if checkpoint_dir is not None:
-                checkpoints.save(self, checkpoint_dir)
-        bar = None
-        if progress:
-            from tqdm.auto import tqdm
-
-            bar = tqdm(total=loops, initial=self.loop, desc=f"{self.method} on {self.info.name}", unit="loop")
+            if after_each is not None:
+                after_each(self)
+        bar = _progress_bar(loops, self.loop, f"{self.method} on {self.info.name}") if progress else None
         while self.loop < loops:
             self.run_loop()
-            if checkpoint_dir is not None:
-                checkpoints.save(self, checkpoint_dir)
+            if after_each is not None:
+                after_each(self)
             if bar is not None:
                 bar.update(1)
         if bar is not None:
             bar.close()
         return self
 
-    # -- checkpoints ------------------------------------------------------------
-    def save_checkpoint(self, folder):
-        """:func:`thesislib.qd.checkpoints.save` of this run into ``folder``."""
-        from . import checkpoints
 
-        return checkpoints.save(self, folder)
+def _progress_bar(total: int, initial: int, desc: str):
+    from tqdm.auto import tqdm  # optional (environment.txt), so only when a bar is asked for
 
-    @classmethod
-    def resume(cls, folder, executor=None, expect=None) -> "MapElites":
-        """:func:`thesislib.qd.checkpoints.resume`: the run checkpointed in ``folder``."""
-        from . import checkpoints
-
-        return checkpoints.resume(folder, executor, expect)
+    return tqdm(total=total, initial=initial, desc=desc, unit="loop")

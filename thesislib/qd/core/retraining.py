@@ -25,8 +25,9 @@ from dataclasses import replace
 import numpy as np
 import torch
 
-from ..manifold import TrainConfig, train
-from ..seeding import seed_sequence
+from ...manifold import TrainConfig, train
+from ...seeding import seed_sequence
+from .archive import AddStatus
 
 __all__ = ["Retraining"]
 
@@ -92,12 +93,14 @@ class Retraining:
             return self.model.encode(self._tensor(X)).std(dim=0).numpy()
 
     def added(self, archive, children: np.ndarray, cells: np.ndarray, status: np.ndarray) -> None:
-        """Errors of the batch's new and replacing elites (``status > 0``), in their archive rows."""
-        if not np.any(status > 0):
+        """Errors of the batch's new and replacing elites (``status`` ``NEW`` or ``REPLACED``), in their
+        archive rows."""
+        entered = status != AddStatus.NOT_ADDED
+        if not np.any(entered):
             return
         if archive.size > self.errors.size:
             self.errors = np.resize(self.errors, archive.size)
-        changed = np.flatnonzero(status > 0)
+        changed = np.flatnonzero(entered)
         rows = np.array([archive.elite_at(int(cells[i])) for i in changed])
         self.errors[rows] = self.reconstruction_errors(children[changed])
 

@@ -5,14 +5,14 @@ A *summary* is a plain dict that the chapter's figures and claims are computed f
     {"method", "env", "seed", "mixing", "variant", "sigma", "scaling", "scale", "log", "cells", "values",
      "fitness", "timing", "n_cells", "loops", "folder", "reconstruction", "matching", "matching_first_order"}
 
-``log`` is the run's :class:`~thesislib.qd.loop.LogEntry` list as dicts (evaluations,
+``log`` is the run's :class:`~thesislib.qd.core.loop.LogEntry` list as dicts (evaluations,
 coverage, mixing ratio, ...); ``cells`` / ``values`` / ``fitness`` are the final elites, shapes
 ``(n,)``, ``(n, D)``, ``(n,)``; ``reconstruction`` the model's per-loop relative reconstruction errors
-(:attr:`~thesislib.qd.retraining.Retraining.history`, empty without a model); ``matching`` the
+(:attr:`~thesislib.qd.core.retraining.Retraining.history`, empty without a model); ``matching`` the
 per-loop matching factors of ``pinv-matched`` (measured on the decoded steps), ``matching_first_order``
 the first-order ones beside them. :func:`summarise` makes one from a finished
-:class:`~thesislib.qd.loop.MapElites` run; :func:`load_run` reads one from a checkpoint folder
-through :func:`thesislib.qd.checkpoints.resume` (JSON, ``.npz`` with ``allow_pickle=False``, model
+:class:`~thesislib.qd.core.loop.MapElites` run; :func:`load_run` reads one from a checkpoint folder
+through :func:`thesislib.qd.io.checkpoints.resume` (JSON, ``.npz`` with ``allow_pickle=False``, model
 weights with ``weights_only=True``); :func:`load_runs` reads every run under a folder, which is
 how notebook 04 plots thesis-scale runs made on a cluster (``THESISLIB_RUNS=path``).
 
@@ -23,6 +23,9 @@ variant (:func:`variant`) lists what differs from the method's defaults (a mixin
 from __future__ import annotations
 
 from pathlib import Path
+
+from ..methods.config import RunConfig
+from .checkpoints import resume
 
 __all__ = ["RunsError", "summarise", "run_name", "variant", "load_run", "load_runs", "missing_runs", "runs_scale",
            "load_model"]
@@ -35,8 +38,6 @@ class RunsError(ValueError):
 def variant(config) -> str:
     """What sets ``config`` apart from its method's defaults on its environment, as a name part:
     ``""`` for the defaults, else e.g. ``"ucb"`` (a mixing), ``"sigma0.001"``, ``"variance"``."""
-    from .config import RunConfig
-
     base = RunConfig(env=config.env, method=config.method)
     tags = [config.mixing] if config.mixing != base.mixing else []
     if config.scaling != base.scaling:
@@ -53,7 +54,7 @@ def variant(config) -> str:
 
 
 def summarise(run, scale: str | None = None) -> dict:
-    """The summary of a finished :class:`~thesislib.qd.loop.MapElites` run built from a RunConfig
+    """The summary of a finished :class:`~thesislib.qd.core.loop.MapElites` run built from a RunConfig
     (see the module docstring)."""
     a, cfg = run.archive, run.config
     return {"method": cfg.method, "env": cfg.env, "seed": cfg.seed, "mixing": cfg.mixing, "variant": variant(cfg),
@@ -74,9 +75,7 @@ def run_name(config) -> str:
 
 
 def _resume(folder: Path):
-    """The run checkpointed in ``folder`` (:func:`thesislib.qd.checkpoints.resume` reads it)."""
-    from .checkpoints import resume
-
+    """The run checkpointed in ``folder`` (:func:`thesislib.qd.io.checkpoints.resume` reads it)."""
     if not (folder / "state.json").exists():
         raise RunsError(f"{folder} holds no run (state.json is missing)")
     return resume(folder)

@@ -27,20 +27,29 @@ Snapshots are ``.npz`` files with a JSON header, loaded without pickle.
 
 from __future__ import annotations
 
+import enum
 import json
 from itertools import product
 from pathlib import Path
 
 import numpy as np
 
-from ..envs.descriptors import GridDescriptor
-from .checkpoints import atomic_write
+from ...envs.descriptors import GridDescriptor
+from ...files import atomic_write
 
-__all__ = ["ADD_CONDITIONS", "GridArchive", "ArchiveError"]
+__all__ = ["ADD_CONDITIONS", "AddStatus", "GridArchive", "ArchiveError"]
 
 ADD_CONDITIONS = ("fitness", "random", "timing-first", "timing-last", "neighbour-similar", "neighbour-different",
                   "hybrid")
 _FORMAT = 1
+
+
+class AddStatus(enum.IntEnum):
+    """What :meth:`GridArchive.add` did with one offspring (its ``status`` array holds these values)."""
+
+    NOT_ADDED = 0  #: rejected by the add condition (or a failed evaluation)
+    NEW = 1  #: filled an empty cell
+    REPLACED = 2  #: replaced the cell's elite
 
 
 class ArchiveError(ValueError):
@@ -199,7 +208,8 @@ class GridArchive:
             parents: ``(B,)`` ids of the parents (-1 for none).
 
         Returns:
-            ``(B,)`` status: 0 not added, 1 added to an empty cell, 2 replaced the incumbent.
+            ``(B,)`` int8 status, the values of :class:`AddStatus`: ``NOT_ADDED`` (0), ``NEW`` (1, an
+            empty cell filled), ``REPLACED`` (2, the incumbent replaced).
         """
         params = np.asarray(params, dtype=np.float64).reshape(-1, self.n_params)
         B = params.shape[0]
@@ -209,7 +219,7 @@ class GridArchive:
         parents = np.full(B, -1, dtype=np.int64) if parents is None else np.asarray(parents, dtype=np.int64).reshape(B)
         if np.any(cells >= self.descriptor.n_cells):
             raise ValueError(f"cell indices must be below {self.descriptor.n_cells}")
-        status = np.zeros(B, dtype=np.int8)
+        status = np.full(B, AddStatus.NOT_ADDED, dtype=np.int8)
         self._reserve(self.size + B)
         for i in range(B):
             cell = cells[i]
@@ -220,9 +230,9 @@ class GridArchive:
                 row = self.size
                 self.size += 1
                 self._slot[cell] = row
-                status[i] = 1
+                status[i] = AddStatus.NEW
             elif self._newcomer_wins(row, params[i], fitness[i], cell):
-                status[i] = 2
+                status[i] = AddStatus.REPLACED
             else:
                 continue
             st = self._store

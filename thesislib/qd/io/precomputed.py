@@ -8,7 +8,7 @@ every call (a run resumed over several sessions has several calls).
 log (coverage, fitness, mixing ratio per iteration), reconstruction errors,
 matching factors and final descriptors, plus the provenance. No parameters, no
 model weights: a few MB at most. :func:`read` gives the summaries back in the
-form :func:`thesislib.qd.runs.load_runs` gives them, after checking the
+form :func:`thesislib.qd.io.runs.load_runs` gives them, after checking the
 provenance; the book shows such files labelled as precomputed.
 """
 
@@ -18,12 +18,17 @@ import datetime as _dt
 import json
 import os
 import platform
+import shlex
 import subprocess
 from pathlib import Path
 
 import numpy as np
+import torch
 
-from .checkpoints import atomic_write_text
+from ... import dispatch
+from ...files import atomic_write_text
+from ...paths import REPO_ROOT
+from .runs import load_runs
 
 __all__ = ["PROVENANCE", "FORMAT", "PrecomputedError", "machine", "settings_differ", "commit", "record_call", "write",
            "read"]
@@ -42,10 +47,6 @@ def machine() -> dict:
     """What the runs ran on: host, CPU count, OS and the versions that shape the numbers, and what
     decides the bits (:func:`thesislib.dispatch.provenance`: CPU model and flags, the numeric pins
     and what each library ran, library versions, their fingerprint)."""
-    import torch
-
-    from .. import dispatch
-
     return {"host": platform.node(), "cpus": os.cpu_count(), "platform": platform.platform(),
             "python": platform.python_version(), "numpy": np.__version__, "torch": torch.__version__,
             **dispatch.provenance()}
@@ -55,8 +56,6 @@ def settings_differ(provenance: dict) -> str | None:
     """One sentence saying how the numeric settings of a file's calls differ from this process'
     (None when every call ran the pinned settings that hold here, with the same library versions,
     so that rerunning it here gives its numbers)."""
-    from .. import dispatch
-
     here_pins, here_problems, here_versions = dispatch.PINS if dispatch.enabled() else {}, dispatch.problems(), \
         dispatch.versions()
     notes = []
@@ -80,7 +79,7 @@ def settings_differ(provenance: dict) -> str | None:
 
 def commit(repo: Path | None = None) -> str:
     """The git commit of the code that runs (``"unknown"`` outside a git checkout), ``+dirty`` if modified."""
-    repo = Path(__file__).resolve().parents[2] if repo is None else repo
+    repo = REPO_ROOT if repo is None else repo
     try:
         head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True, timeout=10)
         dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=repo,
@@ -95,8 +94,6 @@ def commit(repo: Path | None = None) -> str:
 def record_call(folder, argv: list[str], started: _dt.datetime, wall_seconds: float, runs_done: int,
                 runs_failed: int, extra: dict | None = None) -> Path:
     """Append one call of ``chapter5 --run`` (its arguments ``argv``) to ``folder/provenance.json`` (atomically)."""
-    import shlex
-
     folder = Path(folder)
     path = folder / PROVENANCE
     record = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {"format": FORMAT, "calls": []}
@@ -122,8 +119,6 @@ def _jsonable(summary: dict) -> dict:
 
 def write(runs_folder, out) -> Path:
     """Summarise every run under ``runs_folder`` with its provenance into the JSON file ``out``."""
-    from .runs import load_runs
-
     runs_folder = Path(runs_folder)
     prov_path = runs_folder / PROVENANCE
     if not prov_path.exists():
@@ -157,7 +152,7 @@ def _check_provenance(provenance, where) -> None:
 
 
 def read(path) -> tuple[list[dict], dict]:
-    """``(runs, provenance)`` from a file of :func:`write`; each run as :func:`~thesislib.qd.runs.load_runs`
+    """``(runs, provenance)`` from a file of :func:`write`; each run as :func:`~thesislib.qd.io.runs.load_runs`
     gives it (``cells``, ``values``, ``fitness`` as arrays)."""
     path = Path(path)
     try:

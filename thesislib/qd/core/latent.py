@@ -45,7 +45,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ..manifold.jacobian import decoder_gram, decoder_jacobian
+from ...manifold.jacobian import decoder_gram, decoder_jacobian
 
 __all__ = ["SCALINGS", "latent_steps", "latent_steps_from_gram", "expected_step_ratio", "measured_step_ratio",
            "measured_steps", "matching_factor", "decoder_matching_factor", "measured_matching_factor", "decoder_steps",

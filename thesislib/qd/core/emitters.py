@@ -3,13 +3,14 @@
 An emitter's :meth:`~Emitter.ask` returns a batch of offspring ``(n, P)`` and the
 ids of their parents ``(n,)`` (``None`` when they have none); evaluation is the
 loop's business, and :meth:`~Emitter.tell` hands the archive's answer back
-(``status (n,)``: 0 rejected, 1 new cell, 2 replaced). Emitters with state (a
+(``status (n,)``, :class:`~thesislib.qd.core.archive.AddStatus` values). Emitters with state (a
 bandit, a mixing strategy) save it with :meth:`~Emitter.state_dict`, JSON-ready.
 :meth:`~Emitter.begin_loop` is called at the start of every PoMS loop, after the
-manifold model was retrained (:class:`~thesislib.qd.retraining.Retraining`).
+manifold model was retrained (:class:`~thesislib.qd.core.retraining.Retraining`).
 
 Parents are drawn uniformly from the archive's elites, without replacement when
-there are enough of them (the authors' code). The emitters of the thesis:
+there are enough of them (the authors' code); the variation operators themselves
+are pure functions in :mod:`thesislib.qd.core.operators`. The emitters of the thesis:
 
 =====================  =================================================================
 :class:`IsoEmitter`      MAPE-Iso, ``theta + N(0, sigma^2 I)``
@@ -25,30 +26,15 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ..policies import MLPSpec, init_glorot, init_uniform
-from ..seeding import make_rng
+from ...policies import MLPSpec, init_glorot, init_uniform
+from ...seeding import make_rng
 from .archive import GridArchive
 from .bandit import UCB1
+from .latent import LatentMutation, decoder_matching_factor, measured_matching_factor
 from .mixing import Mixing
-from .poms import LatentMutation
+from .operators import iso, iso_line, reconstructive_crossover, select_parents
 
-__all__ = ["select_parents", "iso_line", "Emitter", "IsoEmitter", "IsoLineEmitter", "RandomEmitter", "DDEEmitter",
-           "DDE_ARMS", "LatentEmitter"]
-
-
-def select_parents(archive: GridArchive, n: int, rng: np.random.Generator) -> np.ndarray:
-    """``(n,)`` storage rows of uniformly chosen elites (without replacement if ``n <= size``)."""
-    if archive.size == 0:
-        raise ValueError("the archive is empty: initialise it before asking for offspring")
-    return rng.choice(archive.size, size=int(n), replace=archive.size < n)
-
-
-def iso_line(x: np.ndarray, sigma_iso: float, sigma_line: float, rng: np.random.Generator) -> np.ndarray:
-    """Iso+LineDD children of ``x`` (n, P): each parent is paired with another by a random cyclic
-    shift (a derangement), ``x + N(0, sigma_iso^2 I) + N(0, sigma_line^2) (y - x)``."""
-    n = x.shape[0]
-    y = x[(np.arange(n) + rng.integers(1, n)) % n] if n > 1 else x
-    return x + sigma_iso * rng.standard_normal(x.shape) + sigma_line * rng.standard_normal((n, 1)) * (y - x)
+__all__ = ["Emitter", "IsoEmitter", "IsoLineEmitter", "RandomEmitter", "DDEEmitter", "DDE_ARMS", "LatentEmitter"]
 
 
 def _positive(name: str, value: float, zero_ok: bool = False) -> float:
@@ -95,8 +81,7 @@ class IsoEmitter(Emitter):
 
     def ask(self, archive, n, rng):
         rows = select_parents(archive, n, rng)
-        parents = archive.params[rows]
-        return parents + self.sigma * rng.standard_normal(parents.shape), archive.ids[rows].copy()
+        return iso(archive.params[rows], self.sigma, rng), archive.ids[rows].copy()
 
 
 class IsoLineEmitter(Emitter):
@@ -144,13 +129,14 @@ class DDEEmitter(Emitter):
     iteration of every loop pulls a uniformly random arm.
 
     Args:
-        model: the :class:`~thesislib.qd.retraining.Retraining` hook whose autoencoder reconstructs.
+        retraining: the run's :class:`~thesislib.qd.core.retraining.Retraining` hook, whose current
+            autoencoder reconstructs.
     """
 
     name = "dde"
 
-    def __init__(self, model, sigma_iso: float = 0.003, sigma_line: float = 0.1):
-        self.model = model
+    def __init__(self, retraining, sigma_iso: float = 0.003, sigma_line: float = 0.1):
+        self.retraining = retraining
         self.sigma_iso = _positive("sigma_iso", sigma_iso)
         self.sigma_line = _positive("sigma_line", sigma_line, zero_ok=True)
         self.bandit = UCB1(len(DDE_ARMS))
@@ -171,13 +157,13 @@ class DDEEmitter(Emitter):
         kinds = rng.choice(3, size=parents.shape[0], p=fractions / fractions.sum())  # 0 xover, 1 line, 2 iso
         # The iso noise is drawn for the whole batch, then the other two kinds replace their rows
         # (the order of draws the recorded runs were made with).
-        children = parents + self.sigma_iso * rng.standard_normal(parents.shape)
+        children = iso(parents, self.sigma_iso, rng)
         line = kinds == 1
         if line.any():
             children[line] = iso_line(parents[line], self.sigma_iso, self.sigma_line, rng)
         xover = kinds == 0
         if xover.any():
-            children[xover] = 0.5 * (parents[xover] + self.model.reconstruct(parents[xover]))
+            children[xover] = reconstructive_crossover(parents[xover], self.retraining.reconstruct)
         return children, archive.ids[rows].copy()
 
     def tell(self, status):
@@ -193,30 +179,30 @@ class DDEEmitter(Emitter):
 
 class LatentEmitter(Emitter):
     """PoMS's offspring (thesis Algorithm 2, §5.3.3): for each uniformly chosen parent the mixing
-    strategy (:mod:`thesislib.qd.mixing`) decides between a latent child, ``f_D(f_E(theta) + dz)``
-    with ``dz`` scaled by the decoder Jacobian (:class:`~thesislib.qd.poms.LatentMutation`, eqs.
+    strategy (:mod:`thesislib.qd.core.mixing`) decides between a latent child, ``f_D(f_E(theta) + dz)``
+    with ``dz`` scaled by the decoder Jacobian (:class:`~thesislib.qd.core.latent.LatentMutation`, eqs.
     5.3-5.7), and a parameter-space child ``theta + sigma N(0, I)``.
 
     Args:
-        model: the :class:`~thesislib.qd.retraining.Retraining` hook (the model, the elites'
-            reconstruction errors that ``region`` mixing reads).
+        retraining: the run's :class:`~thesislib.qd.core.retraining.Retraining` hook (its current
+            model, and the elites' reconstruction errors that ``region`` mixing reads).
         sigma: ``Sigma_theta = sigma I`` of latent children (a variance, as in the authors' code).
         scaling: ``transpose`` (eq. 5.7), ``pinv``, ``pinv-matched`` (``pinv`` with sigma times the
-            loop's :func:`~thesislib.qd.poms.measured_matching_factor`, measured on up to
+            loop's :func:`~thesislib.qd.core.latent.measured_matching_factor`, measured on up to
             ``match_parents`` evenly spaced elites with a generator of its own, from ``match_seed`` and
             the loop) or ``none`` (PoMS-no-jacobian: noise scaled by the codes' spread per latent dimension).
-        mixing: a name of :data:`~thesislib.qd.mixing.MIXINGS`.
+        mixing: a name of :data:`~thesislib.qd.core.mixing.MIXINGS`.
         param_noise: how sigma sets parameter-space children: ``std`` (``theta + sigma N(0, I)``, the
             authors' code) or ``variance`` (``theta + N(0, sigma I)``, Sigma_theta as the thesis writes it).
     """
 
     name = "latent"
 
-    def __init__(self, model, sigma: float, scaling: str = "pinv", mixing: str = "region", param_noise: str = "std",
-                 match_parents: int = 200, match_seed: int = 0):
+    def __init__(self, retraining, sigma: float, scaling: str = "pinv", mixing: str = "region",
+                 param_noise: str = "std", match_parents: int = 200, match_seed: int = 0):
         if param_noise not in ("std", "variance"):
             raise ValueError(f"param_noise must be 'std' or 'variance'; got {param_noise!r}")
-        self.model = model
+        self.retraining = retraining
         self.sigma = _positive("sigma", sigma)
         self.scaling = scaling
         self.mixing = Mixing(mixing)
@@ -229,10 +215,8 @@ class LatentEmitter(Emitter):
 
     def _matched_sigma(self, archive) -> float:
         """sigma times the matching factor, measured on evenly spaced elites."""
-        from .poms import decoder_matching_factor, measured_matching_factor
-
         rows = np.unique(np.linspace(0, archive.size - 1, min(archive.size, self.match_parents)).astype(int))
-        model = self.model.model
+        model = self.retraining.model
         with torch.no_grad():
             z = model.encode(torch.as_tensor(archive.params[rows], dtype=torch.float32))
         self.first_order.append(decoder_matching_factor(model.decode, z))
@@ -242,20 +226,20 @@ class LatentEmitter(Emitter):
         return self.sigma * factor
 
     def begin_loop(self, archive) -> None:
-        std = self.model.latent_std(archive.params) if self.scaling == "none" else None
+        std = self.retraining.latent_std(archive.params) if self.scaling == "none" else None
         if self.scaling == "pinv-matched":
-            self.mutation = LatentMutation(self.model.model, self._matched_sigma(archive), "pinv")
+            self.mutation = LatentMutation(self.retraining.model, self._matched_sigma(archive), "pinv")
         else:
-            self.mutation = LatentMutation(self.model.model, self.sigma, self.scaling, latent_std=std)
+            self.mutation = LatentMutation(self.retraining.model, self.sigma, self.scaling, latent_std=std)
 
     def ask(self, archive, n, rng):
         if self.mutation is None:
             self.begin_loop(archive)
         rows = select_parents(archive, n, rng)
         parents = archive.params[rows]
-        errors = self.model.errors
+        errors = self.retraining.errors
         latent = self.mixing.decide(errors[rows], float(errors.mean()), rng)
-        children = parents + self.param_std * rng.standard_normal(parents.shape)
+        children = iso(parents, self.param_std, rng)
         if latent.any():
             children[latent] = self.mutation(parents[latent], rng)
         self._latent = latent

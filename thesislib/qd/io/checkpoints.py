@@ -10,23 +10,28 @@ first and replaces ``state.json`` last, atomically, then deletes the previous
 loop's files: whatever fails (a full disk, a folder made read-only, an
 interrupt), ``state.json`` names a complete set of files. SIGINT and SIGTERM
 that arrive while a checkpoint is written wait until it is complete
-(:func:`deferred_interrupts`). :func:`resume` continues the run; the result
-equals an uninterrupted run with the same seed. Every file goes through the one
-atomic writer, :func:`atomic_write`.
+(:func:`thesislib.interrupts.deferred_interrupts`). :func:`resume` continues the run; the result
+equals an uninterrupted run with the same seed; :func:`run_loops` runs a run's
+loops with a checkpoint after each. Every file goes through the library's one
+atomic writer, :func:`thesislib.files.atomic_write`.
 """
 
 from __future__ import annotations
 
 import contextlib
 import json
-import os
-import signal
-import tempfile
-import threading
 from pathlib import Path
 
-__all__ = ["CheckpointError", "CHECKPOINT_VERSION", "save", "resume", "atomic_write", "atomic_write_text",
-           "deferred_interrupts", "read_state", "damaged", "one_line", "fsync_file", "fsync_folder"]
+import torch
+
+from ...files import atomic_write, atomic_write_text, fsync_folder, one_line
+from ...interrupts import deferred_interrupts
+from ..core.archive import ArchiveError, GridArchive
+from ..core.loop import LogEntry, MapElites
+from ..methods.build import make_run
+from ..methods.config import RunConfig
+
+__all__ = ["CheckpointError", "CHECKPOINT_VERSION", "save", "resume", "run_loops", "read_state", "damaged"]
 
 #: the layout of ``state.json`` this thesislib writes and reads (1: the separate PoMS loop, before issue 11)
 CHECKPOINT_VERSION = 2
@@ -36,40 +41,10 @@ class CheckpointError(ValueError):
     """A checkpoint is missing, damaged, of another run or version, or could not be written."""
 
 
-def one_line(err: BaseException) -> str:
-    """An exception as one line: its type and the first line of its message."""
-    text = str(err).strip().splitlines()
-    return f"{type(err).__name__}: {text[0]}" if text else type(err).__name__
-
-
 def damaged(path, err: BaseException) -> CheckpointError:
     """The error for a checkpoint file that exists but cannot be read."""
     return CheckpointError(f"{path} is damaged or truncated ({one_line(err)}); delete the run's folder to start "
                            f"it again, or restore the file")
-
-
-def atomic_write(path, write, suffix: str = ".tmp") -> Path:
-    """Write a file atomically: ``write(tmp)`` fills a temporary file in ``path``'s folder, which is
-    flushed to the disk and renamed into place. If anything fails (a full disk, an interrupt), no
-    partial file is left and ``path`` keeps its previous content."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=suffix)
-    os.close(fd)
-    try:
-        write(tmp)
-        fsync_file(tmp)
-        os.replace(tmp, path)
-        fsync_folder(path.parent)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-    return path
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """:func:`atomic_write` of a UTF-8 text."""
-    atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
 
 def read_state(path: Path) -> dict:
@@ -85,69 +60,21 @@ def read_state(path: Path) -> dict:
     return state
 
 
-@contextlib.contextmanager
-def deferred_interrupts():
-    """Hold SIGINT and SIGTERM until the block is done, then deliver them (main thread only).
-
-    A signal that arrived is delivered even if the block failed: the user's interrupt wins.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    pending: list[int] = []
-    handlers = {}
-    try:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            if signal.getsignal(sig) is not signal.SIG_IGN:  # an ignored signal stays ignored
-                handlers[sig] = signal.signal(sig, lambda signum, frame: pending.append(signum))
-        yield
-    finally:
-        for sig, handler in handlers.items():
-            signal.signal(sig, signal.SIG_DFL if handler is None else handler)
-        if pending:
-            signal.raise_signal(pending[0])
-
-
-def fsync_file(path) -> None:
-    """Flush a written file to the disk (so a crash of the machine cannot leave it empty)."""
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def fsync_folder(folder) -> None:
-    """Flush a folder's entries (renames, new files) to the disk, where the platform allows it."""
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
 # -- a run's checkpoint ---------------------------------------------------------
 def _rng_state(rng) -> dict:
     return rng.bit_generator.state
 
 
 def save(run, folder) -> Path:
-    """Write the checkpoint of ``run`` (a :class:`~thesislib.qd.loop.MapElites` built with
-    ``from_config``) at its current loop into ``folder``.
+    """Write the checkpoint of ``run`` (a :class:`~thesislib.qd.core.loop.MapElites` built by
+    :func:`~thesislib.qd.methods.build.make_run`) at its current loop into ``folder``.
 
     New files first, ``state.json`` last and atomically, the previous loop's files deleted after:
     if anything fails, the previous checkpoint stays whole, and a :class:`CheckpointError` names
     the folder. SIGINT / SIGTERM wait until the checkpoint is complete.
     """
-    import torch
-
     if run.config is None:
-        raise CheckpointError("only a run built from a RunConfig (MapElites.from_config) can be checkpointed: "
+        raise CheckpointError("only a run built from a RunConfig (thesislib.qd.make_run) can be checkpointed: "
                               "its configuration is what resume rebuilds it from")
     folder = Path(folder)
     tag = f"loop-{run.loop:04d}"
@@ -200,11 +127,10 @@ def _state(run, tag: str) -> dict:
 
 def resume(folder, executor=None, expect=None):
     """Continue the run checkpointed in ``folder``; ``expect`` (a RunConfig), when given, must match its
-    method and environment. Returns a :class:`~thesislib.qd.loop.MapElites`."""
+    method and environment. Returns a :class:`~thesislib.qd.core.loop.MapElites`."""
     folder = Path(folder)
     path = folder / "state.json"
     state = read_state(path)
-    from .archive import ArchiveError
 
     try:
         return _restore(folder, path, state, executor, expect)
@@ -214,13 +140,7 @@ def resume(folder, executor=None, expect=None):
         raise damaged(path, err) from None
 
 
-def _restore(folder: Path, path: Path, state: dict, executor, expect):
-    import torch
-
-    from .archive import ArchiveError, GridArchive
-    from .config import RunConfig
-    from .loop import LogEntry, MapElites
-
+def _restore(folder: Path, path: Path, state: dict, executor, expect) -> MapElites:
     if state.get("version") != CHECKPOINT_VERSION:
         raise CheckpointError(f"{path}: checkpoint version {state.get('version')!r}, this thesislib "
                               f"reads version {CHECKPOINT_VERSION}")
@@ -228,7 +148,7 @@ def _restore(folder: Path, path: Path, state: dict, executor, expect):
     if expect is not None and (expect.method != state["method"] or expect.env != state["env"]):
         raise CheckpointError(f"{path} is a {state['method']} run on {state['env']}, not "
                               f"{expect.method} on {expect.env}")
-    run = MapElites.from_config(config, executor)
+    run = make_run(config, executor)
     npz = folder / f"{state['tag']}.npz"
     try:
         run.archive = GridArchive.load(npz, env=config.env, rng=run.archive.rng)
@@ -260,3 +180,10 @@ def _restore(folder: Path, path: Path, state: dict, executor, expect):
     run.timing = dict(state.get("timing", run.timing))
     run.meta = dict(state.get("meta", {}))
     return run
+
+
+def run_loops(run: MapElites, loops: int, folder=None, progress: bool = False) -> MapElites:
+    """Run ``run`` until ``loops`` loops are done (:meth:`MapElites.run_loops`), writing a checkpoint
+    into ``folder`` after the initial batch and after every loop (none if ``folder`` is ``None``)."""
+    after = None if folder is None else (lambda r: save(r, folder))
+    return run.run_loops(loops, after_each=after, progress=progress)

@@ -6,13 +6,14 @@ import numpy as np
 
 from .archive import GridArchive
 
-__all__ = ["coverage", "neighbour_distance_map", "parameter_correlation", "correlation_spread",
+__all__ = ["coverage_percent", "neighbour_distance_map", "parameter_correlation", "correlation_spread",
            "average_fitness", "qd_score"]
 
 
-def coverage(archive: GridArchive) -> tuple[int, float]:
-    """Number of filled cells and their percentage of the grid."""
-    return archive.size, 100.0 * archive.coverage
+def coverage_percent(archive: GridArchive) -> float:
+    """The share of the grid's cells that hold an elite, in percent (:attr:`GridArchive.coverage` is
+    the same share as a fraction)."""
+    return 100.0 * archive.coverage
 
 
 def neighbour_distance_map(archive: GridArchive) -> np.ndarray:

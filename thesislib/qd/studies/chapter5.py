@@ -1,6 +1,6 @@
 """Chapter 5's plan: the budgets per scale, the comparisons, and the runs behind notebook 04.
 
-:func:`run_config` gives the :class:`~thesislib.qd.config.RunConfig` of a method
+:func:`run_config` gives the :class:`~thesislib.qd.methods.config.RunConfig` of a method
 on an environment at a budget; :func:`chapter5_jobs` lists every run of the
 chapter (also ``python -m thesislib chapter5``); :func:`run_searches` runs them,
 side by side on an executor if given.
@@ -9,12 +9,14 @@ side by side on an executor if given.
 from __future__ import annotations
 
 import concurrent.futures as cf
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
-from .. import scale as _scale
-from ..manifold import TrainConfig
-from .config import RunConfig
-from .methods import METHODS
+from ... import scale as _scale
+from ...manifold import TrainConfig
+from ..io.runs import run_name, summarise
+from ..methods.build import make_run
+from ..methods.config import RunConfig
+from ..methods.registry import METHODS, TABLE_5_1
 
 __all__ = ["SearchBudget", "search_budget", "run_config", "run_search", "run_searches", "Study", "Chapter5Plan",
            "chapter5_plan", "select", "chapter5_jobs", "CH5_CORE_METHODS", "CH5_OTHER_METHODS", "CH5_ALL_METHODS",
@@ -56,7 +58,7 @@ def search_budget(scale: str | None = None) -> SearchBudget:
 
 
 def run_config(env: str, method: str, seed: int, budget: SearchBudget, **overrides) -> RunConfig:
-    """The :class:`~thesislib.qd.config.RunConfig` of ``method`` on ``env`` at ``budget``; ``overrides``
+    """The :class:`~thesislib.qd.methods.config.RunConfig` of ``method`` on ``env`` at ``budget``; ``overrides``
     are RunConfig fields (``None`` values are ignored, so a command line can pass its unset options)."""
     cfg = dict(env=env, method=method, seed=seed, n_init=budget.n_init, batch_size=budget.batch_size,
                iterations_per_loop=budget.iterations_per_loop,
@@ -69,11 +71,8 @@ def run_config(env: str, method: str, seed: int, budget: SearchBudget, **overrid
 
 
 def run_search(config: RunConfig, loops: int, scale: str | None = None) -> dict:
-    """One run of ``config``, summarised for plotting (:func:`thesislib.qd.runs.summarise`)."""
-    from .loop import MapElites
-    from .runs import summarise
-
-    return summarise(MapElites.from_config(config).run_loops(loops), scale=scale)
+    """One run of ``config``, summarised for plotting (:func:`thesislib.qd.io.runs.summarise`)."""
+    return summarise(make_run(config).run_loops(loops), scale=scale)
 
 
 #: the core comparison: the thesis' PoMS, the pseudo-inverse form at a matched step, DDE, MAPE-Iso
@@ -145,8 +144,6 @@ class Chapter5Plan:
 
 
 def _budget(base: SearchBudget, **changes) -> SearchBudget:
-    from dataclasses import replace
-
     return replace(base, **changes)
 
 
@@ -160,8 +157,6 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
     the sigma sweep) at 2,000 evaluations after the same 500 initial policies, one seed. ``smoke``:
     the same shape, tiny. ``seeds`` overrides the core comparison's seed count.
     """
-    from .methods import TABLE_5_1
-
     scale = _scale.current() if scale is None else _scale.validate(scale)
     core = search_budget(scale)
     n = core.seeds if seeds is None else int(seeds)
@@ -204,8 +199,6 @@ def select(plan: Chapter5Plan, studies=None, budget_factor: int = 1) -> Chapter5
     unknown = [n for n in chosen if n not in names]
     if unknown:
         raise ValueError(f"study {unknown[0]!r} is not in chapter 5's {plan.scale} plan; it has {', '.join(names)}")
-    from dataclasses import replace
-
     kept = tuple(replace(s, budget=replace(s.budget, iterations_per_loop=s.budget.iterations_per_loop * budget_factor))
                  for s in plan.studies if s.name in chosen)
     return Chapter5Plan(plan.scale, kept)
@@ -213,9 +206,7 @@ def select(plan: Chapter5Plan, studies=None, budget_factor: int = 1) -> Chapter5
 
 def chapter5_jobs(plan: Chapter5Plan) -> list[tuple[RunConfig, int]]:
     """The runs behind notebook 04, as ``[(RunConfig, loops), ...]`` (also ``python -m thesislib chapter5``);
-    every run has its own folder name (:func:`thesislib.qd.runs.run_name`)."""
-    from .runs import run_name
-
+    every run has its own folder name (:func:`thesislib.qd.io.runs.run_name`)."""
     jobs, names = [], {}
     for study in plan.studies:
         for env in study.envs:

@@ -1,0 +1,111 @@
+"""A chapter's closing table: one row per claim, rendered in the notebook and the book, saved as JSON.
+
+``table.add(claim, thesis, evidence)`` appends a row whose verdict comes from
+:mod:`thesislib.claims.verdicts`; the table renders as HTML (``_repr_html_``) and
+as Markdown, and :meth:`ClaimsTable.save` writes ``claims_<chapter>.json`` through
+the library's atomic writer (:func:`thesislib.files.atomic_write_text`), with the
+numeric settings that decided its numbers (:func:`thesislib.dispatch.provenance`).
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import os
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+from .. import dispatch
+from .. import scale as _scale
+from ..files import atomic_write_text
+from ..paths import results_dir
+from .verdicts import VERDICTS, Evidence
+
+__all__ = ["Claim", "ClaimsTable"]
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One row: the claim, the thesis' number, what the notebook measured, the verdict and what it rests on."""
+
+    claim: str
+    thesis: str
+    measured: str
+    verdict: str
+    rule: str = ""
+    seeds: str = "exact"
+    spread: str = ""
+    p: float | None = None
+    anchor: str = ""
+
+    def __post_init__(self):
+        if self.verdict not in VERDICTS:
+            raise ValueError(f"verdict must be one of {', '.join(VERDICTS)}; got {self.verdict!r}")
+
+
+def _slug(text: str) -> str:
+    return "".join(ch if ch.isalnum() else "-" for ch in text.lower()).strip("-")
+
+
+class ClaimsTable:
+    """The claims of one chapter, rendered as a table and saved as JSON."""
+
+    def __init__(self, chapter: str, scale: str | None = None):
+        self.chapter = str(chapter)
+        self.scale = _scale.current() if scale is None else _scale.validate(scale)
+        self.claims: list[Claim] = []
+
+    def add(self, claim: str, thesis: str, evidence: Evidence, measured: str = "") -> Claim:
+        """Append one row; ``measured`` (optional) adds context to the evidence's summary."""
+        if not isinstance(evidence, Evidence):
+            raise ValueError("evidence must come from claims.compare(...) or claims.exact(...); "
+                             f"got {type(evidence).__name__}")
+        text = "; ".join(x for x in (evidence.summary, str(measured)) if x)
+        row = Claim(str(claim), str(thesis), text, evidence.verdict, evidence.rule, evidence.seeds,
+                    evidence.spread, evidence.p, f"claim-{_slug(self.chapter.split('_', 1)[0])}-{len(self.claims) + 1}")
+        self.claims.append(row)
+        return row
+
+    def to_dict(self) -> dict:
+        """The table and, under ``machine``, what decided its numbers (:func:`thesislib.dispatch.provenance`)."""
+        return {"chapter": self.chapter, "scale": self.scale, "claims": [asdict(c) for c in self.claims],
+                "machine": dispatch.provenance()}
+
+    def to_markdown(self) -> str:
+        lines = ["| claim | thesis | measured | seeds | verdict |", "|---|---|---|---|---|"]
+        for c in self.claims:
+            cells = (c.claim, c.thesis, c.measured, c.seeds, c.verdict)
+            lines.append("| " + " | ".join(x.replace("|", "\\|") for x in cells) + " |")
+        return "\n".join(lines)
+
+    def _repr_html_(self) -> str:
+        head = "".join(f"<th>{h}</th>" for h in ("#", "Thesis claim", "Thesis", f"Measured ({self.scale} scale)",
+                                                 "Seeds", "Verdict"))
+        rows = []
+        for i, c in enumerate(self.claims, 1):
+            cells = "".join(f"<td>{html.escape(x)}</td>" for x in (c.claim, c.thesis, c.measured, c.seeds))
+            badge = (f'<span class="verdict-badge verdict-{c.verdict.replace(" ", "-")}">{c.verdict}</span>'
+                     f'<br><small>{html.escape(c.rule)}</small>')
+            rows.append(f'<tr id="{c.anchor}"><td>{i}</td>{cells}'
+                        f'<td class="verdict verdict-{c.verdict.replace(" ", "-")}">{badge}</td></tr>')
+        return (
+            f'<div class="claims-wrap"><table class="claims-table"><thead><tr>{head}</tr></thead>'
+            f"<tbody>{''.join(rows)}</tbody></table></div>"
+        )
+
+    def save(self, folder: str | os.PathLike | None = None) -> Path:
+        """Write ``claims_<chapter>.json`` into ``folder`` (default: :func:`thesislib.paths.results_dir`)
+        with the library's atomic writer (flushed, renamed into place, no temporary file left behind
+        on failure); returns its path."""
+        target_dir = Path(folder) if folder is not None else results_dir(self.scale)
+        target_dir.mkdir(parents=True, exist_ok=True)
+        return atomic_write_text(target_dir / f"claims_{self.chapter}.json", json.dumps(self.to_dict(), indent=2))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "ClaimsTable":
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+        table = cls(data["chapter"], data["scale"])
+        known = {f.name for f in fields(Claim)}
+        for row in data["claims"]:
+            table.claims.append(Claim(**{k: v for k, v in row.items() if k in known}))
+        return table

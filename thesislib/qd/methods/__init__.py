@@ -1,0 +1,12 @@
+"""Chapter 5's methods by name: the registry, the run configuration, and building a run from it.
+
+* :mod:`.registry`  one :class:`Method` per name (Table 5.1): emitter, model, defaults
+* :mod:`.config`    :class:`RunConfig`, one run's hyper-parameters, every field documented
+* :mod:`.build`     :func:`make_run`: a :class:`~thesislib.qd.core.loop.MapElites` from a RunConfig
+"""
+
+from .build import make_run
+from .config import RunConfig
+from .registry import METHOD_NAMES, METHODS, TABLE_5_1, Method, get_method, table_latent
+
+__all__ = ["Method", "METHODS", "METHOD_NAMES", "TABLE_5_1", "get_method", "table_latent", "RunConfig", "make_run"]

@@ -1,0 +1,88 @@
+"""Running chapter 5's jobs into a runs folder: one run per folder, checkpointed, resumable, failures kept apart.
+
+:func:`start_or_resume` is one run in one folder: a new run of a configuration,
+or the continuation of the checkpoint there. :class:`Batch` runs a list of jobs
+``[(RunConfig, loops), ...]`` one after another into ``root / run_name(config)``
+(:func:`~thesislib.qd.io.runs.run_name`): finished runs are skipped, unfinished
+ones resumed, and a run that fails (a damaged checkpoint, workers that keep
+dying) is recorded and the others go on. ``python -m thesislib chapter5 --run``
+and ``run`` are thin layers over these two.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+from ...files import one_line
+from ..core.loop import MapElites
+from ..io import checkpoints
+from ..io.checkpoints import CheckpointError
+from ..io.runs import run_name
+from ..methods.build import make_run
+from ..methods.config import RunConfig
+
+__all__ = ["start_or_resume", "Batch"]
+
+
+def start_or_resume(folder, config: RunConfig | None, loops: int | None, executor=None, scale: str | None = None,
+                    progress: bool = False) -> MapElites:
+    """Run ``config`` for ``loops`` loops in ``folder``, checkpointing after each; with ``config=None``,
+    continue the checkpoint in ``folder`` up to ``loops`` (default: the loops it was started for).
+
+    A new run refuses a folder that already holds a checkpoint (:class:`CheckpointError`).
+    """
+    folder = Path(folder)
+    if config is None:
+        run = checkpoints.resume(folder, executor)
+        loops = loops or run.target_loops
+    else:
+        if (folder / "state.json").exists():
+            raise CheckpointError(f"{folder} already holds a checkpoint; use --resume to continue it")
+        run = make_run(config, executor)
+        run.meta["scale"] = scale
+    return checkpoints.run_loops(run, int(loops), folder, progress=progress)
+
+
+class Batch:
+    """Jobs ``[(config, loops), ...]`` run one after another into ``root`` (see the module docstring).
+
+    ``report(line, ok)`` hears one line per finished or failed run. After :meth:`run`: ``done`` counts
+    the runs completed, ``failed`` lists ``"<run name>: <error>"`` lines, ``current`` is the folder of
+    the run in progress (for an interrupt's message).
+    """
+
+    def __init__(self, jobs, root, scale: str, report: Callable[[str, bool], None] | None = None,
+                 progress: bool = True):
+        self.jobs, self.root, self.scale = list(jobs), Path(root), scale
+        self.report = report or (lambda line, ok: None)
+        self.progress = progress
+        self.done = 0
+        self.failed: list[str] = []
+        self.current: Path | None = None
+
+    def _one(self, config: RunConfig, loops: int, executor) -> MapElites:
+        folder = self.current = self.root / run_name(config)
+        if not (folder / "state.json").exists():
+            return start_or_resume(folder, config, loops, executor, self.scale, self.progress)
+        run = checkpoints.resume(folder, executor, expect=config)
+        if run.config != config:
+            raise CheckpointError(f"{folder} holds a run with another configuration than chapter 5's at "
+                                  f"{self.scale} scale; move it away or use another --out")
+        return checkpoints.run_loops(run, loops, folder, progress=self.progress) if run.loop < loops else run
+
+    def run(self, executor=None) -> "Batch":
+        n = len(self.jobs)
+        for k, (config, loops) in enumerate(self.jobs, 1):
+            name = run_name(config)
+            try:
+                run = self._one(config, loops, executor)
+            except Exception as err:  # this run's own fault (WorkerLost included): record it, run the others
+                self.failed.append(f"{name}: {one_line(err)}")
+                self.report(f"[{k}/{n}] {name}: FAILED ({one_line(err)})", False)
+                continue
+            self.done += 1
+            last = run.log[-1]
+            self.report(f"[{k}/{n}] {name}: {last.evaluations} evaluations, {100 * last.coverage:.2f} % coverage",
+                        True)
+        return self
