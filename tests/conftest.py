@@ -6,9 +6,10 @@ import os
 from pathlib import Path
 
 import thesislib  # noqa: F401  (first: the numeric pins, before numpy and torch load; thesislib.dispatch)
+from thesislib.paths import REPO_ROOT
 import pytest
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = REPO_ROOT
 
 
 @pytest.fixture

@@ -133,6 +133,7 @@ def compute() -> dict[str, str]:
     out = {f"ch4/{env}/{cond}": ch4_digest(env, cond) for env, cond in CH4_RUNS}
     out.update({key: ch5_digest(config, loops) for key, config, loops in ch5_jobs()})
     out.update({key: fn() for key, fn in EXTRA.items()})
+    out.update({key: fn() for key, fn in EVAL.items()})
     return out
 
 
@@ -163,7 +164,7 @@ def ch2_gp_digest() -> str:
 
 def ch3_search_digest() -> str:
     from thesislib.envs import StrikerOneShot
-    from thesislib.informed import ParameterGrid, Search, SearchConfig, evaluate
+    from thesislib.informed import ParameterGrid, Search, SearchConfig, assess_models
 
     sim2, sim5 = StrikerOneShot(2), StrikerOneShot(5)
     h = hashlib.sha256()
@@ -172,7 +173,7 @@ def ch3_search_digest() -> str:
             s = Search(sim, grid, SearchConfig(method=method, seed=1))
             recs = s.run(n)
             h.update(json.dumps([(r.index, repr(r.params)) for r in recs]).encode())
-            res = evaluate(s)
+            res = assess_models(s)
             h.update(json.dumps([repr(res.mean), repr(res.std), res.n_failed]).encode())
     return h.hexdigest()
 
@@ -264,8 +265,9 @@ def _eval_jobs():
             yield f"eval/{env}/{engine}", (lambda env=env, engine=engine: eval_digest(env, engine))
 
 
-EXTRA = {"ch2/gp-posterior": ch2_gp_digest, "ch3/searches": ch3_search_digest, "ch4/models": ch4_models_digest,
-         **dict(_eval_jobs())}
+EXTRA = {"ch2/gp-posterior": ch2_gp_digest, "ch3/searches": ch3_search_digest, "ch4/models": ch4_models_digest}
+#: issue 20's evaluation batches, checked against ``layout.digests``
+EVAL = dict(_eval_jobs())
 
 
 def ch4_digest(env: str, cond: str) -> str:

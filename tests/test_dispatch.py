@@ -26,6 +26,7 @@ import pytest
 
 import qd_digests as D
 from thesislib import dispatch
+from thesislib.paths import REPO_ROOT
 
 HERE = Path(__file__).resolve().parent
 FLAGS = set(dispatch.cpu()["flags"].split())
@@ -56,7 +57,7 @@ CONTROL = "zen"  # with the pins off, this case must give other digests than thi
 
 def _digests(env_extra: dict, pins: bool) -> dict:
     env = {k: v for k, v in os.environ.items() if k not in dispatch.PINS and k != dispatch.SWITCH}
-    env.update(env_extra, THESISLIB_SCALE="smoke", PYTHONPATH=str(HERE.parent))
+    env.update(env_extra, THESISLIB_SCALE="smoke", PYTHONPATH=str(REPO_ROOT))
     if not pins:
         env[dispatch.SWITCH] = "native"
     out = subprocess.run([sys.executable, str(HERE / "qd_digests.py")], env=env, capture_output=True, text=True,
@@ -82,7 +83,8 @@ def results():
 @pytest.mark.skipif(dispatch.level_holds() is False, reason=f"this CPU is below {dispatch.LEVEL}: the pins cannot hold")
 @pytest.mark.parametrize("case", _cases())
 def test_digests_are_the_recorded_ones_whatever_the_cpu_would_pick(case, results):
-    expected = D.expected()
+    layout = D.expected_layout()
+    expected = {**D.expected(), **{k: layout[k] for k in D.EVAL}}
     got = results[case]
     differing = sorted(k for k in expected if got.get(k) != expected[k])
     assert not differing, f"{case}: {len(differing)} digests differ: {differing[:6]}"
@@ -111,7 +113,7 @@ def test_workers_inherit_the_pins(tmp_path):
             "    with process_pool(1) as pool:\n"
             "        print(json.dumps(pool.submit(probe).result()))\n")
     env = {k: v for k, v in os.environ.items() if k != dispatch.SWITCH}
-    env.update(CASES["skylakex"][0], PYTHONPATH=str(HERE.parent))
+    env.update(CASES["skylakex"][0], PYTHONPATH=str(REPO_ROOT))
     script = tmp_path / "dispatch_probe.py"
     script.write_text(code)
     out = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=300)
@@ -121,7 +123,7 @@ def test_workers_inherit_the_pins(tmp_path):
 
 def test_numpy_loaded_first_is_reported_in_one_line():
     env = {k: v for k, v in os.environ.items() if k not in dispatch.PINS and k != dispatch.SWITCH}
-    env.update(OPENBLAS_CORETYPE="Zen", PYTHONPATH=str(HERE.parent))
+    env.update(OPENBLAS_CORETYPE="Zen", PYTHONPATH=str(REPO_ROOT))
     out = subprocess.run([sys.executable, "-c", "import numpy, thesislib"], env=env, capture_output=True, text=True,
                          timeout=120)
     lines = out.stderr.strip().splitlines()
@@ -164,9 +166,9 @@ def test_claims_files_record_what_decided_their_numbers():
 
 def test_the_pins_can_be_printed_for_a_shell_and_turned_off():
     words = subprocess.run([sys.executable, "-m", "thesislib", "dispatch"], capture_output=True, text=True,
-                           env=dict(os.environ, PYTHONPATH=str(HERE.parent)), check=True).stdout.split()
+                           env=dict(os.environ, PYTHONPATH=str(REPO_ROOT)), check=True).stdout.split()
     assert dict(w.split("=", 1) for w in words) == dispatch.PINS
     off = subprocess.run([sys.executable, "-c", "import thesislib, os, json; print(json.dumps(thesislib.dispatch.problems()))"],
                          capture_output=True, text=True, check=True,
-                         env=dict(os.environ, PYTHONPATH=str(HERE.parent), THESISLIB_DISPATCH="native"))
+                         env=dict(os.environ, PYTHONPATH=str(REPO_ROOT), THESISLIB_DISPATCH="native"))
     assert json.loads(off.stdout) == ["THESISLIB_DISPATCH=native: the pins are off"]

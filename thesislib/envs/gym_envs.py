@@ -21,6 +21,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from .registry import ENVIRONMENTS, make_env
 from .striker_oneshot import StrikerOneShot, joint_limits
 
 __all__ = ["StrikerOneShotEnv", "ENV_IDS"]
@@ -59,7 +60,7 @@ class StrikerOneShotEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        from .render import render_striker
+        from .mujoco_pictures import render_striker  # matplotlib: loaded when a frame is drawn, not to register ids
 
         return render_striker(self.striker)
 
@@ -71,16 +72,12 @@ for _env_id, _n in ENV_IDS.items():
 
 def _factory(name: str):
     def make(**kwargs):
-        from .registry import make_env
-
         return make_env(name)
 
     return make
 
 
 def _register_part2() -> None:
-    from .registry import ENVIRONMENTS
-
     for info in ENVIRONMENTS.values():
         if info.gym_id and info.gym_id not in gym.registry:
             gym.register(id=info.gym_id, entry_point=_factory(info.name), max_episode_steps=None)

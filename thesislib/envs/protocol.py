@@ -8,7 +8,7 @@ registered under a name (:func:`thesislib.envs.registry.register_env`), in your
 own module, and then works in process, on a process pool and on a Dask cluster
 (workers import the class from its module).
 
-Pictures (:mod:`thesislib.envs.pictures`) ask an instance for
+Pictures (:mod:`thesislib.envs.box2d_pybullet_pictures`) ask an instance for
 ``render_rgb(width, height)`` (an image it draws itself), or draw its Box2D
 ``world`` inside ``view_limits()`` with ``highlighted_bodies()`` in orange
 (:class:`Drawable`, :class:`Box2DScene`); an environment with neither can be
@@ -28,13 +28,13 @@ import numpy as np
 
 from .descriptors import GridDescriptor
 
-__all__ = ["QDEnvironment", "EpisodeRunner", "Drawable", "Box2DScene", "CLASS_ATTRIBUTES", "METHODS",
+__all__ = ["QDEnvironment", "EpisodeRunner", "Drawable", "Box2DScene", "CLASS_ATTRIBUTES", "REQUIRED_METHODS",
            "missing_members"]
 
 #: class attributes :func:`~thesislib.envs.registry.register_env` reads, with their types
 CLASS_ATTRIBUTES = {"obs_dim": int, "act_dim": int, "max_steps": int, "act_steps": int, "descriptor": GridDescriptor}
 #: methods the evaluation engine calls on an instance
-METHODS = ("reset", "step", "joint_speeds", "trace", "behaviour")
+REQUIRED_METHODS = ("reset", "step", "joint_speeds", "trace", "behaviour")
 
 
 @runtime_checkable
@@ -110,5 +110,5 @@ def missing_members(cls) -> list[str]:
         value = getattr(cls, name, None)
         if not isinstance(value, kind) or (kind is int and value < 1):
             out.append(f"{name} ({'a positive integer' if kind is int else kind.__name__})")
-    out += [f"{name}()" for name in METHODS if not callable(getattr(cls, name, None))]
+    out += [f"{name}()" for name in REQUIRED_METHODS if not callable(getattr(cls, name, None))]
     return out

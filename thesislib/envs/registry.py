@@ -32,6 +32,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..policies import MLPSpec
+from .protocol import missing_members
 
 __all__ = ["EnvInfo", "ENVIRONMENTS", "ENGINES", "env_info", "env_class", "make_env", "register_env",
            "unregister_env", "instantiate", "class_of"]
@@ -150,8 +151,6 @@ def register_env(name: str, factory: str, *, lean: str | None = None, dt: float 
         ValueError: a bad name, a name taken, a factory that cannot be imported, a class that lacks
             members of the protocol, or no valid ``dt``.
     """
-    from .protocol import missing_members
-
     if not isinstance(name, str) or not name or not all(c.isalnum() or c in "-_." for c in name):
         raise ValueError(f"name must be a non-empty string of letters, digits, '-', '_' or '.'; got {name!r}")
     if name in ENVIRONMENTS and not replace:

@@ -10,9 +10,9 @@
 
 from .grid import TEST_ANGLES, TEST_DISTANCES, ParameterGrid, test_targets
 from .pidf import Penalisation
-from .search import METHODS, Search, SearchConfig, TrialRecord
+from .search import SEARCH_METHODS, Search, SearchConfig, TrialRecord
 from .selection import StoppingRule, normalise, select_next
-from .testing import TestResult, constant_guess_error, evaluate, invert
+from .testing import TestResult, assess_models, constant_guess_error, invert
 from .transfer import TransferResult, transfer
 
 __all__ = [
@@ -21,7 +21,7 @@ __all__ = [
     "ParameterGrid",
     "test_targets",
     "Penalisation",
-    "METHODS",
+    "SEARCH_METHODS",
     "Search",
     "SearchConfig",
     "TrialRecord",
@@ -30,7 +30,7 @@ __all__ = [
     "select_next",
     "TestResult",
     "constant_guess_error",
-    "evaluate",
+    "assess_models",
     "invert",
     "TransferResult",
     "transfer",

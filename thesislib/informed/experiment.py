@@ -15,7 +15,7 @@ import numpy as np
 from .. import scale as _scale
 from .grid import ParameterGrid
 from .search import Search, SearchConfig
-from .testing import TestResult, evaluate
+from .testing import TestResult, assess_models
 
 __all__ = ["Budget", "budget", "eval_points", "LearningCurve", "learning_curve", "first_useful_trial"]
 
@@ -108,7 +108,7 @@ def learning_curve(simulator, grid: ParameterGrid, config: SearchConfig, at: lis
         search.run(n - len(search.records))
         if len(search.records) < n and results:
             break
-        results.append(evaluate(search, targets=targets))
+        results.append(assess_models(search, targets=targets))
     return LearningCurve(config, search, results)
 
 

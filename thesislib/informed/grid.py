@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..envs.striker_oneshot import joint_limits
+
 __all__ = ["ParameterGrid", "TEST_ANGLES", "TEST_DISTANCES", "test_targets"]
 
 TEST_ANGLES = np.arange(-65, 31, 5, dtype=np.float64)
@@ -57,8 +59,6 @@ class ParameterGrid:
     @classmethod
     def for_striker(cls, n_links: int, resolution) -> "ParameterGrid":
         """The grid of the ``n_links`` striker: joint 0 in +-pi/2, the others in +-pi."""
-        from ..envs.striker_oneshot import joint_limits
-
         return cls(joint_limits(n_links), resolution)
 
     @property

@@ -40,9 +40,9 @@ from .grid import ParameterGrid
 from .pidf import Penalisation
 from .selection import StoppingRule, normalise, select_next
 
-__all__ = ["METHODS", "SearchConfig", "TrialRecord", "Search"]
+__all__ = ["SEARCH_METHODS", "SearchConfig", "TrialRecord", "Search"]
 
-METHODS = ("informed", "uidf", "entropy", "random", "bo")
+SEARCH_METHODS = ("informed", "uidf", "entropy", "random", "bo")
 
 
 @dataclass(frozen=True)
@@ -50,7 +50,7 @@ class SearchConfig:
     """Hyper-parameters of one search run (thesis §3.4.1; defaults: the 2-link study's best, Fig. 3.7).
 
     Attributes:
-        method: one of :data:`METHODS`.
+        method: one of :data:`SEARCH_METHODS`.
         kernel: ``se``, ``matern52`` or ``rq`` (any :func:`thesislib.gp.make_kernel` name).
         sigma_l2: the kernel's squared lengthscale ``sigma_l^2`` in rad^2, as the thesis quotes it.
         sigma_f: the kernel's output scale.
@@ -79,8 +79,8 @@ class SearchConfig:
     seed: int = 0
 
     def __post_init__(self):
-        if self.method not in METHODS:
-            raise ValueError(f"method must be one of {', '.join(METHODS)}; got {self.method!r}")
+        if self.method not in SEARCH_METHODS:
+            raise ValueError(f"method must be one of {', '.join(SEARCH_METHODS)}; got {self.method!r}")
         if self.uidf not in ("variance", "std"):
             raise ValueError(f"uidf must be 'variance' or 'std'; got {self.uidf!r}")
         if self.selection not in ("argmax", "sample"):

@@ -28,7 +28,7 @@ import numpy as np
 
 from .grid import test_targets
 
-__all__ = ["invert", "TestResult", "evaluate", "constant_guess_error"]
+__all__ = ["invert", "TestResult", "assess_models", "constant_guess_error"]
 
 
 def invert(angle_model, distance_model, penalty, target, delta: float = 0.5, eps: float = 0.1, feasible=None) -> int:
@@ -90,7 +90,7 @@ class TestResult:
         return float(self.errors.mean())
 
 
-def evaluate(search, simulator=None, targets=None, delta: float = 0.5, eps: float = 0.1, models=None) -> TestResult:
+def assess_models(search, simulator=None, targets=None, delta: float = 0.5, eps: float = 0.1, models=None) -> TestResult:
     """Test a :class:`~thesislib.informed.search.Search`'s task models on ``targets`` (default: the 140).
 
     Args:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..gp.incremental import IncrementalGP
-from .testing import TestResult, evaluate
+from .testing import TestResult, assess_models
 
 __all__ = ["TransferResult", "transfer"]
 
@@ -50,8 +50,8 @@ def transfer(search, new_simulator, targets=None) -> TransferResult:
         if out.success:
             model.add(rec.params, (out.angle, out.distance))
             kept += 1
-    before = evaluate(search, new_simulator, targets)
-    after = evaluate(search, new_simulator, targets, models=(model.mean[:, 0], model.mean[:, 1]))
+    before = assess_models(search, new_simulator, targets)
+    after = assess_models(search, new_simulator, targets, models=(model.mean[:, 0], model.mean[:, 1]))
     shift = float(np.mean(shifts)) if shifts else float("nan")
     return TransferResult(len(successful), kept, shift, before, after)
 

@@ -16,6 +16,8 @@ import numpy as np
 import torch
 from torch.func import jacfwd, vmap
 
+from .models import AEFC
+
 __all__ = ["decoder_gram", "decoder_jacobian", "decoder_jacobian_vmap", "decoder_jacobian_loop", "transformation", "latent_grid",
            "transformation_map"]
 
@@ -94,8 +96,6 @@ def decoder_jacobian(decode, Z) -> torch.Tensor:
 
 def _decode_of(decode):
     """The plain ``decode`` of the fully connected models (which is ``self.decoder(z)``)."""
-    from .models import AEFC
-
     return AEFC.decode if isinstance(getattr(decode, "__self__", None), AEFC) else None
 
 

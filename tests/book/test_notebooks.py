@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -9,7 +11,10 @@ from pathlib import Path
 import jupytext
 import pytest
 
-NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "notebooks").glob("*.md"))
+import qd_digests
+from thesislib.paths import REPO_ROOT
+
+NOTEBOOKS = sorted((REPO_ROOT / "notebooks").glob("*.md"))
 
 
 @pytest.mark.slow
@@ -27,7 +32,20 @@ def test_notebook_runs_at_smoke_scale(source, tmp_path, smoke_env):
         timeout=900,
     )
     assert proc.returncode == 0, f"{source.name} failed at smoke scale:\n{proc.stdout[-6000:]}\n{proc.stderr[-3000:]}"
-    assert (tmp_path / "results" / "smoke").is_dir(), "the notebook did not save its claims table"
+    chapter = _table_name(source)
+    saved = tmp_path / "results" / "smoke" / f"claims_{chapter}.json"
+    assert saved.is_file(), f"{source.name} did not save its claims table ({saved.name})"
+    rows = json.loads(saved.read_text(encoding="utf-8"))["claims"]
+    assert rows and all(r["verdict"] for r in rows), f"{source.name} saved an empty claims table"
+    # the numbers and verdicts the notebook gave before issue 20's new layout (tests/qd_digests.py)
+    assert qd_digests.claims_digest(saved) == qd_digests.expected_layout()[f"claims/{source.stem}"], (
+        f"{source.name}: its claims at smoke scale changed")
+
+
+def _table_name(source: Path) -> str:
+    found = re.findall(r'ClaimsTable\("([^"]+)"\)', source.read_text(encoding="utf-8"))
+    assert len(found) == 1, f"{source.name} must create exactly one ClaimsTable; found {found}"
+    return found[0]
 
 
 def test_every_notebook_has_a_jupytext_header_and_a_claims_table():

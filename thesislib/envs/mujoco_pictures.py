@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..plotting import draw_to_array
+
 __all__ = ["draw_striker", "render_striker"]
 
 
@@ -78,6 +80,4 @@ def draw_striker(ax, striker, displacement=None, puck_path=None, targets=None, g
 
 def render_striker(striker, width: int = 320, height: int = 320) -> np.ndarray:
     """An ``(height, width, 3)`` uint8 top view of the striker in its current start pose."""
-    from ..plotting import draw_to_array
-
     return draw_to_array(lambda ax: draw_striker(ax, striker), width, height)

@@ -19,8 +19,9 @@ from thesislib.qd.io.runs import variant
 N_SMOKE = 49  # runs in chapter 5's smoke plan
 from thesislib.qd import make_run, run_loops
 from thesislib.qd.io.runs import RunsError, load_model, load_run, load_runs, missing_runs, run_name, runs_scale, summarise
+from thesislib.paths import REPO_ROOT
 
-NOTEBOOK = Path(__file__).resolve().parent.parent / "notebooks" / "04_policy_manifold_search.md"
+NOTEBOOK = REPO_ROOT / "notebooks" / "04_policy_manifold_search.md"
 
 
 def test_a_loaded_run_equals_the_summary_of_the_run_in_memory(tmp_path):

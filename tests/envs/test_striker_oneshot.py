@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from thesislib.envs import PuckProperties, StrikerOneShot
-from thesislib.envs.render import render_striker
+from thesislib.envs.mujoco_pictures import render_striker
 
 
 @pytest.fixture(scope="module")

@@ -141,7 +141,7 @@ def test_bad_input_is_a_clear_error(batches):
 
 @pytest.mark.parametrize("name", sorted(SIZES))
 def test_every_environment_renders_and_draws_a_rollout_strip(name, batches):
-    from thesislib.envs.pictures import render_frame, rollout_frames
+    from thesislib.envs.box2d_pybullet_pictures import render_frame, rollout_frames
 
     env = make_env(name)
     env.reset()
@@ -153,7 +153,7 @@ def test_every_environment_renders_and_draws_a_rollout_strip(name, batches):
 
 def test_pictures_follow_what_an_environment_offers_not_its_class_name():
     """render_frame asks the instance (render_rgb, a Box2D world with view_limits and highlighted_bodies)."""
-    from thesislib.envs.pictures import render_frame
+    from thesislib.envs.box2d_pybullet_pictures import render_frame
 
     kicker = make_env("kicker")
     kicker.reset()

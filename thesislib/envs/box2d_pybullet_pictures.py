@@ -20,6 +20,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..plotting import draw_to_array
+from ..rollout import rollout
+from .registry import env_info, make_env
+
 __all__ = ["render_frame", "rollout_frames", "draw_strip", "draw_trace"]
 
 
@@ -64,8 +68,6 @@ def render_frame(env, width: int = 320, height: int = 240) -> np.ndarray:
     if getattr(env, "world", None) is None:
         raise TypeError(f"{type(env).__name__} cannot be drawn: give it a render_rgb(width, height) method "
                         "returning an (height, width, 3) uint8 image, or a Box2D world")
-    from ..plotting import draw_to_array
-
     return draw_to_array(lambda ax: _draw_box2d(ax, env), width, height)
 
 
@@ -74,9 +76,6 @@ def rollout_frames(name: str, params, every: int = 20, max_frames: int = 8, widt
 
     A frame is kept at the start and every ``every`` steps, at most ``max_frames``.
     """
-    from ..evaluate import rollout
-    from .registry import env_info, make_env
-
     info = env_info(name)
     env = make_env(name)
     frames = []

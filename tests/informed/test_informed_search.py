@@ -8,7 +8,7 @@ from thesislib.informed import (
     Search,
     SearchConfig,
     StoppingRule,
-    evaluate,
+    assess_models,
     invert,
     select_next,
     transfer,
@@ -145,7 +145,7 @@ def test_evaluation_and_transfer_run(sim2):
     s = Search(sim2, grid, SearchConfig(method="informed", kernel="rq", seed=0))
     s.run(40)
     targets = targets_140()[::10]
-    res = evaluate(s, targets=targets)
+    res = assess_models(s, targets=targets)
     assert res.errors.shape == (14,) and res.failed.dtype == bool
     assert np.isfinite(res.mean_all)
     changed = StrikerOneShot(2, puck=PuckProperties(damping=0.3))

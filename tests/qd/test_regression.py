@@ -34,6 +34,12 @@ def test_gp_searches_and_models_are_unchanged(key, expected):
     assert D.EXTRA[key]() == expected[key]
 
 
+@pytest.mark.parametrize("key", sorted(D.EVAL))
+def test_every_environment_and_engine_evaluates_as_before_the_new_layout(key):
+    """One batch per environment and engine (a NaN policy among them): the same as at 4ae4e5b (issue 20)."""
+    assert D.EVAL[key]() == D.expected_layout()[key]
+
+
 @pytest.mark.parametrize("revert", sorted(D.REVERTS))
 def test_each_deliberate_change_is_the_only_difference(revert, expected):
     """Random search no longer draws parents it ignores; PoMS-PCA computes its errors in torch; the first

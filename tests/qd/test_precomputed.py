@@ -12,8 +12,9 @@ from thesislib.cli import main
 from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan, select
 from thesislib.qd.io.precomputed import PrecomputedError, read, settings_differ
 from thesislib.qd.io.runs import load_runs, run_name
+from thesislib.paths import REPO_ROOT
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = REPO_ROOT
 COMMITTED = sorted((REPO / "book" / "precomputed").glob("*.json"))
 
 
