@@ -28,6 +28,8 @@ import qd_digests as D
 from thesislib import dispatch
 from thesislib.paths import REPO_ROOT
 
+pytestmark = pytest.mark.long  # minutes in all: left out of `make test-fast`
+
 HERE = Path(__file__).resolve().parent
 FLAGS = set(dispatch.cpu()["flags"].split())
 AVX512 = {"avx512f", "avx512bw", "avx512vl", "avx512dq"} <= FLAGS

@@ -31,6 +31,8 @@ from thesislib.qd.core import loop as qd_loop
 from thesislib.qd.io.checkpoints import CheckpointError, resume
 from thesislib.seeding import make_rng
 
+pytestmark = pytest.mark.long  # minutes in all: left out of `make test-fast`
+
 TINY = dict(env="striker2d", latent=4, hidden=16, sigma=0.1, n_init=24, batch_size=8, iterations_per_loop=2,
             train=TrainConfig(lr=1e-3, max_epochs=5, min_epochs=2, window=2))
 CLI_RUN = ["--env", "striker2d", "--scale", "smoke", "--seed", "1"]

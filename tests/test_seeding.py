@@ -16,10 +16,21 @@ def test_names_and_seeds_separate_streams():
     assert not np.allclose(base, make_rng(8, "sampler").standard_normal(5))
 
 
-def test_stream_is_stable_across_processes():
-    # CRC-32 of the names, not Python's salted hash(): this value must never change.
-    assert seed_sequence(0, "a").generate_state(1)[0] == seed_sequence(0, "a").generate_state(1)[0]
-    assert int(make_rng(0, "a").integers(0, 2**31)) == int(make_rng(0, "a").integers(0, 2**31))
+def test_stream_is_pinned_and_the_same_in_another_process_with_another_hash_seed():
+    """CRC-32 of the names, not Python's salted hash(): these values must never change (every recorded
+    digest of the book derives from them), and a process with another PYTHONHASHSEED gives them too."""
+    import subprocess
+    import sys
+
+    assert seed_sequence(0, "a").entropy == [0, 3904355907]
+    assert seed_sequence(3, "x", "y").entropy == [3, 2363233923, 4225443349]
+    assert seed_sequence(0, "a").generate_state(2).tolist() == [2598482685, 560133094]
+    assert int(make_rng(0, "a").integers(0, 2**31)) == 39513258
+    code = "from thesislib.seeding import make_rng; print(int(make_rng(0, 'a').integers(0, 2**31)))"
+    for hash_seed in ("0", "123"):
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                             env={"PYTHONHASHSEED": hash_seed, "PATH": "/usr/bin:/bin"}).stdout
+        assert out.strip() == "39513258"
 
 
 def test_torch_generator_is_reproducible():

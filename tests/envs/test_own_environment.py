@@ -100,6 +100,7 @@ def test_builtin_sizes_agree_with_their_classes():
         assert (cls.obs_dim, cls.act_dim) == (info.obs_dim, info.act_dim), info.name
 
 
+@pytest.mark.long
 def test_the_readme_example_runs(tmp_path, repo):
     import re
     import subprocess

@@ -11,6 +11,8 @@ import pytest
 
 import qd_digests as D
 
+pytestmark = pytest.mark.long  # minutes in all: left out of `make test-fast`
+
 
 @pytest.fixture(scope="module")
 def expected():
