@@ -1,24 +1,30 @@
-"""Command line for long runs: ``python -m thesislib ...``.
+"""Command line for long runs: ``python -m thesislib ...``, a thin layer over the studies.
 
     python -m thesislib scale                       # print the current THESISLIB_SCALE
     python -m thesislib dispatch [--status]         # the numeric pins as KEY=VALUE (or what runs here, JSON)
-    python -m thesislib poms --env kicker --seed 0 --out runs/kicker-poms-0 --loops 50 --workers 2
-    python -m thesislib poms --out runs/kicker-poms-0 --resume           # continue a killed run
-    python -m thesislib poms --env walker --scheduler tcp://host:8786 ...  # evaluate on a Dask cluster
+    python -m thesislib run --env kicker --seed 0 --out runs/kicker-poms-0 --loops 50 --workers 2
+    python -m thesislib run --out runs/kicker-poms-0 --resume            # continue a killed run
+    python -m thesislib run --env walker --scheduler tcp://host:8786 ...   # evaluate on a Dask cluster
     python -m thesislib chapter5 --scale full --out runs/full            # print chapter 5's runs, one per line
     python -m thesislib chapter5 --scale full --out runs/full --run --workers 2   # or run them all here
     python -m thesislib chapter5 --scale book --study core-kicker --budget-factor 5 --out runs/k5 --run
     python -m thesislib summarise --runs runs/k5 --out book/precomputed/kicker-5x.json   # commit this file
     THESISLIB_RUNS=runs/full make book                                   # notebook 04 plots those runs
 
-Every run writes a checkpoint after each loop into ``--out`` (see
-:mod:`thesislib.qd.io.checkpoints`); ``--resume`` continues from it. ``--method``
-is one of :data:`thesislib.qd.methods.METHODS` (the subcommand keeps its name,
-``poms``, for every method). The ``poms`` options are the fields of
-:class:`thesislib.qd.methods.config.RunConfig` and :class:`thesislib.manifold.TrainConfig`
-(``--train-...``), with their documentation as help; an option left out takes
-the scale's budget (``--scale``: ``smoke``, ``book`` or ``full``, the thesis')
-or the method's default (Table 5.1 for the environment).
+``run`` runs one chapter-5 run of any method (``--method``, one of
+:data:`thesislib.qd.methods.registry.METHODS`; ``poms`` is the subcommand's old
+name and still works) with a checkpoint after each loop into ``--out``
+(:mod:`thesislib.qd.io.checkpoints`); ``--resume`` continues from it. Its options
+are the fields of :class:`thesislib.qd.methods.config.RunConfig` and
+:class:`thesislib.manifold.TrainConfig` (``--train-...``), with their
+documentation as help; an option left out takes the scale's budget (``--scale``:
+``smoke``, ``book`` or ``full``, the thesis') or the method's default (Table 5.1
+for the environment).
+
+The work is the studies' (:func:`thesislib.qd.studies.batch.start_or_resume`,
+:class:`thesislib.qd.studies.batch.Batch`, :mod:`thesislib.qd.studies.chapter5`);
+this module parses arguments, opens the executor (:mod:`thesislib.executors`),
+turns SIGINT / SIGTERM into a clean stop (:mod:`thesislib.interrupts`) and prints.
 
 Faults: a lost process-pool worker is replaced and its chunks re-run
 (:mod:`thesislib.pool`); Ctrl-C or SIGTERM stops a run at once, without
@@ -28,10 +34,12 @@ the file; an unreachable ``--scheduler`` is one after ``--connect-timeout``
 seconds. ``chapter5 --run`` goes on past a run that fails, lists the failures
 at the end (exit code 1), and a second call retries them.
 
-``chapter5`` lists the runs behind notebook 04 (:func:`thesislib.qd.studies.chapter5.chapter5_jobs`) as
-``poms`` command lines, each with its own folder (:func:`thesislib.qd.io.runs.run_name`), ready for a
-cluster's job array or GNU parallel; with ``--run`` it runs them one after another, resuming any
-that a previous call left unfinished and skipping finished ones.
+``chapter5`` lists the runs behind notebook 04
+(:func:`thesislib.qd.studies.chapter5.chapter5_jobs`) as ``run`` command lines,
+each with its own folder (:func:`thesislib.qd.io.runs.run_name`), ready for a
+cluster's job array or GNU parallel; with ``--run`` it runs them one after
+another, resuming any that a previous call left unfinished and skipping
+finished ones.
 """
 
 from __future__ import annotations
