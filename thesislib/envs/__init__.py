@@ -1,12 +1,18 @@
 """Simulated environments of the thesis.
 
 * :mod:`.striker_oneshot`  the MuJoCo one-shot striker, 2 and 5 links (chapter 3)
-* :mod:`.bipeds`           Bipedal-Walker and Bipedal-Kicker on gymnasium's Box2D walker (chapters 4-5)
-* :mod:`.striker2d`        the 2D-Striker (Box2D)
+* :mod:`.biped_tasks`      Bipedal-Walker and Bipedal-Kicker as tasks: constants and rules, declared once
+* :mod:`.bipeds`           ... their gymnasium engine (on gymnasium's Box2D walker, chapters 4-5)
+* :mod:`.lean_bipeds`      ... their lean engine (whole episodes in one call, bit-identical)
+* :mod:`.striker2d_task`   the 2D-Striker (Box2D) as a task; :mod:`.striker2d` its two engines
 * :mod:`.panda_striker`    the Panda-Striker (PyBullet)
+* :mod:`.episode`          the reference engine's stepped episode, :class:`~.episode.NonFiniteAction`
 * :mod:`.registry`         names, gymnasium ids and policy shapes of the chapter 4-5 environments
+* :mod:`.protocol`         what an environment must offer to be registered
 * :mod:`.descriptors`      behaviour-descriptor grids and the 17 wall-bounce codes
-* :mod:`.pictures`, :mod:`.render`  frames, rollout strips and the striker's top view
+* :mod:`.mujoco_pictures`  the MuJoCo striker's top view (matplotlib)
+* :mod:`.box2d_pybullet_pictures`  frames and rollout strips of the Box2D tasks (matplotlib) and the Panda
+  (PyBullet's software renderer)
 
 Gymnasium ids are registered on import of :mod:`thesislib.envs.gym_envs`.
 The Box2D and PyBullet modules are imported only when used.

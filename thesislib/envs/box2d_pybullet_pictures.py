@@ -83,7 +83,7 @@ def rollout_frames(name: str, params, every: int = 20, max_frames: int = 8, widt
 
     def step(action):
         out = original_step(action)
-        inside_reset = getattr(env, "_resetting", False) or env.steps <= 0
+        inside_reset = getattr(env, "resetting", False) or env.steps <= 0
         if not inside_reset and env.steps % every == 0 and len(frames) < max_frames:
             frames.append(render_frame(env, width, height))
         return out

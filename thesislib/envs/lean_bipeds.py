@@ -1,21 +1,22 @@
-"""Lean Bipedal-Walker and Bipedal-Kicker episodes: the same Box2D calls, far less Python.
+"""Bipedal-Walker and Bipedal-Kicker on the lean engine (``engine="lean"``): the same Box2D calls, far less Python.
 
-:mod:`thesislib.envs.bipeds` builds both tasks on gymnasium's ``BipedalWalker``
-class, one ``reset`` / ``step`` at a time. That is the *reference engine*
-(``engine="gymnasium"``): easy to read, and the source of every number the book
-reported before this module existed. Most of its time goes to Python around
-the physics: gymnasium's step body, ``np.clip`` on Python scalars, rebuilding
-the terrain through pybox2d's keyword layer, the reward shaping nobody uses.
+The tasks are declared in :mod:`thesislib.envs.biped_tasks`; the reference
+engine (``engine="gymnasium"``, :mod:`thesislib.envs.bipeds`) runs them on
+gymnasium's ``BipedalWalker`` class, one ``reset`` / ``step`` at a time. Most of
+its time goes to Python around the physics: gymnasium's step body, ``np.clip``
+on Python scalars, rebuilding the terrain through pybox2d's keyword layer, the
+reward shaping nobody uses.
 
-The classes here run a *whole episode* in one call (:meth:`LeanBiped.episode`)
-and make exactly the Box2D calls that shape the physics, with the same
-arguments and in the same order as the reference:
+The classes here run a *whole episode* in one call (``episode``) and make
+exactly the Box2D calls that shape the physics, with the same arguments and in
+the same order as the reference:
 
-* the world: the reference's terrain (read once per process from the reference
-  class itself, so the Walker keeps gymnasium's seeded bumps), then the hull,
-  gymnasium's random initial force (the same PCG64 draw), legs and joints;
-  gymnasium's own zero-action step; the move to the start position; the
-  Kicker's collision filters and ball; the fixed push; the settling step;
+* the world: the reference's terrain and gymnasium's random initial force (the
+  same PCG64 draw), read once per process from the reference class
+  (:meth:`~thesislib.envs.bipeds.BipedEnv.gymnasium_start`, so the Walker keeps
+  gymnasium's seeded bumps), then the hull, legs and joints; gymnasium's own
+  zero-action step; the task's start state (the move to the start position, the
+  Kicker's collision filters and ball, the fixed push); the settling step;
 * each step: the eight motor settings (speed and torque limit of the four
   joints), ``World.Step(1/50, 180, 60)``, and, only when the policy will read
   the observation, the ten lidar rays and the 24 values of gymnasium's state,
@@ -28,12 +29,25 @@ gymnasium's lidar keeps only ground fixtures (category bit 1: the terrain's
 edges; the walker's parts and the ball have other bits), so the rays are cast
 into a second world that holds the same terrain alone, built once per
 process: the closest hit is the same edge at the same fraction, with one Python
-callback per edge hit instead of one per leg as well. Contacts still go through a listener with gymnasium's rules
-(the hull touching anything ends a Walker episode; a lower leg's contact flag
-follows its *last* begin/end event), because those flags are inputs of the
-policy and of the Walker's descriptor. ``tests/test_lean_engine.py`` checks
-that both engines give bit-identical :class:`~thesislib.evaluate.Evaluation`
-records on random, Glorot and evolved policies.
+callback per edge hit instead of one per leg as well. Contacts still go through
+a listener with gymnasium's rules (the hull touching anything ends a Walker
+episode; a lower leg's contact flag follows its *last* begin/end event),
+because those flags are inputs of the policy and of the Walker's descriptor.
+``tests/envs/test_lean_engine.py`` checks that both engines give bit-identical
+:class:`~thesislib.outcomes.Evaluation` records on random, Glorot and evolved
+policies.
+
+The engine pattern (the same for every lean class, :class:`LeanStriker2D
+<thesislib.envs.striker2d.LeanStriker2D>` too): a lean class is its task's class
+plus the lean machinery, ``LeanWalker(WalkerTask, LeanBiped)``, as the
+gymnasium one is ``WalkerEnv(WalkerTask, BipedEnv)``. Both engines therefore
+read one declaration of the task's constants and call the same rules (start
+state, observation, end, ball, descriptor). A lean class does not subclass its
+gymnasium class: it is not a gymnasium environment (no ``reset`` / ``step``, no
+per-step state between calls, its own world), and inheriting gymnasium's
+machinery would give it methods and attributes that do not describe it. What
+it needs from the reference engine, the terrain gymnasium's reset generates,
+it asks for through the public :meth:`~thesislib.envs.bipeds.BipedEnv.gymnasium_start`.
 """
 
 from __future__ import annotations
@@ -42,18 +56,18 @@ import functools
 import math
 
 import Box2D
-import gymnasium as gym
 import numpy as np
 from Box2D import _Box2D
 from gymnasium.envs.box2d import bipedal_walker as bw
 
 from . import bipeds
+from .biped_tasks import DT, BallFlight, Gait, KickerTask, WalkerTask, ground_height
 from .episode import NonFiniteAction
 
 __all__ = ["LeanWalker", "LeanKicker", "forward"]
 
 _FPS = bw.FPS
-_DT = 1.0 / bw.FPS
+_DT = DT  # gymnasium's World.Step time step, the task's dt
 _VEL_ITERS, _POS_ITERS = 6 * 30, 2 * 30  # gymnasium's solver iterations
 _INIT_X = bw.TERRAIN_STEP * bw.TERRAIN_STARTPAD / 2  # gymnasium's spawn point, before our move
 _INIT_Y = bw.TERRAIN_HEIGHT + 2 * bw.LEG_H
@@ -103,36 +117,20 @@ def _abs_change(speeds, prev) -> float:
 
 @functools.cache
 def _recipe(reference: type) -> dict:
-    """What every episode of ``reference`` shares: its terrain fixtures and gymnasium's random force.
-
-    Runs the reference class's own terrain and cloud generators on a generator
-    seeded like its ``reset`` (``terrain_seed``), then draws the initial force
-    as gymnasium's ``reset`` does right after them.
-    """
-    env = reference()
-    gym.Env.reset(env, seed=env.terrain_seed)
-    env.world = Box2D.b2World()
-    env._generate_terrain(False)
-    env._generate_clouds()
-    force = env.np_random.uniform(-bw.INITIAL_RANDOM, bw.INITIAL_RANDOM)
-    fixtures = []
-    for body in reversed(env.terrain):  # the reference reverses its list after creating the bodies
-        (f,) = body.fixtures
-        shape = Box2D.b2EdgeShape(vertices=[tuple(v) for v in f.shape.vertices])
-        fixtures.append(Box2D.b2FixtureDef(shape=shape, friction=f.friction, density=f.density,
-                                           restitution=f.restitution, categoryBits=f.filterData.categoryBits,
-                                           maskBits=f.filterData.maskBits, groupIndex=f.filterData.groupIndex))
-    if not all(fd.filter.categoryBits & 1 for fd in fixtures):
+    """What every episode of the gymnasium class ``reference`` shares: its terrain fixtures, gymnasium's random
+    force, the ground's height at the start, and the terrain alone in a world for the lidar."""
+    start = reference.gymnasium_start()
+    if not all(fd.filter.categoryBits & 1 for fd in start.fixtures):
         raise RuntimeError(f"{reference.__name__}: a terrain fixture is not in gymnasium's ground category")
-    ground = float(np.interp(reference.start_x, env.terrain_x, env.terrain_y))
     # The lidar only ever reports ground fixtures (category bit 1): the terrain. A world holding the
     # terrain alone, never stepped, gives every ray the same closest hit as the episode's world, with
     # one callback per hit edge instead of one per leg and ball as well.
     lidar_world = Box2D.b2World()
     static = Box2D.b2BodyDef()
-    for fd in fixtures:
+    for fd in start.fixtures:
         _create_fixture(_create_body(lidar_world, static), fd)
-    return {"fixtures": fixtures, "force": force, "ground_at_start": ground, "lidar_world": lidar_world}
+    return {"fixtures": start.fixtures, "force": start.force, "lidar_world": lidar_world,
+            "ground_at_start": ground_height(start.terrain_x, start.terrain_y, reference.start_x)}
 
 
 class _Contacts(Box2D.b2ContactListener):
@@ -185,29 +183,18 @@ def _motors(joints, action) -> None:
 
 
 _ZERO = (0.0, 0.0, 0.0, 0.0)
-#: task attributes read from the reference class, so the two engines cannot drift apart
-_TASK = ("obs_dim", "act_dim", "descriptor", "max_steps", "act_steps", "start_x", "push", "position_limits",
-         "ball_start")
 
 
 class LeanBiped:
-    """Shared machinery of :class:`LeanWalker` and :class:`LeanKicker`.
+    """The lean engine of a biped task (the task class comes first in a subclass's bases).
 
-    The task's sizes, descriptor and start (``_TASK``) are copied from the
-    reference class (``reference``) when a subclass is defined.
+    ``reference`` is the gymnasium engine's class of the same task: the lean engine replays its reset
+    (terrain, random initial force; :func:`_recipe`).
     """
 
-    reference: type = bipeds._BipedBase
+    reference: type
 
-    def __init_subclass__(cls, **kwargs):
-        super().__init_subclass__(**kwargs)
-        for name in _TASK:
-            if hasattr(cls.reference, name):
-                setattr(cls, name, getattr(cls.reference, name))
-
-    def __init__(self, obs_scale: float = 1.0, normalise: bool = False):
-        self.obs_scale = float(obs_scale)
-        self.normalise = bool(normalise)
+    def __init__(self):
         self._recipe = _recipe(self.reference)
         self._static = Box2D.b2BodyDef()  # static, at the origin: the terrain's body definition
         self._lidar = _Lidar()
@@ -241,25 +228,12 @@ class LeanBiped:
         world.contactListener = contacts
         _motors(joints, _ZERO)  # gymnasium's reset ends with one zero-action step
         _step(world, _DT, _VEL_ITERS, _POS_ITERS)
-        px, py = _xy(_get_pos(hull))
-        dx = self.start_x - px
-        dy = self._recipe["ground_at_start"] + (bipeds._START_Y - bw.TERRAIN_HEIGHT) - py
-        for body in (hull, *legs):
-            x, y = body.position
-            body.position = (x + dx, y + dy)
-            body.linearVelocity = (0.0, 0.0)
-            body.angularVelocity = 0.0
+        self.world, self.hull, self.legs, self.joints, self.contacts = world, hull, legs, joints, contacts
+        self.set_start(world, hull, legs, self._recipe["ground_at_start"])
         contacts.ground[:] = [False, False]
         contacts.game_over = False
-        self.world, self.hull, self.legs, self.joints, self.contacts = world, hull, legs, joints, contacts
-        self._extra_build()
-        if self.push:
-            hull.ApplyForceToCenter((self.push, 0.0), True)
         _motors(joints, _ZERO)  # the settling step; its observation is the first one the policy sees
         _step(world, _DT, _VEL_ITERS, _POS_ITERS)
-
-    def _extra_build(self) -> None:
-        pass
 
     def _state(self, speeds) -> np.ndarray:
         """gymnasium's 24 state values, rounded to float32; ``speeds`` are the 4 joint speeds."""
@@ -288,19 +262,13 @@ class LeanBiped:
         return _joint_speed(j0), _joint_speed(j1), _joint_speed(j2), _joint_speed(j3)
 
 
-class LeanWalker(LeanBiped):
-    """Bipedal-Walker on the lean engine (same task as :class:`~thesislib.envs.bipeds.WalkerEnv`)."""
+class LeanWalker(WalkerTask, LeanBiped):
+    """Bipedal-Walker on the lean engine (the task: :class:`~thesislib.envs.biped_tasks.WalkerTask`)."""
 
     reference = bipeds.WalkerEnv
 
     def _obs(self, speeds) -> np.ndarray:
-        x, y = _xy(_get_pos(self.hull))
-        if self.normalise:
-            (x0, x1), (y0, y1) = self.position_limits
-            x, y = (x - x0) / (x1 - x0), (y - y0) / (y1 - y0)
-        else:
-            x, y = self.obs_scale * x, self.obs_scale * y
-        return np.concatenate([self._state(speeds), (x, y)])
+        return self.observation(self._state(speeds), list(_xy(_get_pos(self.hull))))
 
     def episode(self, spec, layers, keep_trace: bool = True, trace_every: int = 5):
         """One episode of the MLP ``layers``: ``(behaviour (4,), sum |dq|, length, trace points)``.
@@ -309,11 +277,12 @@ class LeanWalker(LeanBiped):
         """
         self._build()
         hull, joints, contacts, world = self.hull, self.joints, self.contacts, self.world
-        lower_left, lower_right = contacts.lower
+        traced = self.traced_body()
         prev = self._speeds()
         obs = self._obs(prev)
-        trace = [_xy(_get_pos(hull))] if keep_trace else None
-        accel, sum_y, left, right, length = 0.0, 0.0, 0, 0, 0
+        trace = [_xy(_get_pos(traced))] if keep_trace else None
+        gait = Gait()
+        accel, length = 0.0, 0
         policy, max_steps = forward(spec, layers), self.max_steps
         for t in range(max_steps):
             action = policy(obs).tolist()
@@ -326,25 +295,21 @@ class LeanWalker(LeanBiped):
             pos = _get_pos(hull)
             px, py = _x(pos), _y(pos)
             length = t + 1
-            sum_y += py
-            left += contacts.ground[0]
-            right += contacts.ground[1]
+            gait.add(py, contacts.ground[0], contacts.ground[1])
             vel = _get_vel(hull)
             vx, vy = _x(vel), _y(vel)
-            terminated = (contacts.game_over or px < 0 or px > _TERRAIN_END_X
-                          or (vx * vx + vy * vy <= 2.5e-7 and length > 1))
+            # gymnasium's ends (the hull touched something, the walker left the terrain), then the task's
+            terminated = (contacts.game_over or px < 0 or px > _TERRAIN_END_X or self.stands_still(vx, vy, length))
             accel += _abs_change(speeds, prev)
             prev = speeds
             if keep_trace and length % trace_every == 0:
-                trace.append((px, py))
+                trace.append(_xy(_get_pos(traced)))
             if terminated or length == max_steps:
                 break
             obs = self._obs(speeds)
-        n = max(length, 1)
-        px, py = _xy(_get_pos(hull))
-        values = np.array([sum_y / n, px, left / n, right / n])
+        values = gait.values(_x(_get_pos(hull)))
         if keep_trace:
-            trace.append((px, py))
+            trace.append(_xy(_get_pos(traced)))
         return values, accel, length, trace
 
 
@@ -352,31 +317,14 @@ if LeanWalker.act_steps != LeanWalker.max_steps:  # its episode loop lets the po
     raise RuntimeError("LeanWalker assumes the Walker's policy acts for the whole episode")
 
 
-class LeanKicker(LeanBiped):
-    """Bipedal-Kicker on the lean engine (same task as :class:`~thesislib.envs.bipeds.KickerEnv`)."""
+class LeanKicker(KickerTask, LeanBiped):
+    """Bipedal-Kicker on the lean engine (the task: :class:`~thesislib.envs.biped_tasks.KickerTask`)."""
 
     reference = bipeds.KickerEnv
 
-    def _extra_build(self):
-        for body in (self.hull, *self.legs):
-            for f in body.fixtures:
-                f.filterData = Box2D.b2Filter(categoryBits=0x0002, maskBits=0x0005)
-        self.ball = self.world.CreateDynamicBody(
-            position=self.ball_start,
-            fixtures=Box2D.b2FixtureDef(shape=Box2D.b2CircleShape(radius=1.0 / 3.0), density=0.5, friction=0.1,
-                                        restitution=0.7, categoryBits=0x0004, maskBits=0x0003),
-            linearDamping=1.0,
-        )
-
     def _obs(self, speeds) -> np.ndarray:
-        extra = [*_xy(_get_pos(self.hull)), *_xy(_get_pos(self.ball)), *_xy(_get_vel(self.ball))]
-        if self.normalise:
-            for i, (lo, hi) in enumerate(self.position_limits):
-                extra[i] = (extra[i] - lo) / (hi - lo)
-        else:
-            s = self.obs_scale
-            extra[:4] = [s * v for v in extra[:4]]
-        return np.concatenate([self._state(speeds), extra])
+        external = [*_xy(_get_pos(self.hull)), *_xy(_get_pos(self.ball)), *_xy(_get_vel(self.ball))]
+        return self.observation(self._state(speeds), external)
 
     def episode(self, spec, layers, keep_trace: bool = True, trace_every: int = 5):
         """One episode: ``(behaviour (2,), sum |dq|, length, trace points)``; see :meth:`LeanWalker.episode`.
@@ -386,13 +334,12 @@ class LeanKicker(LeanBiped):
         """
         self._build()
         hull, ball, joints, world = self.hull, self.ball, self.joints, self.world
-        ball_x0, ball_y0 = self.ball_start
+        traced = self.traced_body()
         act_steps, max_steps = self.act_steps, self.max_steps
         prev = self._speeds()
         obs = self._obs(prev)
-        trace = [_xy(_get_pos(ball))] if keep_trace else None
-        max_y = _y(_get_pos(ball))
-        kicked = False
+        trace = [_xy(_get_pos(traced))] if keep_trace else None
+        flight = BallFlight(_y(_get_pos(ball)))
         accel, length = 0.0, 0
         policy = forward(spec, layers)
         for t in range(max_steps):
@@ -413,26 +360,17 @@ class LeanKicker(LeanBiped):
             pos, vel = _get_pos(ball), _get_vel(ball)
             bx, by, vx, vy = _x(pos), _y(pos), _x(vel), _y(vel)
             length = t + 1
-            if by > max_y:
-                max_y = by
-            if vy > 0.1:
-                kicked = True
-            terminated = False
-            if length > act_steps:
-                landed = kicked and vy <= 0.0 and by <= ball_y0 + 1e-3
-                moved = abs(bx - ball_x0) > 1e-5
-                stopped = abs(vx) <= 0.25 and (moved or math.hypot(*_xy(_get_vel(hull))) <= 0.05)
-                terminated = stopped or landed
+            flight.add(by, vy)
+            terminated = self.kick_is_over(length, flight.kicked, bx, by, vx, vy, hull)
             accel += _abs_change(speeds, prev)
             prev = speeds
             if keep_trace and length % trace_every == 0:
-                trace.append((bx, by))
+                trace.append(_xy(_get_pos(traced)))
             if terminated or length == max_steps:
                 break
             if length < act_steps:
                 obs = self._obs(speeds)
-        bx, by = _xy(_get_pos(ball))
-        values = np.array([max_y, bx])
+        values = flight.values(_x(_get_pos(ball)))
         if keep_trace:
-            trace.append((bx, by))
+            trace.append(_xy(_get_pos(traced)))
         return values, accel, length, trace

@@ -46,6 +46,7 @@ class PandaStrikerEnv(gym.Env):
     """Panda-Striker: 24-D observation, 7-D joint-velocity action, 15,300-cell descriptor."""
 
     obs_dim, act_dim = 24, 7
+    dt = 0.0165  # seconds per control step (the time unit of the energy fitness)
     max_steps = 1000
     act_steps = 100
     descriptor = GridDescriptor(

@@ -10,7 +10,14 @@ stepping by hand, pictures and as the reference. ``engine="lean"`` (the default
 of :func:`thesislib.evaluate.evaluate`) runs a whole episode in one call with
 the same Box2D calls and much less Python (:mod:`thesislib.envs.lean_bipeds`,
 :class:`thesislib.envs.striker2d.LeanStriker2D`); its episodes are bit-identical
-to the reference's. The Panda-Striker has one engine (its time is PyBullet's).
+to the reference's. Both engines of a task inherit one declaration of it
+(:mod:`thesislib.envs.biped_tasks`, :mod:`thesislib.envs.striker2d_task`). The
+Panda-Striker has one engine (its time is PyBullet's).
+
+An entry names classes and options only: the sizes and the time step are the
+classes' own (:class:`EnvInfo` reads them on first use). The table below is
+for the reader (``tests/envs/test_task_declarations.py`` checks it against the
+classes).
 
 =================  =====================================  =====  =====  ==========
 name               what                                   obs    act    cells
@@ -30,6 +37,7 @@ panda              Panda-Striker (PyBullet)               24     7      15,300
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 from ..policies import MLPSpec
 from .protocol import missing_members
@@ -42,17 +50,36 @@ ENGINES = ("lean", "gymnasium")
 
 @dataclass(frozen=True)
 class EnvInfo:
-    """What the evaluation engine needs to know about an environment."""
+    """What the evaluation engine needs to know about an environment: its classes and how to build one.
+
+    ``obs_dim``, ``act_dim`` and ``dt`` are the environment class's own (``factory``), read from it on
+    first use and then kept: building an :class:`EnvInfo` imports nothing, and the registry repeats no size.
+    """
 
     name: str
     gym_id: str  # "" for an environment registered with register_env (no gymnasium id)
     factory: str  # "package.module:Class"
     kwargs: dict = field(default_factory=dict)
-    dt: float = 0.02
-    obs_dim: int = 0
-    act_dim: int = 0
     #: ``module:Class`` of the lean engine's episode runner (``None``: the gymnasium class runs both engines)
     lean: str | None = None
+    #: seconds per step given at registration, for a class without a ``dt`` (``None``: the class's ``dt``)
+    dt_given: float | None = None
+
+    # cached_property writes the instance's __dict__ directly, which a frozen dataclass allows
+    @cached_property
+    def obs_dim(self) -> int:
+        """Size of the observation (the class's ``obs_dim``)."""
+        return int(class_of(self).obs_dim)
+
+    @cached_property
+    def act_dim(self) -> int:
+        """Size of the action the MLP policy outputs (the class's ``act_dim``)."""
+        return int(class_of(self).act_dim)
+
+    @cached_property
+    def dt(self) -> float:
+        """Seconds per step, for the energy fitness (the class's ``dt``, unless given at registration)."""
+        return float(class_of(self).dt if self.dt_given is None else self.dt_given)
 
     @property
     def policy(self) -> MLPSpec:
@@ -60,21 +87,22 @@ class EnvInfo:
 
 
 ENVIRONMENTS: dict[str, EnvInfo] = {
-    "walker": EnvInfo("walker", "thesislib/BipedalWalker-v0", "thesislib.envs.bipeds:WalkerEnv", {}, 1 / 50, 26, 4,
+    "walker": EnvInfo("walker", "thesislib/BipedalWalker-v0", "thesislib.envs.bipeds:WalkerEnv", {},
                       "thesislib.envs.lean_bipeds:LeanWalker"),
     "walker-mixed": EnvInfo("walker-mixed", "thesislib/BipedalWalkerMixed-v0", "thesislib.envs.bipeds:WalkerEnv",
-                            {"obs_scale": 100.0}, 1 / 50, 26, 4, "thesislib.envs.lean_bipeds:LeanWalker"),
+                            {"obs_scale": 100.0}, "thesislib.envs.lean_bipeds:LeanWalker"),
     "walker-normal": EnvInfo("walker-normal", "thesislib/BipedalWalkerNormal-v0", "thesislib.envs.bipeds:WalkerEnv",
-                             {"normalise": True}, 1 / 50, 26, 4, "thesislib.envs.lean_bipeds:LeanWalker"),
+                             {"normalise": True}, "thesislib.envs.lean_bipeds:LeanWalker"),
     # §5.4.1: the original Kicker, with raw absolute positions, *is* the mixed-scale version; the
     # "normal" Kicker normalises those external elements to [0, 1]. Chapter 4 runs the original.
     "kicker": EnvInfo("kicker", "thesislib/BipedalKicker-v0", "thesislib.envs.bipeds:KickerEnv", {"normalise": True},
-                      1 / 50, 30, 4, "thesislib.envs.lean_bipeds:LeanKicker"),
+                      "thesislib.envs.lean_bipeds:LeanKicker"),
     "kicker-mixed": EnvInfo("kicker-mixed", "thesislib/BipedalKickerMixed-v0", "thesislib.envs.bipeds:KickerEnv",
-                            {}, 1 / 50, 30, 4, "thesislib.envs.lean_bipeds:LeanKicker"),
-    "striker2d": EnvInfo("striker2d", "thesislib/Striker2D-v0", "thesislib.envs.striker2d:Striker2DEnv", {}, 1 / 25, 14, 3,
+                            {}, "thesislib.envs.lean_bipeds:LeanKicker"),
+    "striker2d": EnvInfo("striker2d", "thesislib/Striker2D-v0", "thesislib.envs.striker2d:Striker2DEnv", {},
                          "thesislib.envs.striker2d:LeanStriker2D"),
-    "panda": EnvInfo("panda", "thesislib/PandaStriker-v0", "thesislib.envs.panda_striker:PandaStrikerEnv", {}, 0.0165, 24, 7),
+    # PyBullet's time step (0.0165 s) is set inside PandaStrikerEnv, which declares no ``dt``
+    "panda": EnvInfo("panda", "thesislib/PandaStriker-v0", "thesislib.envs.panda_striker:PandaStrikerEnv", {}),
 }
 
 
@@ -167,7 +195,7 @@ def register_env(name: str, factory: str, *, lean: str | None = None, dt: float 
     if not isinstance(step, (int, float)) or isinstance(step, bool) or not step > 0:
         raise ValueError(f"dt (seconds per step) must be a positive number, as an argument or a class attribute "
                          f"of {cls.__name__}; got {step!r}")
-    info = EnvInfo(name, "", str(factory), dict(kwargs), float(step), int(cls.obs_dim), int(cls.act_dim), lean)
+    info = EnvInfo(name, "", str(factory), dict(kwargs), lean, None if dt is None else float(dt))
     ENVIRONMENTS[name] = info
     return info
 
