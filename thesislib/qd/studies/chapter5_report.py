@@ -1,0 +1,446 @@
+"""Chapter 5's report (Policy Manifold Search): picking runs, summarising them, drawing the figures,
+and the claims rows of the core comparison.
+
+The notebook makes (or reads, from ``THESISLIB_RUNS``) the runs of
+:func:`thesislib.qd.studies.chapter5.chapter5_jobs`, each a summary of
+:func:`thesislib.qd.io.runs.summarise`: a dict with ``env``, ``method``, ``variant``, ``seed``,
+the per-iteration ``log`` (dicts with ``evaluations``, ``coverage``, ``mixing_ratio``,
+``fitness_mean``, ``fitness_min``, ``fitness_sum``, ``size``), the final archive (``cells``,
+``fitness``), the ``reconstruction`` history of the autoencoder and the ``timing``. This module
+holds what the notebook does with them:
+
+* picking runs: :class:`Chapter5Runs` (the core comparison's seeds, the one-seed small runs),
+  :func:`plan_evaluations`
+* summaries: :func:`final_coverage`, :func:`median`, :func:`quartile_text`, :func:`median_per_loop`,
+  :func:`reconstruction_by_loop`, :func:`qd_logs`, :func:`qd_score_curve`,
+  :func:`split_precomputed`, :func:`precomputed_summary`
+* figures (each returns the matplotlib figure): :func:`steps_figure` (Fig. 5.5),
+  :func:`coverage_figure` (Fig. 5.3), :func:`reconstruction_figure`, :func:`all_methods_figure`,
+  :func:`sweep_figure`, :func:`mixing_figure` (Fig. 5.4), :func:`mixed_figure` (Fig. 5.7),
+  :func:`archives_figure` (Fig. 5.6), :func:`archive_frame`, :func:`quality_figure` (Fig. 5.8),
+  :func:`precomputed_figure`; :func:`plot_band` draws one curve of them
+* claims: :func:`coverage_rows` (A1, §5.3.3.1, A4), :func:`quality_rows` (Fig. 5.8) and
+  :func:`core_rows` (both), for the book's runs and for precomputed ones
+
+Nothing in the library imports this module; the chapter notebook does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ... import claims
+from ...plotting import color, failed_cmap, figure, linestyle
+from .stats import curve, quartiles
+
+__all__ = ["PCT", "Chapter5Runs", "plan_evaluations", "final_coverage", "median", "quartile_text", "median_per_loop",
+           "plot_band", "steps_figure", "coverage_figure", "reconstruction_by_loop", "reconstruction_figure",
+           "all_methods_figure", "sweep_figure", "mixing_figure", "mixed_figure", "archives_figure", "archive_frame",
+           "qd_logs", "qd_score_curve", "quality_figure", "split_precomputed", "precomputed_summary",
+           "precomputed_figure", "coverage_rows", "quality_rows", "core_rows"]
+
+#: how the coverage claims print their numbers (percent, two decimals)
+PCT = dict(unit=" %", fmt=".2f")
+
+
+# ---- picking runs ----
+
+class Chapter5Runs:
+    """The runs of chapter 5, picked by task, method, variant and seed.
+
+    Args:
+        results: the run summaries (``env``, ``method``, ``variant``, ``seed``, ...).
+        seeds: the core comparison's seeds (``range(plan.seeds)``).
+        run_scale: the scale the runs were made at; below ``full`` the one-seed small-budget runs
+            have seed :data:`~thesislib.qd.studies.chapter5.SMALL_SEED`.
+        small_seed: that seed.
+    """
+
+    def __init__(self, results, seeds, run_scale: str, small_seed: int):
+        self.results = results
+        self.seeds = seeds
+        self.run_scale = run_scale
+        self.small_seed = small_seed
+
+    def of(self, env: str, method: str, variant: str = "", seeds=None) -> list[dict]:
+        """The runs of ``method`` on ``env`` (its defaults, or a variant such as "ucb" or "sigma0.1"), by seed."""
+        rs = [r for r in self.results if r["env"] == env and r["method"] == method and r["variant"] == variant]
+        return sorted((r for r in rs if seeds is None or r["seed"] in seeds), key=lambda r: r["seed"])
+
+    def core(self, env: str, method: str) -> list[dict]:
+        """The core comparison's runs of ``method`` on ``env``, by seed."""
+        return self.of(env, method, seeds=self.seeds)
+
+    def small(self, env: str, method: str, variant: str = "") -> list[dict]:
+        """The one-seed, small-budget run (seed ``small_seed`` at the smaller scales; at ``full`` the
+        lowest seed), as a list of one."""
+        rs = self.of(env, method, variant, seeds=None if self.run_scale == "full" else {self.small_seed})
+        return rs[:1]
+
+
+def plan_evaluations(jobs) -> int:
+    """Evaluations of a job list ``[(RunConfig, loops), ...]``: the initial policies and every loop's batches."""
+    return sum(c.n_init + c.batch_size * c.iterations_per_loop * n for c, n in jobs)
+
+
+# ---- summaries ----
+
+def final_coverage(rs) -> list[float]:
+    """Final coverage (%) of each run."""
+    return [100 * r["log"][-1]["coverage"] for r in rs]
+
+
+def median(vals) -> float:
+    return float(np.median(vals))
+
+
+def quartile_text(vals) -> str:
+    """``median % (25th–75th percentile)``."""
+    lo, med, hi = np.percentile(vals, [25, 50, 75])
+    return f"{med:.2f} % ({lo:.2f}–{hi:.2f})"
+
+
+def median_per_loop(series) -> list:
+    """The median over runs of a per-loop series (each run's list), over the loops every run has;
+    empty if there are no runs or a run has no values."""
+    return [np.median([x[i] for x in series]) for i in range(min(map(len, series)))] if series and all(series) else []
+
+
+def reconstruction_by_loop(rs) -> dict:
+    """The autoencoder's reconstruction of the elites per loop, median over the runs ``rs``.
+
+    Returns ``{"loops": [...], "after": (L,), "before": (L,), "epochs": [...]}``: the median relative error
+    ‖θ − f_D(f_E(θ))‖ / ‖θ‖ after each training and just before it (the previous loop's model on the
+    new elites), and the median number of epochs each training took.
+    """
+    rows = [r["reconstruction"] for r in rs]
+    loops = [h["loop"] for h in rows[0]]
+    after = np.median([[h["relative_error_median"] for h in rr] for rr in rows], axis=0)
+    before = np.median([[h["relative_error_before_median"] for h in rr] for rr in rows], axis=0)
+    epochs = [int(np.median([rr[i]["epochs"] for rr in rows])) for i in range(len(loops))]
+    return {"loops": loops, "after": after, "before": before, "epochs": epochs}
+
+
+def qd_logs(rs, offset: float) -> list[list[dict]]:
+    """Each run's QD score per logged iteration: the elites' fitness sum, each shifted by ``-offset``
+    (the lowest fitness any run of the task logged), so every elite adds a non-negative amount."""
+    return [[{"evaluations": e["evaluations"], "qd": e["fitness_sum"] - e["size"] * offset} for e in r["log"]]
+            for r in rs]
+
+
+def qd_score_curve(rs, offset: float):
+    """``(evaluations (T,), median (T,), 25th (T,), 75th (T,))`` of the QD score over the runs ``rs``."""
+    grid, vals = curve(qd_logs(rs, offset), key="qd")
+    return (grid, *quartiles(vals))
+
+
+def split_precomputed(pre_runs, methods) -> tuple[list, list, dict]:
+    """A precomputed file's runs by task and method: ``(envs, methods present, {(env, method): runs with
+    the method's defaults})``, methods in the order of ``methods``."""
+    envs_p = sorted({r["env"] for r in pre_runs})
+    methods_p = [m for m in methods if any(r["method"] == m and r["variant"] == "" for r in pre_runs)]
+    return envs_p, methods_p, {(env, m): [r for r in pre_runs if r["env"] == env and r["method"] == m
+                                          and r["variant"] == ""] for env in envs_p for m in methods_p}
+
+
+def precomputed_summary(runs_p: dict, envs_p, methods_p) -> tuple[dict, dict]:
+    """``(final coverages, quality)`` of precomputed runs: ``{(env, m): [final coverage (%) per run]}`` and
+    ``{(env, m): (median final average fitness, median final QD score)}``, the QD score shifted by the
+    lowest fitness any run of the task logged."""
+    final_p = {k: final_coverage(rs) for k, rs in runs_p.items()}
+    quality_p = {}
+    for env in envs_p:
+        offset = min(e["fitness_min"] for m in methods_p for r in runs_p[(env, m)] for e in r["log"])
+        for m in methods_p:
+            last = [r["log"][-1] for r in runs_p[(env, m)]]
+            quality_p[(env, m)] = (median([e["fitness_mean"] for e in last]),
+                                   median([e["fitness_sum"] - e["size"] * offset for e in last]))
+    return final_p, quality_p
+
+
+# ---- figures ----
+
+def plot_band(ax, rs, label, key="coverage", factor=100.0, **kw):
+    """Median and 25-75 % band over seeds of a logged quantity against evaluations."""
+    start = 1 if key == "mixing_ratio" else 0  # the initial random batch has no mixing ratio
+    grid, vals = curve([r["log"][start:] for r in rs], key=key)
+    med, lo, hi = quartiles(factor * vals)
+    ax.plot(grid, med, label=label, color=color(label), ls=kw.get("ls", linestyle(label)), lw=kw.get("lw", 1.5))
+    if len(rs) > 1:
+        ax.fill_between(grid, lo, hi, color=color(label), alpha=0.15, lw=0)
+
+
+def steps_figure(X, children: dict, parent, spreads: dict):
+    """Fig. 5.5: the children of one parent from each latent mutation, in the plane of the collection's
+    two main principal directions.
+
+    Args:
+        X: ``(N, P)`` the collection.
+        children: ``{kind: (K, P) decoded children}``, one panel each (four).
+        parent: ``(1, P)`` the decoded parent.
+        spreads: ``{kind: rms decoded step}``, for the titles.
+    """
+    mu = X.mean(axis=0)
+    _, _, Vt = np.linalg.svd(X - mu, full_matrices=False)
+    fig, axes = figure(2, 2, height=5.6, sharex=True, sharey=True)
+    for ax, (kind, kids) in zip(axes.ravel(), children.items()):
+        ax.scatter(*((X - mu) @ Vt[:2].T).T, s=5, color="0.75", label="collection")
+        ax.scatter(*((kids - mu) @ Vt[:2].T).T, s=5, color=color("informed"), label="children")
+        ax.scatter(*((parent - mu) @ Vt[:2].T).T, s=40, marker="*", color="k", label="parent")
+        ax.set_title(f"{kind}: rms step {spreads[kind]:.2f}")
+    for ax in axes[1]:
+        ax.set_xlabel("principal direction 1")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("principal direction 2")
+    axes[0, 0].legend()
+    return fig
+
+
+def coverage_figure(runs: Chapter5Runs, plan, envs, methods):
+    """Fig. 5.3: coverage (top) and PoMS's share of parameter-space children (bottom) against evaluations
+    in the core comparison, median and quartiles over the seeds; dotted verticals: retraining."""
+    fig, axes = figure(2, len(envs), height=5.6, sharex="col")
+    for col, env in enumerate(envs):
+        for m in methods:
+            plot_band(axes[0, col], runs.core(env, m), m)
+        for m in ("poms", "poms-pinv"):
+            plot_band(axes[1, col], runs.core(env, m), m, key="mixing_ratio", factor=1.0)
+        st = next(s for s in plan.studies if s.name.startswith("core-") and env in s.envs).budget
+        for k in range(1, st.loops):
+            for ax in axes[:, col]:
+                ax.axvline(st.n_init + k * st.batch_size * st.iterations_per_loop, color="0.6", ls=":", lw=1)
+        axes[0, col].set_title(f"{env} ({len(runs.core(env, 'poms'))} seeds)")
+        axes[0, col].set_ylabel("coverage (%)" if col == 0 else "")
+        axes[1, col].set_ylim(-0.05, 1.05)
+        axes[1, col].set_xlabel("evaluations")
+        axes[1, col].set_ylabel("parameter-space share" if col == 0 else "")
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncols=4)
+    return fig
+
+
+def reconstruction_figure(recon: dict, envs, methods):
+    """The median relative reconstruction error per loop after training (solid) and before it (dashed).
+
+    Args:
+        recon: ``{(env, method): reconstruction_by_loop(...)}``.
+    """
+    fig, axes = figure(1, len(envs), height=3.0, sharey=True)
+    for col, env in enumerate(envs):
+        for m in methods:
+            loops, after, before = recon[(env, m)]["loops"], recon[(env, m)]["after"], recon[(env, m)]["before"]
+            axes[0, col].plot(loops, after, marker="o", color=color(m), label=m)
+            axes[0, col].plot(loops[1:], before[1:], marker="o", ls="--", color=color(m))
+        axes[0, col].set_yscale("log")
+        axes[0, col].set_title(env)
+        axes[0, col].set_xlabel("loop (0: the initial collection)")
+        axes[0, col].set_xticks(loops)
+    axes[0, 0].set_ylabel("relative error (median)")
+    axes[0, 0].legend()
+    return fig
+
+
+def all_methods_figure(runs: Chapter5Runs, envs, core_envs, methods):
+    """Coverage of the one-seed small-budget runs: every method in ``methods`` on the ``core_envs``, PoMS
+    and MAPE-Iso on the other ``envs`` (one panel per task, at most four)."""
+    fig, axes = figure(2, 2, height=5.6)
+    for ax, env in zip(axes.ravel(), envs):
+        for m in (methods if env in core_envs else ("poms", "mape-iso")):
+            plot_band(ax, runs.small(env, m), m)
+        ax.set_title(env)
+        ax.set_xlabel("evaluations")
+        ax.set_ylabel("coverage (%)")
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncols=5)
+    return fig
+
+
+def sweep_figure(sigma: float, factors, sweep: dict, variance_coverage: float):
+    """Final coverage against Σθ = ``sigma`` times each factor for ``poms`` and ``poms-pinv``
+    (``sweep[(method, factor)]``), and PoMS with Σθ read as a variance (a cross at ``sigma``)."""
+    fig, axes = figure(1, 1, width=4.6, height=3.0)
+    for m in ("poms", "poms-pinv"):
+        axes[0, 0].plot([sigma * f for f in factors], [sweep[(m, f)] for f in factors], marker="o", color=color(m),
+                        label=m)
+    axes[0, 0].plot([sigma], [variance_coverage], marker="x", ms=9, ls="", color=color("poms"),
+                    label="poms, Σθ as a variance")
+    axes[0, 0].set_xscale("log")
+    axes[0, 0].set_xlabel("σθ")
+    axes[0, 0].set_ylabel("final coverage (%)")
+    axes[0, 0].legend()
+    return fig
+
+
+def mixing_figure(mix_runs: dict, envs, mixings):
+    """Fig. 5.4: PoMS's coverage (top) and share of parameter-space children (bottom) for each mixing
+    strategy (``mix_runs[(env, mixing)]``)."""
+    fig, axes = figure(2, len(envs), width=5.5 * len(envs) if len(envs) < 3 else 12, height=5.0, sharex="col")
+    for col, env in enumerate(envs):
+        for mx in mixings:
+            rs = mix_runs[(env, mx)]
+            plot_band(axes[0, col], rs, mx)
+            plot_band(axes[1, col], rs, mx, key="mixing_ratio", factor=1.0)
+        axes[0, col].set_title(f"PoMS on {env}")
+        axes[0, col].set_ylabel("coverage (%)" if col == 0 else "")
+        axes[1, col].set_ylabel("parameter-space share" if col == 0 else "")
+        axes[1, col].set_xlabel("evaluations")
+    axes[0, 0].legend()
+    return fig
+
+
+def mixed_figure(mixed_runs, normal_runs: dict, envs):
+    """Fig. 5.7: coverage and share of parameter-space children of PoMS and PoMS-PCA on the mixed-scale
+    tasks ``envs`` (``mixed_runs(env, method)``), with PoMS on the normal task dashed (``normal_runs[env]``)."""
+    fig, axes = figure(1, 2 * len(envs), width=11, height=3.2)
+    for k, env in enumerate(envs):
+        ax_cov, ax_mix = axes[0, 2 * k], axes[0, 2 * k + 1]
+        for m in ("poms", "poms-pca"):
+            plot_band(ax_cov, mixed_runs(env, m), m)
+            plot_band(ax_mix, mixed_runs(env, m), m, key="mixing_ratio", factor=1.0)
+        grid, vals = curve([r["log"] for r in normal_runs[env]])
+        ax_cov.plot(grid, np.nanmedian(100 * vals, axis=0), ls="--", color=color("poms"),
+                    label=f"poms on {env.removesuffix('-mixed')}")
+        ax_cov.set_title(f"{env}: coverage (%)")
+        ax_mix.set_title(f"{env}: parameter-space share")
+        ax_mix.set_ylim(-0.05, 1.05)
+        for ax in (ax_cov, ax_mix):
+            ax.set_xlabel("evaluations")
+        ax_cov.legend()
+    return fig
+
+
+def archives_figure(shown: dict, grid):
+    """Fig. 5.6: final archives coloured by fitness on one scale, empty cells white, cut above the highest
+    filled row.
+
+    Args:
+        shown: ``{method: run}``, each run with its archive's ``cells`` and ``fitness``.
+        grid: the task's :class:`~thesislib.envs.descriptors.GridDescriptor` (2-D).
+    """
+    fig, axes = figure(1, len(shown), height=3.0, sharey=True)
+    f_all = np.concatenate([r["fitness"] for r in shown.values()])
+    top_row = max(int(np.unravel_index(r["cells"], grid.shape)[0].max()) for r in shown.values()) + 2
+    for ax, (m, r) in zip(axes[0], shown.items()):
+        img = np.full(grid.n_cells, np.nan)
+        img[r["cells"]] = r["fitness"]
+        im = ax.imshow(img.reshape(grid.shape)[: max(top_row, 5)], origin="lower", aspect="auto",
+                       cmap=failed_cmap("viridis", "white"), interpolation="nearest",
+                       vmin=float(f_all.min()), vmax=float(f_all.max()))
+        ax.set_title(f"{m}: {len(r['cells'])} cells")
+        ax.set_xlabel("final ball x bin")
+        ax.grid(False)
+    axes[0, 0].set_ylabel("max ball height bin")
+    fig.colorbar(im, ax=axes[0].tolist(), label="fitness (energy; empty: white)")
+    return fig
+
+
+def archive_frame(loop: int, *, snapshots, grid):
+    """One frame of the archive-growth slider: the archive after ``loop`` on the final archive's colour
+    scale and rows.
+
+    Args:
+        snapshots: ``[(evaluations, cells (n,), fitness (n,)), ...]`` after the initial policies and each loop.
+        grid: the task's :class:`~thesislib.envs.descriptors.GridDescriptor` (2-D).
+    """
+    _, cells_end, fit_end = snapshots[-1]
+    rows_end = int(np.unravel_index(cells_end, grid.shape)[0].max()) + 2
+    evals, cells, fit = snapshots[loop]
+    img = np.full(grid.n_cells, np.nan)
+    img[cells] = fit
+    fig, axes = figure(1, 1, height=2.8)
+    im = axes[0, 0].imshow(img.reshape(grid.shape)[: max(rows_end, 5)], origin="lower", aspect="auto",
+                           cmap=failed_cmap("viridis", "white"), interpolation="nearest",
+                           vmin=float(fit_end.min()), vmax=float(fit_end.max()))
+    axes[0, 0].set_title(f"PoMS on the Kicker, loop {loop}: {len(cells)} cells after {evals:,} evaluations")
+    axes[0, 0].set_xlabel("final ball x bin")
+    axes[0, 0].set_ylabel("max ball height bin")
+    axes[0, 0].grid(False)
+    fig.colorbar(im, ax=axes[0, 0], label="fitness (empty: white)")
+    return fig
+
+
+def quality_figure(runs: Chapter5Runs, qd_curves: dict, envs, methods):
+    """Fig. 5.8: average fitness of the elites (top) and QD score (bottom) against evaluations in the core
+    comparison, median and quartiles over the seeds.
+
+    Args:
+        qd_curves: ``{(env, method): qd_score_curve(...)}``.
+    """
+    fig, axes = figure(2, len(envs), width=11, height=5.2, sharex="col")
+    for col, env in enumerate(envs):
+        for m in methods:
+            plot_band(axes[0, col], runs.core(env, m), m, key="fitness_mean", factor=1.0)
+            grid, med_qd, lo, hi = qd_curves[(env, m)]
+            axes[1, col].plot(grid, med_qd, color=color(m), ls=linestyle(m), label=m)
+            axes[1, col].fill_between(grid, lo, hi, color=color(m), alpha=0.15, lw=0)
+        axes[0, col].set_title(f"{env}: average fitness")
+        axes[1, col].set_title(f"{env}: QD score")
+        axes[1, col].set_xlabel("evaluations")
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncols=4)
+    return fig
+
+
+def precomputed_figure(pre_split: dict):
+    """Coverage against evaluations of precomputed runs, one row per file (``{name: split_precomputed(...)}``)
+    and one panel per task."""
+    n_cols = max(len(envs_p) for envs_p, _, _ in pre_split.values())
+    fig, axes = figure(len(pre_split), n_cols, height=3.2 * len(pre_split))
+    for row, (name, (envs_p, methods_p, runs_p)) in enumerate(pre_split.items()):
+        for col, env in enumerate(envs_p):
+            for m in methods_p:
+                if runs_p[(env, m)]:
+                    plot_band(axes[row, col], runs_p[(env, m)], m)
+            axes[row, col].set_title(f"{env}, precomputed ({name})")
+            axes[row, col].set_xlabel("evaluations")
+            axes[row, col].set_ylabel("coverage (%)")
+        axes[row, 0].legend()
+    return fig
+
+
+# ---- claims ----
+
+def coverage_rows(table, final_of, envs, methods, label="", measured=""):
+    """The core comparison's coverage claims (A1, §5.3.3.1, A4) on ``envs`` into ``table``, from the per-seed
+    final coverages ``final_of[(env, m)]`` of ``methods``; ``label`` marks the rows of another scale,
+    ``measured`` is said where the runs come from."""
+    others = [m for m in methods if m != "poms"]
+    for e in envs:
+        nb = max(others, key=lambda m: median(final_of[(e, m)]))
+        table.add(f"A1{label}: PoMS reaches the highest coverage on {e}", "Fig. 5.3",
+                  claims.compare(final_of[(e, "poms")], final_of[(e, nb)], ">", names=("PoMS", nb), **PCT),
+                  measured=f"final coverage; {nb} is the best other of {', '.join(others)}{measured}")
+        if "mape-iso" in methods:
+            table.add(f"A1{label}: PoMS reaches a higher coverage than MAPE-Iso on {e}",
+                      "Mann-Whitney p vs MAPE-Iso: Kicker 0.009, 2D-Striker 0.21 (Walker 0.25, Panda 0.009)",
+                      claims.compare(final_of[(e, "poms")], final_of[(e, "mape-iso")], ">",
+                                     names=("PoMS", "MAPE-Iso"), **PCT),
+                      measured=f"final coverage{measured}")
+        if "poms-pinv" in methods:
+            table.add(f"§5.3.3.1{label}: both Jacobian scalings achieve similar performance on {e}",
+                      "§5.3.3.1 (eq. 5.7 and its pseudo-inverse)",
+                      claims.similar(final_of[(e, "poms")], final_of[(e, "poms-pinv")], tolerance=0.1,
+                                     names=("eq. 5.7", "pseudo-inverse, matched step"), **PCT),
+                      measured=f"final coverage; the pseudo-inverse form at eq. 5.7's median decoded step{measured}")
+        gain = [100 * (v / max(median(final_of[(e, nb)]), 1e-12) - 1) for v in final_of[(e, "poms")]]
+        table.add(f"A4{label}: PoMS is well above (here: at least 5 %) the next best method in median coverage on {e}",
+                  "§5.4.3: Walker +15 %, Kicker +9 %",
+                  claims.compare(gain, 5.0, ">", names=(f"PoMS's gain over {nb}'s median", "the threshold"),
+                                 unit=" %", fmt=".0f"),
+                  measured=f"final coverage{measured}")
+
+
+def quality_rows(table, quality_of, envs, methods, label="", measured=""):
+    """The Fig. 5.8 claim on ``envs`` into ``table``: no one of ``methods`` ends highest in both the median
+    average fitness and the median QD score (``quality_of[(env, m)]``, that pair)."""
+    for e in envs:
+        top_avg = max(methods, key=lambda m: quality_of[(e, m)][0])
+        top_qd = max(methods, key=lambda m: quality_of[(e, m)][1])
+        table.add(f"No one method maximises both the average fitness and the QD score on {e}{label}", "Fig. 5.8",
+                  claims.exact(top_avg != top_qd, f"highest median average fitness: {top_avg}; highest median "
+                                                  f"QD score: {top_qd}"),
+                  measured=measured.removeprefix("; ").strip())
+
+
+def core_rows(table, final_of, quality_of, envs, methods, label="", measured=""):
+    """The core comparison's claims rows (A1, §5.3.3.1, A4, Fig. 5.8) on ``envs``: :func:`coverage_rows`
+    and :func:`quality_rows`."""
+    coverage_rows(table, final_of, envs, methods, label=label, measured=measured)
+    quality_rows(table, quality_of, envs, methods, label=label, measured=measured)
