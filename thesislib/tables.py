@@ -63,8 +63,9 @@ def _looks_numeric(text: str) -> bool:
     return True
 
 
-def show_table(header, rows, caption: str = "", numeric=None) -> Table:
-    """Display a :class:`Table` (in a notebook) and return it."""
+def show_table(header, rows, caption: str = "", numeric=None) -> None:
+    """Display a :class:`Table` (in a notebook; its text outside one). Returns nothing, so a cell that
+    ends with it shows the table once (use :class:`Table` itself to keep one)."""
     table = Table(header, rows, caption, numeric)
     try:
         from IPython.display import display
@@ -72,4 +73,3 @@ def show_table(header, rows, caption: str = "", numeric=None) -> Table:
         display(table)
     except ImportError:  # pragma: no cover - outside IPython
         print(repr(table))
-    return table

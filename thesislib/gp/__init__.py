@@ -1,7 +1,7 @@
 """Gaussian processes: kernels (eq. 2.18) and the exact posterior (eqs. 2.16-2.17).
 
 The gpytorch cross-check lives in :mod:`thesislib.gp.reference` and is imported
-only when used (it pulls in torch).
+only when used (it pulls in torch); chapter 2's figures in :mod:`thesislib.gp.figures`.
 """
 
 from .kernels import (

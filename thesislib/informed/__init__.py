@@ -6,6 +6,8 @@
 * :mod:`.search`     the loop (Algorithm 1) and the baselines
 * :mod:`.testing`    model inversion (eq. 3.4) and test-set scoring
 * :mod:`.transfer`   re-running the successful trials in a changed environment (§3.3.4)
+* :mod:`.experiment` chapter 3's budgets per scale and learning curves
+* :mod:`.plots`, :mod:`.summaries`  the chapter's figures and the GP-update cost measurement
 """
 
 from .grid import TEST_ANGLES, TEST_DISTANCES, ParameterGrid, test_targets
