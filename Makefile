@@ -36,11 +36,13 @@ check-scale:
 
 venv: $(STAMP)
 
-$(STAMP): environment.txt pyproject.toml
+$(STAMP): environment.txt pyproject.toml thesislib/envs/_box2d_episodes.cpp thesislib/envs/build_compiled.py
 	@$(PYTHON) -c 'import sys; v = sys.version_info[:2]; sys.exit(0 if v == (3, 11) else "thesislib needs Python 3.11 (pybullet has wheels only for 3.11); found %d.%d at $(PYTHON). Set PYTHON=/path/to/python3.11" % v)'
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r environment.txt
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	@# the compiled Box2D engine (C++; one line and the lean engine instead if it cannot be built)
+	$(PY) -m thesislib.envs.build_compiled
 	touch $@
 
 # The browser test drives Debian's chromium through playwright (no browser download).

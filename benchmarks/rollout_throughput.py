@@ -1,11 +1,13 @@
 """Rollout throughput of the chapter 4-5 environments, side by side in one run.
 
-1. Episodes per second on one core, lean engine against the gymnasium engine
-   (today's reference), with the same policies: U(-1, 1), Glorot, and the elites
-   of a short MAP-Elites run (what the search actually evaluates: longer
-   episodes, kicks, walking). Rounds alternate the engines; each engine's best
-   round counts, so a burst of load on a shared machine hits both alike.
-2. Bipedal-Walker steps per second, lean engine against gymnasium's raw
+1. Episodes per second on one core, compiled against lean against the gymnasium
+   engine (the reference), with the same policies: U(-1, 1), Glorot, and the
+   elites of a short MAP-Elites run (what the search actually evaluates: longer
+   episodes, kicks, walking), and each set's ratios; a last line per task pools
+   the sets (total episodes over total time). Rounds alternate the engines;
+   each engine's best round counts, so a burst of load on a shared machine hits
+   all alike. The compiled engine's MLP alone against numpy's is timed too.
+2. Bipedal-Walker steps per second, compiled and lean engines against gymnasium's raw
    ``BipedalWalker-v3`` stepped directly with the same policies (its 24-value
    observation feeds the same MLP, the two absolute-position inputs set to 0).
    Like for like: every policy gets one reset and exactly as many steps on both
@@ -24,6 +26,7 @@
 
 from __future__ import annotations
 
+import thesislib  # noqa: F401  (first: the numeric pins, before numpy loads its kernels)
 import argparse
 import concurrent.futures as cf
 import cProfile
@@ -36,7 +39,7 @@ import time
 import gymnasium as gym
 import numpy as np
 
-from thesislib.envs import lean_bipeds
+from thesislib.envs import compiled_box2d, lean_bipeds
 from thesislib.envs.registry import env_info
 from thesislib.evaluate import evaluate
 from thesislib.policies import init_glorot, init_uniform
@@ -71,16 +74,39 @@ def policy_sets(name: str, n: int, rng) -> dict[str, np.ndarray]:
     return sets
 
 
+ENGINES = ("compiled", "lean", "gymnasium")
+
+
 def engines(args, rng) -> None:
-    print(f"1. Episodes/s on one core, lean vs gymnasium engine (best of {args.rounds} alternating rounds)")
+    print(f"1. Episodes/s on one core, compiled vs lean vs gymnasium engine (best of {args.rounds} alternating rounds)")
+    if not compiled_box2d.available():
+        print(f"   (the compiled engine is not built here: {compiled_box2d.UNAVAILABLE}; it runs the lean engine)")
     for name in ("walker", "kicker", "striker2d", "panda"):
+        total = {e: 0.0 for e in ENGINES}
+        episodes = 0
         for label, P in policy_sets(name, args.policies, rng).items():
-            fns = {e: (lambda e=e: evaluate(name, P, engine=e, trace=False)) for e in ("gymnasium", "lean")}
-            evaluate(name, P[:2], engine="gymnasium"), evaluate(name, P[:2])  # build both outside the timing
+            fns = {e: (lambda e=e: evaluate(name, P, engine=e, trace=False)) for e in ENGINES}
+            for e in ENGINES:  # build each engine's environment outside the timing
+                evaluate(name, P[:2], engine=e)
             lengths = evaluate(name, P, trace=False).lengths
             t = best_of(args.rounds, fns)
-            print(f"   {name:>9} {label:>8}: lean {len(P) / t['lean']:7.1f} ep/s, gymnasium {len(P) / t['gymnasium']:7.1f}"
-                  f" ep/s: {t['gymnasium'] / t['lean']:.2f}x  (mean length {lengths.mean():.0f} steps)")
+            episodes += len(P)
+            for e in ENGINES:
+                total[e] += t[e]
+            print(f"   {name:>9} {label:>8}: compiled {len(P) / t['compiled']:7.1f}, lean {len(P) / t['lean']:7.1f}, "
+                  f"gymnasium {len(P) / t['gymnasium']:7.1f} ep/s: compiled/lean {t['lean'] / t['compiled']:.2f}x, "
+                  f"lean/gymnasium {t['gymnasium'] / t['lean']:.2f}x  (mean length {lengths.mean():.0f} steps)")
+        print(f"   {name:>9} all sets: compiled/lean {total['lean'] / total['compiled']:.2f}x, compiled/gymnasium "
+              f"{total['gymnasium'] / total['compiled']:.2f}x ({episodes} episodes)")
+    spec = env_info("kicker").policy
+    layers = spec.unflatten(init_uniform(spec, 1, rng)[0])
+    obs = rng.normal(size=spec.obs_dim)
+    mlp, numpy_mlp = compiled_box2d.policy(spec, layers), lean_bipeds.forward(spec, layers)
+    if type(mlp).__name__ == "Mlp":  # the compiled MLP over numpy's kernels (not the numpy fallback)
+        t = best_of(args.rounds, {"compiled": lambda: [mlp(obs) for _ in range(5000)],
+                                  "numpy": lambda: [numpy_mlp(obs) for _ in range(5000)]})
+        print(f"   the Kicker's MLP, one forward pass: compiled (numpy's kernels) {t['compiled'] / 5 * 1e3:.2f} us, "
+              f"numpy {t['numpy'] / 5 * 1e3:.2f} us: {t['numpy'] / t['compiled']:.2f}x")
 
 
 def gym_walker_steps(params: np.ndarray, lengths: np.ndarray) -> int:
@@ -98,19 +124,22 @@ def gym_walker_steps(params: np.ndarray, lengths: np.ndarray) -> int:
 
 
 def versus_gymnasium(args, rng) -> None:
-    print("2. Walker steps/s, lean engine vs gymnasium's raw BipedalWalker-v3 (same policies, resets and steps)")
+    print("2. Walker steps/s, compiled and lean engines vs gymnasium's raw BipedalWalker-v3 (same policies, resets "
+          "and steps)")
     spec = env_info("walker").policy
     for label, P in (("U(-1,1)", init_uniform(spec, args.policies, rng)), ("Glorot", init_glorot(spec, args.policies, rng))):
         lengths = evaluate("walker", P, trace=False).lengths
         steps = int(lengths.sum())
-        t = best_of(args.rounds, {"lean": lambda: evaluate("walker", P, trace=False),
+        t = best_of(args.rounds, {"compiled": lambda: evaluate("walker", P, trace=False, engine="compiled"),
+                                  "lean": lambda: evaluate("walker", P, trace=False, engine="lean"),
                                   "gym": lambda: gym_walker_steps(P, lengths)})
-        print(f"   {label:>8}: lean {steps / t['lean']:8,.0f} steps/s, BipedalWalker-v3 {steps / t['gym']:8,.0f} steps/s"
-              f" ({steps} steps, {len(P)} resets each): {t['gym'] / t['lean']:.2f}x")
+        print(f"   {label:>8}: compiled {steps / t['compiled']:8,.0f}, lean {steps / t['lean']:8,.0f}, "
+              f"BipedalWalker-v3 {steps / t['gym']:8,.0f} steps/s ({steps} steps, {len(P)} resets each): "
+              f"compiled {t['gym'] / t['compiled']:.2f}x, lean {t['gym'] / t['lean']:.2f}x")
 
 
 def parallel(args, rng) -> None:
-    print("5. Two workers against one (lean engine, Kicker)")
+    print("5. Two workers against one (compiled engine, Kicker)")
     name = "kicker"
     spec = env_info(name).policy
     Q = np.concatenate([init_uniform(spec, 2 * args.policies, rng), init_glorot(spec, 2 * args.policies, rng)])
@@ -164,13 +193,13 @@ def engine_overhead(args, rng) -> None:
     info = env_info("kicker")
     spec = info.policy
     P = np.concatenate([init_uniform(spec, args.policies, rng), init_glorot(spec, args.policies, rng)])
-    env = make_env("kicker", "lean")
+    env = make_env("kicker", "lean")  # the lean engine's bare episodes: what evaluate() adds is measured
 
     def bare():
         for p in P:
             env.episode(spec, spec.unflatten(p), False)
 
-    t = best_of(args.rounds, {"bare": bare, "evaluate": lambda: evaluate("kicker", P, trace=False)})
+    t = best_of(args.rounds, {"bare": bare, "evaluate": lambda: evaluate("kicker", P, trace=False, engine="lean")})
     sizes = {tr: len(pickle.dumps(_run_chunk(info, P, "lean", tr))) / len(P) for tr in (True, False)}
     print(f"   evaluate() takes {t['evaluate'] / t['bare'] - 1:+.1%} over the bare episodes; a worker sends back "
           f"{sizes[True]:.0f} bytes per episode with trajectories, {sizes[False]:.0f} without "

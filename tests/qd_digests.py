@@ -261,8 +261,15 @@ def expected_layout() -> dict[str, str]:
 
 def _eval_jobs():
     for env in EVAL_ENVS:
-        for engine in (("lean",) if env in ("panda", "puck") else ("lean", "gymnasium")):
+        for engine in (("compiled", "lean") if env in ("panda", "puck") else ("compiled", "lean", "gymnasium")):
             yield f"eval/{env}/{engine}", (lambda env=env, engine=engine: eval_digest(env, engine))
+
+
+def expected_eval(key: str) -> str:
+    """The recorded digest of an evaluation batch; the compiled engine (issue 22, after the recording) must
+    give the lean engine's."""
+    layout = expected_layout()
+    return layout[key] if key in layout else layout[key.replace("/compiled", "/lean")]
 
 
 EXTRA = {"ch2/gp-posterior": ch2_gp_digest, "ch3/searches": ch3_search_digest, "ch4/models": ch4_models_digest}

@@ -85,8 +85,7 @@ def results():
 @pytest.mark.skipif(dispatch.level_holds() is False, reason=f"this CPU is below {dispatch.LEVEL}: the pins cannot hold")
 @pytest.mark.parametrize("case", _cases())
 def test_digests_are_the_recorded_ones_whatever_the_cpu_would_pick(case, results):
-    layout = D.expected_layout()
-    expected = {**D.expected(), **{k: layout[k] for k in D.EVAL}}
+    expected = {**D.expected(), **{k: D.expected_eval(k) for k in D.EVAL}}
     got = results[case]
     differing = sorted(k for k in expected if got.get(k) != expected[k])
     assert not differing, f"{case}: {len(differing)} digests differ: {differing[:6]}"

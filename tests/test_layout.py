@@ -53,11 +53,24 @@ def _targets(module: str, is_package: bool, node) -> list[str]:
     return [n for n in names if n in MODULES]
 
 
+def _module_level(statements) -> set[int]:
+    """The statements that run at import: the module's own, and those inside its top-level try / if blocks."""
+    out = set()
+    for node in statements:
+        out.add(id(node))
+        if isinstance(node, (ast.Try, ast.If)):
+            inner = list(node.body) + list(node.orelse) + list(getattr(node, "finalbody", []))
+            for handler in getattr(node, "handlers", []):
+                inner += handler.body
+            out |= _module_level(inner)
+    return out
+
+
 def edges() -> tuple[set[tuple[str, str]], set[tuple[str, str]]]:
     """``(module-level edges, function-level edges)`` between thesislib modules."""
     top, nested = set(), set()
     for name, (tree, is_package) in MODULES.items():
-        body = {id(n) for n in tree.body}
+        body = _module_level(tree.body)
         for node in ast.walk(tree):
             if isinstance(node, (ast.Import, ast.ImportFrom)):
                 for target in _targets(name, is_package, node):

@@ -16,10 +16,12 @@ restarted and the lost chunks run again (:func:`thesislib.pool.run_chunks`;
 worker's tasks by itself.
 
 Episodes are deterministic, so the results do not depend on the executor or
-on how the batch is split. ``engine="lean"`` (the default) runs each episode in
-one call of the environment's lean runner, ``engine="gymnasium"`` steps the
-gymnasium environment; both give bit-identical evaluations
-(:mod:`thesislib.envs.registry`). ``trace=False`` leaves the trajectories out,
+on how the batch is split. Three engines give bit-identical evaluations
+(:mod:`thesislib.envs.registry`): ``engine="compiled"`` (the default, the
+fastest) runs the Box2D tasks' episode loop in C++
+(:mod:`thesislib.envs.compiled_box2d`; where the extension is not built, the
+lean engine runs and one line says so), ``"lean"`` runs each episode in one
+Python call, ``"gymnasium"`` steps the gymnasium environment. ``trace=False`` leaves the trajectories out,
 which is what the search loops ask for: nothing reads them there, and they are
 most of what a worker would send back. A simulator exception, or a parameter vector (or
 action) with NaN or inf, gives a *failed* evaluation with its reason, counted
@@ -46,12 +48,12 @@ __all__ = ["Evaluation", "EvaluationBatch", "rollout", "evaluate"]
 
 
 def evaluate(env: str, params, executor=None, chunksize: int | None = None, progress: bool = False,
-             engine: str = "lean", trace: bool = True) -> EvaluationBatch:
+             engine: str = "compiled", trace: bool = True) -> EvaluationBatch:
     """Evaluate ``params`` ``(B, P)`` (or one ``(P,)`` vector) on environment ``env``.
 
     Args:
         env: an environment name or gymnasium id (see :mod:`thesislib.envs.registry`).
-        engine: ``"lean"`` (default) or ``"gymnasium"``; both give the same evaluations.
+        engine: ``"compiled"`` (default), ``"lean"`` or ``"gymnasium"``; all give the same evaluations.
         trace: keep each episode's trajectory (:attr:`Evaluation.trace`); ``False`` sends less back.
         executor: ``None`` (in process), a ``concurrent.futures.Executor`` or a dask ``Client``.
         chunksize: policies per task (default: the batch split into about 4 tasks per worker).
@@ -64,6 +66,8 @@ def evaluate(env: str, params, executor=None, chunksize: int | None = None, prog
     info = env_info(env)
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(map(repr, ENGINES))}; got {engine!r}")
+    if engine == "compiled":  # where it is not built, say so here (once), not in every worker
+        getattr(class_of(info, engine), "check_built", lambda: True)()
     P = info.policy.check(params)
     P = P[None, :] if P.ndim == 1 else P
     pool = as_executor(executor)

@@ -70,13 +70,13 @@ def _drop_cached(env) -> None:
             del cache[key]
 
 
-def run_chunk(info: EnvInfo, params: np.ndarray, engine: str = "lean", trace: bool = True) -> list[Evaluation]:
+def run_chunk(info: EnvInfo, params: np.ndarray, engine: str = "compiled", trace: bool = True) -> list[Evaluation]:
     """Worker: evaluate a ``(b, P)`` chunk with this thread's environment for ``info`` on ``engine``.
 
     The worker gets the :class:`EnvInfo` itself, not a name, so environments registered in the main
     process only (:func:`~thesislib.envs.registry.register_env`) work here too.
     """
-    key = (info.name, info.factory, info.lean, repr(sorted(info.kwargs.items())), engine)
+    key = (info.name, info.factory, info.lean, info.compiled, repr(sorted(info.kwargs.items())), engine)
     out = []
     for p in params:
         cache = _cache()

@@ -38,8 +38,9 @@ def test_gp_searches_and_models_are_unchanged(key, expected):
 
 @pytest.mark.parametrize("key", sorted(D.EVAL))
 def test_every_environment_and_engine_evaluates_as_before_the_new_layout(key):
-    """One batch per environment and engine (a NaN policy among them): the same as at 4ae4e5b (issue 20)."""
-    assert D.EVAL[key]() == D.expected_layout()[key]
+    """One batch per environment and engine (a NaN policy among them): the same as at 4ae4e5b (issue 20);
+    the compiled engine's the same as the lean engine's there."""
+    assert D.EVAL[key]() == D.expected_eval(key)
 
 
 @pytest.mark.parametrize("revert", sorted(D.REVERTS))

@@ -4,6 +4,8 @@
 * :mod:`.biped_tasks`      Bipedal-Walker and Bipedal-Kicker as tasks: constants and rules, declared once
 * :mod:`.bipeds`           ... their gymnasium engine (on gymnasium's Box2D walker, chapters 4-5)
 * :mod:`.lean_bipeds`      ... their lean engine (whole episodes in one call, bit-identical)
+* :mod:`.compiled_box2d`   the compiled engine of the Box2D tasks (the lean loop in C++, :file:`_box2d_episodes.cpp`,
+  built by :mod:`.build_compiled`; bit-identical, the default of evaluation)
 * :mod:`.striker2d_task`   the 2D-Striker (Box2D) as a task; :mod:`.striker2d` its two engines
 * :mod:`.panda_striker`    the Panda-Striker (PyBullet)
 * :mod:`.episode`          the reference engine's stepped episode, :class:`~.episode.NonFiniteAction`

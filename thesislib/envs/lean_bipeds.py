@@ -61,7 +61,7 @@ from Box2D import _Box2D
 from gymnasium.envs.box2d import bipedal_walker as bw
 
 from . import bipeds
-from .biped_tasks import DT, BallFlight, Gait, KickerTask, WalkerTask, ground_height
+from .biped_tasks import DT, START_Y, BallFlight, Gait, KickerTask, WalkerTask, ground_height
 from .episode import NonFiniteAction
 
 __all__ = ["LeanWalker", "LeanKicker", "forward"]
@@ -261,6 +261,21 @@ class LeanBiped:
         j0, j1, j2, j3 = self.joints
         return _joint_speed(j0), _joint_speed(j1), _joint_speed(j2), _joint_speed(j3)
 
+    def handles(self) -> dict:
+        """What a compiled loop needs to build and run this task's episode as :meth:`_build` and the
+        episode loop do (:mod:`thesislib.envs.compiled_box2d`): gymnasium's fixtures, spawn point, random
+        force and constants, the task's start, and the lidar's world."""
+        return {"terrain": list(self._recipe["fixtures"]), "hull_fd": bw.HULL_FD, "leg_fd": bw.LEG_FD,
+                "lower_fd": bw.LOWER_FD, "force": float(self._recipe["force"]), "init_x": _INIT_X, "init_y": _INIT_Y,
+                "leg_h": bw.LEG_H, "leg_down": bw.LEG_DOWN, "start_x": float(self.start_x),
+                "ground_at_start": float(self._recipe["ground_at_start"]),
+                "start_y_offset": START_Y - bw.TERRAIN_HEIGHT, "push": float(self.push),
+                "kicker": isinstance(self, KickerTask), "ball_start": tuple(map(float, getattr(self, "ball_start", (0, 0)))),
+                "lidar_world": self._recipe["lidar_world"], "dt": _DT, "fps": float(_FPS), "hip": float(_HIP),
+                "knee": float(_KNEE), "torque": float(_TORQUE), "vx_scale": _VX_SCALE, "vy_scale": _VY_SCALE,
+                "vel_iters": _VEL_ITERS, "pos_iters": _POS_ITERS, "rays": _RAYS, "normalise": self.normalise,
+                "obs_scale": self.obs_scale, "limits": [tuple(map(float, lim)) for lim in self.position_limits],
+                "obs_dim": self.obs_dim, "terrain_end_x": _TERRAIN_END_X}
 
 class LeanWalker(WalkerTask, LeanBiped):
     """Bipedal-Walker on the lean engine (the task: :class:`~thesislib.envs.biped_tasks.WalkerTask`)."""

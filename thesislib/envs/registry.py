@@ -4,13 +4,15 @@
 gymnasium id (``thesislib/<Name>-v0``) once :mod:`thesislib.envs.gym_envs`
 is imported.
 
-Two engines run the same episodes. ``engine="gymnasium"`` (the default of
-:func:`make_env`) is a gymnasium environment with ``reset`` / ``step``, for
-stepping by hand, pictures and as the reference. ``engine="lean"`` (the default
-of :func:`thesislib.evaluate.evaluate`) runs a whole episode in one call with
-the same Box2D calls and much less Python (:mod:`thesislib.envs.lean_bipeds`,
-:class:`thesislib.envs.striker2d.LeanStriker2D`); its episodes are bit-identical
-to the reference's. Both engines of a task inherit one declaration of it
+Three engines run the same episodes, bit for bit. ``engine="gymnasium"`` (the
+default of :func:`make_env`) is a gymnasium environment with ``reset`` /
+``step``, for stepping by hand, pictures and as the reference. ``engine="lean"``
+runs a whole episode in one call with the same Box2D calls and much less Python
+(:mod:`thesislib.envs.lean_bipeds`, :class:`thesislib.envs.striker2d.LeanStriker2D`).
+``engine="compiled"`` (the default of :func:`thesislib.evaluate.evaluate`) runs
+the lean engine's loop in C++ over pybox2d's own Box2D binary
+(:mod:`thesislib.envs.compiled_box2d`); where that extension is not built, it
+runs the lean engine. Both engines of a task inherit one declaration of it
 (:mod:`thesislib.envs.biped_tasks`, :mod:`thesislib.envs.striker2d_task`). The
 Panda-Striker has one engine (its time is PyBullet's).
 
@@ -45,7 +47,9 @@ from .protocol import missing_members
 __all__ = ["EnvInfo", "ENVIRONMENTS", "ENGINES", "env_info", "env_class", "make_env", "register_env",
            "unregister_env", "instantiate", "class_of"]
 
-ENGINES = ("lean", "gymnasium")
+#: the engines, fastest first: ``compiled`` (the episode loop in C++, Box2D tasks), ``lean`` (one Python call
+#: per episode), ``gymnasium`` (reset / step, the reference); all give bit-identical episodes
+ENGINES = ("compiled", "lean", "gymnasium")
 
 
 @dataclass(frozen=True)
@@ -64,6 +68,8 @@ class EnvInfo:
     lean: str | None = None
     #: seconds per step given at registration, for a class without a ``dt`` (``None``: the class's ``dt``)
     dt_given: float | None = None
+    #: ``module:Class`` of the compiled engine's episode runner (``None``: the lean one runs ``engine="compiled"``)
+    compiled: str | None = None
 
     # cached_property writes the instance's __dict__ directly, which a frozen dataclass allows
     @cached_property
@@ -88,19 +94,25 @@ class EnvInfo:
 
 ENVIRONMENTS: dict[str, EnvInfo] = {
     "walker": EnvInfo("walker", "thesislib/BipedalWalker-v0", "thesislib.envs.bipeds:WalkerEnv", {},
-                      "thesislib.envs.lean_bipeds:LeanWalker"),
+                      "thesislib.envs.lean_bipeds:LeanWalker",
+                      compiled="thesislib.envs.compiled_box2d:CompiledWalker"),
     "walker-mixed": EnvInfo("walker-mixed", "thesislib/BipedalWalkerMixed-v0", "thesislib.envs.bipeds:WalkerEnv",
-                            {"obs_scale": 100.0}, "thesislib.envs.lean_bipeds:LeanWalker"),
+                            {"obs_scale": 100.0}, "thesislib.envs.lean_bipeds:LeanWalker",
+                      compiled="thesislib.envs.compiled_box2d:CompiledWalker"),
     "walker-normal": EnvInfo("walker-normal", "thesislib/BipedalWalkerNormal-v0", "thesislib.envs.bipeds:WalkerEnv",
-                             {"normalise": True}, "thesislib.envs.lean_bipeds:LeanWalker"),
+                             {"normalise": True}, "thesislib.envs.lean_bipeds:LeanWalker",
+                      compiled="thesislib.envs.compiled_box2d:CompiledWalker"),
     # §5.4.1: the original Kicker, with raw absolute positions, *is* the mixed-scale version; the
     # "normal" Kicker normalises those external elements to [0, 1]. Chapter 4 runs the original.
     "kicker": EnvInfo("kicker", "thesislib/BipedalKicker-v0", "thesislib.envs.bipeds:KickerEnv", {"normalise": True},
-                      "thesislib.envs.lean_bipeds:LeanKicker"),
+                      "thesislib.envs.lean_bipeds:LeanKicker",
+                      compiled="thesislib.envs.compiled_box2d:CompiledKicker"),
     "kicker-mixed": EnvInfo("kicker-mixed", "thesislib/BipedalKickerMixed-v0", "thesislib.envs.bipeds:KickerEnv",
-                            {}, "thesislib.envs.lean_bipeds:LeanKicker"),
+                            {}, "thesislib.envs.lean_bipeds:LeanKicker",
+                      compiled="thesislib.envs.compiled_box2d:CompiledKicker"),
     "striker2d": EnvInfo("striker2d", "thesislib/Striker2D-v0", "thesislib.envs.striker2d:Striker2DEnv", {},
-                         "thesislib.envs.striker2d:LeanStriker2D"),
+                         "thesislib.envs.striker2d:LeanStriker2D",
+                         compiled="thesislib.envs.compiled_box2d:CompiledStriker2D"),
     # PyBullet's time step (0.0165 s) is set inside PandaStrikerEnv, which declares no ``dt``
     "panda": EnvInfo("panda", "thesislib/PandaStriker-v0", "thesislib.envs.panda_striker:PandaStrikerEnv", {}),
 }
@@ -146,9 +158,14 @@ def env_class(name: str, engine: str = "gymnasium"):
 
 
 def class_of(info: EnvInfo, engine: str = "gymnasium"):
-    """The class that ``info`` names for ``engine`` (the lean one if it has one and ``engine="lean"``)."""
-    factory = info.lean if _check_engine(engine) == "lean" and info.lean else info.factory
-    return _import(factory)
+    """The class that ``info`` names for ``engine``: each engine falls back to the next slower one the
+    environment has (``compiled`` -> ``lean`` -> the gymnasium class)."""
+    _check_engine(engine)
+    if engine == "compiled" and info.compiled:
+        return _import(info.compiled)
+    if engine in ("compiled", "lean") and info.lean:
+        return _import(info.lean)
+    return _import(info.factory)
 
 
 def instantiate(info: EnvInfo, engine: str = "gymnasium"):

@@ -1,0 +1,167 @@
+"""The compiled engine of the Box2D tasks (``engine="compiled"``): the lean engine's episode loop in C++.
+
+A compiled class is its lean class with :meth:`episode` replaced by one call of
+the extension :mod:`thesislib.envs._box2d_episodes`. For the bipeds it builds the
+world itself with the Box2D calls the lean engine makes through pybox2d (the
+same bodies, fixtures, joints and forces, with the same arguments, in the same
+order, and the two start steps: ``LeanBiped.handles`` hands it gymnasium's
+fixture definitions and constants); the 2D-Striker's arena is built in Python.
+The extension then runs the episode: the motor settings, ``b2World::Step``, the lidar
+(``RayCast`` with a C++ callback), the contact flags (a C++ contact listener,
+replacing the Python one that Box2D called from inside every ``Step``), the
+observation, the end of the episode, the behaviour and the energy fitness, all
+written with the double-precision operations, and their order, of the Python
+loops (:mod:`thesislib.envs.lean_bipeds`, :mod:`thesislib.envs.striker2d`).
+
+**Why this design (measured, issue 22).** A lean Kicker step spent about half of
+its time in ``World.Step`` and most of the rest in Python around it (SWIG
+getters and setters, building the observation, the lidar callbacks, and the
+Python contact listener that ``Step`` itself calls per contact). Driving the
+world pybox2d built, through the Box2D binary the pinned ``box2d`` wheel
+installs, keeps ``Step`` the exact machine code the other two engines run, so
+bit-identity does not depend on compiler flags for the physics; compiling Box2D
+here would have made it depend on them. The extension is built by
+:mod:`thesislib.envs.build_compiled` (``make venv``).
+
+**The policy MLP runs numpy's own kernels.** ``obs @ W`` goes through OpenBLAS,
+whose dgemv kernels sum in a CPU-specific order (pinned by
+:mod:`thesislib.dispatch`), and ``np.tanh`` is numpy's own SIMD loop, which
+differs from libm's tanh in the last bits: a C++ MLP of its own would not give
+the same actions. :class:`~thesislib.envs._box2d_episodes.Mlp` therefore calls
+the ``cblas_dgemv`` of numpy's bundled OpenBLAS with the arguments numpy's
+matmul passes for a vector times a C-contiguous matrix, adds the biases in
+order, and calls ``np.tanh`` itself (on arrays allocated once): the same code,
+without the Python around it (about 2x faster per forward pass, measured by
+``benchmarks/rollout_throughput.py``). Where numpy's OpenBLAS cannot be found
+(another numpy build), the loop calls the lean engine's Python callable instead
+(:func:`~thesislib.envs.lean_bipeds.forward`), which is slower but the same.
+
+Where the extension is not built (no compiler, say), ``engine="compiled"`` runs the lean
+engine, and :func:`report_fallback` says so in one line.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import os
+import sys
+
+import numpy as np
+
+from ..files import one_line
+from .episode import NonFiniteAction
+from .biped_tasks import BallFlight
+from .lean_bipeds import LeanKicker, LeanWalker, forward
+from .striker2d import LeanStriker2D
+from .striker2d_task import ACTION_SCALES, DT, PUCK_START, Arena
+
+try:
+    from . import _box2d_episodes as _ext
+    UNAVAILABLE: str | None = None
+except ImportError as err:  # not built here (see thesislib.envs.build_compiled)
+    _ext = None
+    UNAVAILABLE = one_line(err)
+
+__all__ = ["CompiledWalker", "CompiledKicker", "CompiledStriker2D", "available", "report_fallback", "policy",
+           "UNAVAILABLE"]
+
+_REPORTED: list[bool] = []
+
+
+def _numpy_gemv() -> int | None:
+    """The address of ``cblas_dgemv`` in the OpenBLAS numpy itself runs (None if it is not numpy's bundled one)."""
+    libs = sorted(glob.glob(os.path.join(os.path.dirname(np.__file__), os.pardir, "numpy.libs",
+                                         "libscipy_openblas64_*.so")))
+    try:
+        return ctypes.cast(ctypes.CDLL(libs[0]).scipy_cblas_dgemv64_, ctypes.c_void_p).value if libs else None
+    except (OSError, AttributeError):
+        return None
+
+
+_GEMV = _numpy_gemv() if _ext is not None else None
+
+
+def policy(spec, layers):
+    """The policy the compiled loop calls: the compiled :class:`Mlp` over numpy's kernels, or the lean
+    engine's numpy callable where that is not possible (see the module docstring)."""
+    if _GEMV is not None:
+        try:
+            return _ext.Mlp(list(layers), _GEMV, np.tanh)
+        except ValueError:  # layers not laid out as numpy's matmul passes them to BLAS
+            pass
+    return forward(spec, layers)
+
+
+def available() -> bool:
+    """Whether the extension is built and loads."""
+    return _ext is not None
+
+
+def report_fallback() -> None:
+    """One line (once per process) saying that ``engine="compiled"`` runs the lean engine, and why."""
+    if _ext is None and not _REPORTED:
+        _REPORTED.append(True)
+        print(f"thesislib: the compiled Box2D engine is not built ({UNAVAILABLE}); running the lean engine "
+              "(build it with `python -m thesislib.envs.build_compiled`)", file=sys.stderr)
+
+
+def _finish(result, keep_trace: bool):
+    ok, values, accel, length, trace = result
+    if not ok:
+        raise NonFiniteAction
+    return values, accel, length, trace if keep_trace else None
+
+
+class _Compiled:
+    """What every compiled runner offers besides its episode."""
+
+    @staticmethod
+    def check_built() -> bool:
+        """Whether the extension runs here; if not, :func:`report_fallback` says so (once per process)."""
+        report_fallback()
+        return available()
+
+
+class CompiledWalker(_Compiled, LeanWalker):
+    """Bipedal-Walker on the compiled engine (the lean engine's world, its loop in C++)."""
+
+    def episode(self, spec, layers, keep_trace: bool = True, trace_every: int = 5):
+        """One episode: ``(behaviour (4,), sum |dq|, length, trace points)``, bit for bit the lean engine's."""
+        if _ext is None:
+            return super().episode(spec, layers, keep_trace, trace_every)
+        h = self.handles()
+        values, accel, length, trace = _finish(_ext.walker_episode(
+            h, policy(spec, layers), self.max_steps, keep_trace, trace_every, h["terrain_end_x"]), keep_trace)
+        return np.array(values), accel, length, trace
+
+
+class CompiledKicker(_Compiled, LeanKicker):
+    """Bipedal-Kicker on the compiled engine (the lean engine's world, its loop in C++)."""
+
+    def episode(self, spec, layers, keep_trace: bool = True, trace_every: int = 5):
+        """One episode: ``(behaviour (2,), sum |dq|, length, trace points)``, bit for bit the lean engine's."""
+        if _ext is None:
+            return super().episode(spec, layers, keep_trace, trace_every)
+        x0, y0 = self.ball_start
+        values, accel, length, trace = _finish(_ext.kicker_episode(
+            self.handles(), policy(spec, layers), self.max_steps, self.act_steps, keep_trace, trace_every,
+            float(x0), float(y0), float(BallFlight.kick_speed)), keep_trace)
+        return np.array(values), accel, length, trace
+
+
+class CompiledStriker2D(_Compiled, LeanStriker2D):
+    """2D-Striker on the compiled engine (the lean engine's arena, its loop in C++)."""
+
+    def episode(self, spec, layers, keep_trace: bool = True, trace_every: int = 5):
+        """One episode: ``(behaviour (3,), sum |dq|, length, trace points)``, bit for bit the lean engine's."""
+        if _ext is None:
+            return super().episode(spec, layers, keep_trace, trace_every)
+        arena = Arena()
+        su, sv, sw = ACTION_SCALES
+        handles = {"world": arena.world, "striker": arena.striker, "puck": arena.puck, "walls": list(arena.walls),
+                   "dt": DT, "su": su, "sv": sv, "sw": sw, "x0": PUCK_START[0], "y0": PUCK_START[1]}
+        hits, accel, length, trace = _finish(_ext.striker2d_episode(
+            handles, policy(spec, layers), self.max_steps, self.act_steps, keep_trace, trace_every), keep_trace)
+        arena.wall_hits.extend(hits)
+        return arena.behaviour(), accel, length, trace
