@@ -53,12 +53,17 @@ CASES = {
     "cooperlake": ({"ATEN_CPU_CAPABILITY": "avx512", "MKL_ENABLE_INSTRUCTIONS": "AVX512_E1",
                     "OPENBLAS_CORETYPE": "Cooperlake", "ONEDNN_MAX_CPU_ISA": "AVX512_CORE_BF16"}, True),
     "this-cpu": ({}, False),  # whatever this CPU picks by itself (here: the highest levels it has)
+    # numpy's OpenBLAS threads, as a 1-core machine or a many-core one would run them
+    "one-blas-thread": ({"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}, False),
+    "eight-blas-threads": ({"OPENBLAS_NUM_THREADS": "8"}, False),
 }
+#: thread counts the parent may carry (a Dask LocalCluster's nannies set them to 1 in this process)
+THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 CONTROL = "zen"  # with the pins off, this case must give other digests than this CPU's own
 
 
 def _digests(env_extra: dict, pins: bool) -> dict:
-    env = {k: v for k, v in os.environ.items() if k not in dispatch.PINS and k != dispatch.SWITCH}
+    env = {k: v for k, v in os.environ.items() if k not in dispatch.PINS and k != dispatch.SWITCH and k not in THREADS}
     env.update(env_extra, THESISLIB_SCALE="smoke", PYTHONPATH=str(REPO_ROOT))
     if not pins:
         env[dispatch.SWITCH] = "native"

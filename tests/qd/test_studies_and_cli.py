@@ -135,8 +135,8 @@ def test_notebook_04_plots_a_runs_folder_made_by_the_command_line(tmp_path, smok
     assert " runs in " not in text, "the notebook ran its own runs"
     claims = json.loads((tmp_path / "results" / "smoke-runs" / "claims_ch5_policy_manifold_search.json").read_text())
     own = [c for c in claims["claims"] if "(precomputed" not in c["claim"]]  # book/precomputed/ has rows of its own
-    coverage_rows = [c for c in own if c["claim"].startswith("A1:")]  # judged on the runs read from the folder
-    assert coverage_rows and all("runs read from THESISLIB_RUNS, smoke scale" in c["measured"] for c in coverage_rows)
+    core = [c for c in own if "in the core comparison" in c["measured"]]  # judged on the runs read from the folder
+    assert core and all("runs read from THESISLIB_RUNS, smoke scale" in c["measured"] for c in core)
 
 
 def test_results_from_a_runs_folder_never_mix_with_computed_ones(monkeypatch, tmp_path):

@@ -114,7 +114,7 @@ def build(force: bool = False, cache: Path | None = None) -> Path:
         first = next((line for line in proc.stderr.splitlines() if "error" in line), proc.stderr.strip()[:200])
         raise BuildError(f"{Path(cxx).name} failed: {first}")
     try:
-        atomic_write(EXTENSION, lambda target: shutil.copyfile(tmp, target), suffix=".so")
+        atomic_write(EXTENSION, lambda target: (shutil.copyfile(tmp, target), os.chmod(target, 0o755)), suffix=".so")
     finally:
         tmp.unlink(missing_ok=True)
     return EXTENSION

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+from threadpoolctl import threadpool_limits
 from torch import nn
 
 from ..policies import MLPSpec
@@ -202,7 +203,10 @@ class PCAModel(nn.Module):
         if k < self.latent and not allow_fewer:
             raise ValueError(f"PCA latent size {self.latent} exceeds min(samples, parameters) = {min(X.shape)}")
         mean = X.mean(axis=0)
-        _, s, Vt = np.linalg.svd(X - mean, full_matrices=False)
+        # numpy's OpenBLAS splits the SVD differently with one thread than with more, so the bits followed
+        # the machine's cores (and OPENBLAS_NUM_THREADS, which Dask's nannies set to 1): one thread, everywhere
+        with threadpool_limits(limits=1, user_api="blas"):
+            _, s, Vt = np.linalg.svd(X - mean, full_matrices=False)
         comps = np.zeros((X.shape[1], self.latent))
         comps[:, :k] = Vt[:k].T
         var = np.zeros(self.latent)
