@@ -14,7 +14,9 @@
    sides (the length its lean episode had; gymnasium's walker is stepped on
    after it falls), so both sides amortise the same resets.
 3. Where a lean Kicker episode's time goes (cProfile): Box2D's World.Step, the
-   lidar ray casts, the policy, everything else.
+   lidar ray casts, the policy, everything else; then, without the profiler,
+   World.Step's share, and the compiled engine's time against that Step time
+   (the floor no loop around the same physics can beat).
 4. The evaluation engine's own cost: ``evaluate()`` in process against the bare
    episode calls it makes, and the bytes a worker sends back per episode with and
    without trajectories (what the search loops ask for: none).
@@ -165,9 +167,9 @@ def profile_split(args, rng) -> None:
     print("3. Where a lean Kicker episode's time goes (cProfile, U(-1,1) and Glorot policies)")
     spec = env_info("kicker").policy
     P = np.concatenate([init_uniform(spec, args.policies, rng), init_glorot(spec, args.policies, rng)])
-    evaluate("kicker", P[:2])
+    evaluate("kicker", P[:2], engine="lean")
     prof = cProfile.Profile()
-    prof.runcall(evaluate, "kicker", P, trace=False)
+    prof.runcall(evaluate, "kicker", P, trace=False, engine="lean")
     stats = pstats.Stats(prof).stats
     total = sum(v[2] for v in stats.values())  # tottime summed = the profiled wall time
 
@@ -181,6 +183,24 @@ def profile_split(args, rng) -> None:
     line = first + next(i for i, text in enumerate(src) if "return lambda obs: tanh" in text)
     policy = share(lambda k: k[0] == lean_bipeds.__file__ and k[1] == line)
     print(f"   World.Step {step:.0%}, lidar {lidar:.0%}, policy {policy:.0%}, everything else {1 - step - lidar - policy:.0%}")
+    # The compiled engine makes the same World.Step calls: time them in the lean engine without a profiler
+    # (a perf_counter pair around each call), and set the compiled engine's time against them.
+    real, spent = lean_bipeds._step, [0.0]
+
+    def timed_step(*a):
+        t0 = time.perf_counter()
+        real(*a)
+        spent[0] += time.perf_counter() - t0
+
+    lean_bipeds._step = timed_step
+    try:
+        t_lean = timed(lambda: evaluate("kicker", P, trace=False, engine="lean"))[1]
+    finally:
+        lean_bipeds._step = real
+    t = best_of(args.rounds, {"compiled": lambda: evaluate("kicker", P, trace=False, engine="compiled")})
+    share = spent[0] / t_lean
+    print(f"   unprofiled: World.Step is {share:.0%} of the lean engine's time; the compiled engine takes "
+          f"{t['compiled'] / spent[0]:.2f}x that Step time, so compiled/lean is at most {1 / share:.2f}x here")
 
 
 def engine_overhead(args, rng) -> None:

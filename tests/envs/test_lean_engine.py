@@ -31,8 +31,15 @@ N_RANDOM = scale.pick(smoke=12, book=300, full=300)
 FAST = ("compiled", "lean")  # the engines checked against the reference
 
 
-def test_the_compiled_engine_is_built_here():
-    """CI builds it (`make venv`); where a compiler is missing the fallback test below covers the lean path."""
+def test_the_compiled_engine_is_built_where_a_compiler_is():
+    """`make venv` builds it; without a compiler every test here runs the lean engine under its name, and the
+    fallback tests below cover that path."""
+    from thesislib.envs import build_compiled
+
+    try:
+        build_compiled.compiler()
+    except build_compiled.BuildError as err:
+        pytest.skip(f"{err}: the compiled engine runs the lean one")
     assert compiled_box2d.available(), compiled_box2d.UNAVAILABLE
 
 

@@ -37,7 +37,7 @@ from pathlib import Path
 
 from ..files import atomic_write
 
-__all__ = ["EXTENSION", "SOURCE", "FLAGS", "build", "main"]
+__all__ = ["EXTENSION", "SOURCE", "FLAGS", "BuildError", "compiler", "build", "main"]
 
 HERE = Path(__file__).resolve().parent
 SOURCE = HERE / "_box2d_episodes.cpp"
@@ -51,7 +51,8 @@ class BuildError(RuntimeError):
     """The extension could not be built (the message says what was missing)."""
 
 
-def _compiler() -> str:
+def compiler() -> str:
+    """The C++ compiler this machine has (``CXX``, else c++, g++ or clang++ on PATH); :class:`BuildError` if none."""
     for name in (os.environ.get("CXX", ""), "c++", "g++", "clang++"):
         if name and shutil.which(name):
             return shutil.which(name)
@@ -102,7 +103,7 @@ def build(force: bool = False, cache: Path | None = None) -> Path:
     if (not force and EXTENSION.is_file() and EXTENSION.stat().st_mtime >= SOURCE.stat().st_mtime
             and EXTENSION.stat().st_mtime >= Path(__file__).stat().st_mtime):
         return EXTENSION
-    cxx = _compiler()
+    cxx = compiler()
     box2d = _box2d_binary()
     headers = _headers(cache if cache is not None else Path(sys.prefix) / "box2d-headers")
     tmp = EXTENSION.with_suffix(".tmp.so")
