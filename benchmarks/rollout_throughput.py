@@ -20,10 +20,12 @@
 4. The evaluation engine's own cost: ``evaluate()`` in process against the bare
    episode calls it makes, and the bytes a worker sends back per episode with and
    without trajectories (what the search loops ask for: none).
-5. Speed-up of 2 workers over 1 (lean engine, Kicker), with a process pool and
-   with a Dask LocalCluster.
+5. Speed-up of 2 workers over 1 (compiled engine, Kicker, one search batch of
+   200 policies), with a process pool and with a Dask LocalCluster; and one
+   worker's Dask overhead: the whole batch against the process pool's, and the
+   same chunk timed inside a Dask worker against inside a pool worker.
 
-    .venv/bin/python benchmarks/rollout_throughput.py [--policies 40] [--rounds 3] [--skip-parallel]
+    .venv/bin/python benchmarks/rollout_throughput.py [--policies 40] [--batch 200] [--rounds 3] [--skip-parallel]
 """
 
 from __future__ import annotations
@@ -140,16 +142,25 @@ def versus_gymnasium(args, rng) -> None:
               f"compiled {t['gym'] / t['compiled']:.2f}x, lean {t['gym'] / t['lean']:.2f}x")
 
 
+def _chunk_seconds(name: str, params: np.ndarray, rounds: int) -> float:
+    """Best time of one chunk measured inside the process that runs it (no scheduling, no transfer)."""
+    from thesislib.rollout import run_chunk
+
+    info = env_info(name)
+    run_chunk(info, params[:2], trace=False)
+    return min(timed(lambda: run_chunk(info, params, trace=False))[1] for _ in range(rounds))
+
+
 def parallel(args, rng) -> None:
-    print("5. Two workers against one (compiled engine, Kicker)")
+    print("5. Two workers against one (compiled engine, Kicker; a search batch: U(-1,1), Glorot and elites)")
     name = "kicker"
-    spec = env_info(name).policy
-    Q = np.concatenate([init_uniform(spec, 2 * args.policies, rng), init_glorot(spec, 2 * args.policies, rng)])
+    Q = np.concatenate(list(policy_sets(name, args.batch // 3 + 1, rng).values()))[: args.batch]
     ctx = mp.get_context("spawn")
     with cf.ProcessPoolExecutor(1, mp_context=ctx) as one, cf.ProcessPoolExecutor(2, mp_context=ctx) as two:
         evaluate(name, Q, executor=one), evaluate(name, Q, executor=two)  # warm the workers up
         t = best_of(args.rounds, {1: lambda: evaluate(name, Q, executor=one, trace=False),
                                   2: lambda: evaluate(name, Q, executor=two, trace=False)})
+        inside_process = one.submit(_chunk_seconds, name, Q, args.rounds).result()
     print(f"   process pool, {len(Q)} episodes: 2 workers {t[1] / t[2]:.2f}x faster than 1")
     from distributed import Client, LocalCluster
 
@@ -158,9 +169,12 @@ def parallel(args, rng) -> None:
         with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
                 Client(cluster) as client:
             evaluate(name, Q, executor=client)  # warm the workers up
-            times[n] = best_of(args.rounds, {n: lambda: evaluate(name, Q, executor=client, trace=False,
-                                                                   chunksize=max(1, len(Q) // (8 * n)))})[n]
+            times[n] = best_of(args.rounds, {n: lambda: evaluate(name, Q, executor=client, trace=False)})[n]
+            if n == 1:
+                inside_dask = client.submit(_chunk_seconds, name, Q, args.rounds, pure=False).result()
     print(f"   dask LocalCluster, {len(Q)} episodes: 2 workers {times[1] / times[2]:.2f}x faster than 1")
+    print(f"   one worker, Dask against the process pool: the whole batch {times[1] / t[1]:.2f}x the time; "
+          f"the same chunk timed inside the worker {inside_dask / inside_process:.2f}x")
 
 
 def profile_split(args, rng) -> None:
@@ -229,6 +243,8 @@ def engine_overhead(args, rng) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policies", type=int, default=40, help="policies per set (default 40)")
+    parser.add_argument("--batch", type=int, default=200, help="policies per batch in part 5 (default 200, "
+                        "the thesis' batch size)")
     parser.add_argument("--rounds", type=int, default=3, help="alternating timing rounds (default 3)")
     parser.add_argument("--skip-parallel", action="store_true", help="leave out the 2-worker speed-ups")
     args = parser.parse_args()

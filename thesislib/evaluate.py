@@ -39,7 +39,7 @@ import functools
 import numpy as np
 
 from .envs.registry import ENGINES, class_of, env_info
-from .executors import as_executor
+from .executors import as_executor, worker_count
 from .outcomes import Evaluation, EvaluationBatch, failed
 from .pool import run_chunks
 from .rollout import rollout, run_chunk
@@ -75,8 +75,7 @@ def evaluate(env: str, params, executor=None, chunksize: int | None = None, prog
     if n == 0:
         return EvaluationBatch(info.name, [])
     if chunksize is None:
-        workers = getattr(pool, "_max_workers", None) or 2
-        chunksize = max(1, int(np.ceil(n / (4 * workers)))) if pool is not None else n
+        chunksize = max(1, int(np.ceil(n / (4 * worker_count(pool))))) if pool is not None else n
     chunks = [P[i : i + chunksize] for i in range(0, n, int(chunksize))]
     bar = None
     if progress:

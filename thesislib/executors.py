@@ -21,7 +21,7 @@ import sys
 from . import dispatch
 from .pool import process_pool
 
-__all__ = ["SchedulerUnreachable", "open_executor", "as_executor"]
+__all__ = ["SchedulerUnreachable", "open_executor", "as_executor", "worker_count"]
 
 
 class SchedulerUnreachable(ValueError):
@@ -80,6 +80,20 @@ def _check_dask_workers(client) -> None:
         print(f"thesislib: {len(found)} Dask worker(s) do not run the pinned numeric code (e.g. {addr}: "
               f"{'; '.join(problems)}); their results follow their CPU. Start workers with "
               "`env $(python -m thesislib dispatch) dask worker ...`", file=sys.stderr)
+
+
+def worker_count(executor) -> int:
+    """How many tasks ``executor`` (what :func:`as_executor` returned) runs at once: a pool's workers,
+    a Dask cluster's worker threads as the scheduler counts them now; 1 in process."""
+    if executor is None:
+        return 1
+    client = getattr(executor, "_client", None)  # distributed's ClientExecutor
+    if client is not None:
+        try:
+            return max(1, sum(client.nthreads().values()))
+        except Exception:  # a scheduler that cannot answer now: the batch still runs, in fewer tasks
+            return 1
+    return max(1, int(getattr(executor, "_max_workers", 1) or 1))
 
 
 def as_executor(executor):

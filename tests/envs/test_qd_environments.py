@@ -6,6 +6,7 @@ import pytest
 
 from thesislib.envs.descriptors import GridDescriptor, wall_code
 from thesislib.envs.registry import ENVIRONMENTS, env_info, make_env
+from thesislib.executors import as_executor, worker_count
 from thesislib.evaluate import evaluate
 from thesislib.policies import MLPSpec, init_glorot, init_uniform
 from thesislib.seeding import make_rng
@@ -93,8 +94,23 @@ def test_same_results_through_a_process_pool_and_dask(batches):
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
         dasked = evaluate("striker2d", P, executor=client, chunksize=1)
-    for other in (pooled, dasked):
+        defaulted = evaluate("striker2d", P, executor=client)  # chunks sized by the cluster's 2 worker threads
+        assert worker_count(as_executor(client)) == 2
+    for other in (pooled, dasked, defaulted):
         assert all(x.same_as(y) for x, y in zip(serial.items, other.items))
+
+
+def test_default_chunks_follow_the_executors_worker_count():
+    """Four tasks per worker: a pool's workers, a Dask cluster's threads (a 16-thread cluster was given
+    8 tasks per batch when the count fell back to 2), one task in process."""
+    assert worker_count(None) == 1
+    with cf.ThreadPoolExecutor(3) as pool:
+        assert worker_count(pool) == 3
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=3, processes=False, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        assert worker_count(as_executor(client)) == 3
 
 
 def test_nan_policies_are_counted_failures(batches):

@@ -20,6 +20,19 @@ engines run. The flags keep the loop's own arithmetic as Python's: ``-O2``, no
 and no fast-math; ``tests/envs/test_lean_engine.py`` checks the result bit for
 bit against the gymnasium engine.
 
+Why the wheel's binary and not a Box2D compiled here: measured (2026-12-16, this
+project's 2-core Xeon, a biped-like scene of terrain edges, five bodies, four
+motors and ten ray casts per step, alternating runs), the 45 Box2D 2.3.8 sources
+of the sdist compiled here with GCC 12 ``-O3 -ffp-contract=off`` step 9.5 %
+faster than the wheel's GCC 10 build (``-O2``: 4 %; ``-flto`` adds nothing),
+with bit-identical results in that scene. That would lift the compiled/lean
+ratio of the bipeds from about 1.6x to about 1.7x, but only if every Box2D
+object an episode touches comes from that copy: the terrain's ray-cast world and
+the 2D-Striker's world are built by pybox2d today, and two copies of Box2D in
+one process keep separate contact-function tables (a contact created by one copy
+and destroyed by the other crashes). So the same binary stays, and with it a
+ceiling: World.Step is about 61 % of a lean Kicker episode (benchmark part 3).
+
 Whatever fails (no compiler, no network for the headers, a compile error), the
 build prints one line saying so and exits 0: :mod:`thesislib.envs.compiled_box2d`
 then reports that the lean engine runs instead.
