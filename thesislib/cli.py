@@ -200,7 +200,7 @@ def cmd_chapter5(args) -> int:
 def _plan_record(plan, args) -> dict:
     """What ``provenance.json`` says about the plan a ``chapter5 --run`` call ran."""
     return {"scale": plan.scale, "studies": [st.name for st in plan.studies], "budget_factor": args.budget_factor,
-            "seeds": plan.studies[0].seeds if plan.studies else 0}
+            "budget_factor_multiplies": "loops", "seeds": plan.studies[0].seeds if plan.studies else 0}
 
 
 def cmd_summarise(args) -> int:
@@ -250,7 +250,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--study", action="append", default=None,
                    help="only this study of the plan (repeatable; e.g. core-kicker, sweep)")
     c.add_argument("--budget-factor", type=int, default=1,
-                   help="times as many iterations per loop as the scale gives (same loops and initial population)")
+                   help="times as many loops as the scale gives (each loop as long, the model retrained after "
+                   "each, the same initial population)")
     _add_executor_args(c)
     s = sub.add_parser("summarise", help="write the summaries of a runs folder, with its provenance, to one JSON file")
     s.add_argument("--runs", required=True, help="a folder made by `chapter5 --run`")

@@ -65,7 +65,8 @@ def test_committed_summaries_match_their_provenance(path):
     if path is None:
         pytest.skip("no precomputed results are committed yet (book/precomputed/ is empty)")
     runs, prov = read(path)
-    plan = select(chapter5_plan(prov["scale"], seeds=prov["seeds"]), prov["studies"], prov["budget_factor"])
+    plan = select(chapter5_plan(prov["scale"], seeds=prov["seeds"]), prov["studies"], prov["budget_factor"],
+                  prov.get("budget_factor_multiplies", "iterations"))  # files written before issue 21: iterations
     jobs = {run_name(c): (c, n) for c, n in chapter5_jobs(plan)}
     assert len(runs) == len(jobs)
     for r in runs:

@@ -59,9 +59,14 @@ def test_resume_errors(tmp_path):
 
 def test_mixing_strategies():
     rng = np.random.default_rng(0)
-    errors = np.array([0.1, 2.0, 0.5, 3.0])
+    errors = np.array([0.1, 2.0, 0.5, 3.0])  # squared reconstruction errors; the threshold is their loop mean
     assert Mixing("region").decide(errors, 1.0, rng).tolist() == [True, False, True, False]
+    # Algorithm 6 as the authors' code runs it: at least one child of each kind
+    assert Mixing("region").decide(errors, 10.0, rng).tolist() == [False, True, True, True]
+    assert Mixing("region").decide(errors, 0.01, rng).tolist() == [False, False, False, True]
     assert Mixing("none").decide(errors, 1.0, rng).all()
+    # Algorithm 3: exactly half and half, the first half in parameter space
+    assert Mixing("fixed").decide(np.zeros(5), 1.0, rng).tolist() == [False, False, True, True, True]
     imp = Mixing("improvement")
     imp.update(np.array([True, True]), np.array([0, 0]))
     assert not imp.decide(errors, 1.0, rng).any()
@@ -69,10 +74,16 @@ def test_mixing_strategies():
     assert imp.decide(errors, 1.0, rng).all()
     imp.update(np.array([True, True]), np.array([2, 2]))  # replacements only: no new behaviour
     assert not imp.decide(errors, 1.0, rng).any()
+    # Algorithm 4: two arms, the whole batch latent (arm 0) or in parameter space (arm 1), rewarded by
+    # the share of new behaviours
     ucb = Mixing("ucb")
-    ucb.decide(errors, 1.0, rng)
-    ucb.update(np.ones(4, bool), np.array([1, 0, 0, 0]))
-    assert ucb.bandit.counts.sum() == 6
+    assert ucb.bandit.n_arms == 2
+    first = ucb.decide(errors, 1.0, rng)
+    assert first.all() and ucb.arm == 0
+    ucb.update(first, np.array([1, 2, 0, 0]))  # one new cell in four, one replacement
+    assert ucb.bandit.values.tolist() == [0.125, 0.0] and ucb.bandit.counts.sum() == 3
+    second = ucb.decide(errors, 1.0, rng)
+    assert not second.any() and ucb.arm == 1  # the unexplored arm's bonus wins
     with pytest.raises(ValueError, match="allowed: none, fixed, ucb, improvement, region"):
         Mixing("greedy")
     with pytest.raises(ValueError, match="scaling of poms must be one of transpose, pinv, pinv-matched; got 'exact'"):

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from thesislib.cli import _config, build_parser, main
-from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan, run_config, search_budget
+from thesislib.qd.studies.chapter5 import (THESIS_LOOP_EVALUATIONS, chapter5_jobs, chapter5_plan, run_config,
+                                          search_budget, select)
 from thesislib.qd.io.runs import variant
 
 N_SMOKE = 49  # runs in chapter 5's smoke plan
@@ -100,6 +101,41 @@ def test_the_book_plan_gives_the_core_comparison_budgets_that_can_decide():
     nojac = [c for c, _ in jobs if c.method == "poms-no-jacobian"][0]
     assert (nojac.scaling, nojac.mixing) == ("none", "none")
     assert {c.method for c, _ in jobs} >= {"ps-glorot", "ps-uniform", "poms-pca", "mape-isolinedd"}
+
+
+def test_a_budget_factor_adds_loops_no_longer_than_the_thesis():
+    """``--budget-factor K``: K times the loops, each as long as before and at most the thesis' 20,000
+    evaluations, so the model is retrained as often as the thesis retrains it (not once after 50,000)."""
+    for scale in ("smoke", "book"):
+        plan = chapter5_plan(scale)
+        for factor in (1, 5):
+            longer = select(plan, ["core-kicker"], factor)
+            (study,) = longer.studies
+            base = plan.study("core-kicker").budget
+            b = study.budget
+            assert b.loops == base.loops * factor and b.iterations_per_loop == base.iterations_per_loop
+            assert b.batch_size * b.iterations_per_loop <= THESIS_LOOP_EVALUATIONS
+            assert b.evaluations - b.n_init == factor * (base.evaluations - base.n_init)
+            assert all(n == b.loops for _, n in chapter5_jobs(longer))
+    assert select(chapter5_plan("book"), ["core-kicker"], 5).core.budget.evaluations - 500 >= 100_000
+
+
+def test_every_method_of_a_comparison_starts_from_the_same_population():
+    """Per (environment, seed), the methods of a comparison share their initial policies, and so (the
+    archive's generator is keyed by the environment) their initial archive; other seeds start elsewhere."""
+    plan = chapter5_plan("smoke")
+    study = plan.study("core-kicker")
+    starts = {}
+    for config, _ in chapter5_jobs(select(plan, ["core-kicker"])):
+        run = make_run(config)
+        run.initialise()
+        starts.setdefault(config.seed, []).append((config.method, run.archive.params[: run.archive.size].copy()))
+    assert sorted(starts) == list(range(study.seeds))
+    for seed, runs in starts.items():
+        assert [m for m, _ in runs] == list(study.methods)
+        for method, params in runs[1:]:
+            assert np.array_equal(params, runs[0][1]), f"{method} starts elsewhere than {runs[0][0]} (seed {seed})"
+    assert not np.array_equal(starts[0][0][1][:1], starts[1][0][1][:1])
 
 
 def test_missing_runs_names_what_is_absent():

@@ -1,8 +1,8 @@
 """The UCB1 bandit (Auer et al. 2002) that chooses among a few arms by their running mean reward.
 
 Two parts of chapter 5 use it: DDE picks one of its nine operator mixtures per
-iteration (Gaier et al. 2020) and the ``ucb`` mixing strategy picks a latent
-fraction (thesis §5.3.3.2). Arm ``a`` is chosen by
+iteration (Gaier et al. 2020) and the ``ucb`` mixing strategy picks the space of
+the whole batch, latent or parameter space (thesis §5.3.3.2, Algorithm 4). Arm ``a`` is chosen by
 
     argmax_a  v_a + sqrt(2 ln(sum_b n_b) / n_a)
 

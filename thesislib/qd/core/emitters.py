@@ -189,8 +189,8 @@ class LatentEmitter(Emitter):
         sigma: ``Sigma_theta = sigma I`` of latent children (a variance, as in the authors' code).
         scaling: ``transpose`` (eq. 5.7), ``pinv``, ``pinv-matched`` (``pinv`` with sigma times the
             loop's :func:`~thesislib.qd.core.latent.measured_matching_factor`, measured on up to
-            ``match_parents`` evenly spaced elites with a generator of its own, from ``match_seed`` and
-            the loop) or ``none`` (PoMS-no-jacobian: noise scaled by the codes' spread per latent dimension).
+            ``match_parents`` evenly spaced elites among those region mixing sends to the latent space,
+            with a generator of its own, from ``match_seed`` and the loop) or ``none`` (PoMS-no-jacobian: noise scaled by the codes' spread per latent dimension).
         mixing: a name of :data:`~thesislib.qd.core.mixing.MIXINGS`.
         param_noise: how sigma sets parameter-space children: ``std`` (``theta + sigma N(0, I)``, the
             authors' code) or ``variance`` (``theta + N(0, sigma I)``, Sigma_theta as the thesis writes it).
@@ -212,10 +212,18 @@ class LatentEmitter(Emitter):
         self.factors: list[float] = []  # pinv-matched: the (measured) matching factor of every loop
         self.first_order: list[float] = []  # and the first-order one, for comparison
         self._latent = np.zeros(0, dtype=bool)
+        self.threshold = 0.0  # region mixing: the loop's mean squared reconstruction error (begin_loop)
 
     def _matched_sigma(self, archive) -> float:
-        """sigma times the matching factor, measured on evenly spaced elites."""
-        rows = np.unique(np.linspace(0, archive.size - 1, min(archive.size, self.match_parents)).astype(int))
+        """sigma times the matching factor, measured on evenly spaced elites among those that region
+        mixing sends to the latent space this loop (squared error below the threshold; all elites when
+        no elite is below it, or with another mixing)."""
+        eligible = np.arange(archive.size)
+        if self.mixing.name == "region":
+            below = eligible[self.retraining.errors[: archive.size] ** 2 < self.threshold]
+            eligible = below if below.size else eligible
+        picks = np.unique(np.linspace(0, eligible.size - 1, min(eligible.size, self.match_parents)).astype(int))
+        rows = eligible[picks]
         model = self.retraining.model
         with torch.no_grad():
             z = model.encode(torch.as_tensor(archive.params[rows], dtype=torch.float32))
@@ -226,6 +234,9 @@ class LatentEmitter(Emitter):
         return self.sigma * factor
 
     def begin_loop(self, archive) -> None:
+        # Algorithm 6's threshold: the collection's mean squared reconstruction error after this loop's
+        # learning phase, fixed for the loop
+        self.threshold = float(np.mean(self.retraining.errors[: archive.size] ** 2)) if archive.size else 0.0
         std = self.retraining.latent_std(archive.params) if self.scaling == "none" else None
         if self.scaling == "pinv-matched":
             self.mutation = LatentMutation(self.retraining.model, self._matched_sigma(archive), "pinv")
@@ -237,8 +248,7 @@ class LatentEmitter(Emitter):
             self.begin_loop(archive)
         rows = select_parents(archive, n, rng)
         parents = archive.params[rows]
-        errors = self.retraining.errors
-        latent = self.mixing.decide(errors[rows], float(errors.mean()), rng)
+        latent = self.mixing.decide(self.retraining.errors[rows] ** 2, self.threshold, rng)
         children = iso(parents, self.param_std, rng)
         if latent.any():
             children[latent] = self.mutation(parents[latent], rng)

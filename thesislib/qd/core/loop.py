@@ -29,7 +29,7 @@ from ...seeding import make_rng
 from .archive import AddStatus, GridArchive
 from .retraining import Retraining
 
-__all__ = ["LogEntry", "MapElites"]
+__all__ = ["LogEntry", "MapElites", "initial_population_rng"]
 
 
 @dataclass(frozen=True)
@@ -68,13 +68,17 @@ class MapElites:
         iterations_per_loop: iterations per loop (:meth:`run_loops`).
         retraining: the loop hook that owns a manifold model (``None``: no model).
         rng, archive_rng: the loop's and the archive's generators (default: derived from ``seed``).
+        init_rng: the generator of the initial population (default: derived from ``seed``, ``env`` and
+            ``init`` only, so every run of a comparison on the same environment and seed starts from
+            the same ``n_init`` policies, whatever its method or add condition).
         torch_threads: torch threads while :meth:`run_loops` trains and mutates.
     """
 
     def __init__(self, env: str, emitter, add_condition: str = "fitness", batch_size: int = 200, n_init: int = 2000,
                  init: str = "uniform", seed: int = 0, executor=None, *, iterations_per_loop: int = 100,
                  retraining: Retraining | None = None, rng: np.random.Generator | None = None,
-                 archive_rng: np.random.Generator | None = None, torch_threads: int = 1):
+                 archive_rng: np.random.Generator | None = None, init_rng: np.random.Generator | None = None,
+                 torch_threads: int = 1):
         if init not in ("uniform", "glorot"):
             raise ValueError(f"init must be 'uniform' or 'glorot'; got {init!r}")
         for name, v in (("batch_size", batch_size), ("n_init", n_init), ("iterations_per_loop", iterations_per_loop)):
@@ -88,6 +92,7 @@ class MapElites:
         self.retraining = retraining
         self.torch_threads = int(torch_threads)
         self.rng = rng if rng is not None else make_rng(seed, "map-elites", env, add_condition)
+        self.init_rng = init_rng if init_rng is not None else initial_population_rng(seed, self.info.name, init)
         self.archive = GridArchive(env_class(self.info.name).descriptor, self.info.policy.n_params, add_condition,
                                    rng=archive_rng if archive_rng is not None else make_rng(seed, "archive", env,
                                                                                             add_condition),
@@ -143,7 +148,7 @@ class MapElites:
         """Evaluate ``n_init`` random policies, fill the archive and fit the model (iteration 0)."""
         t0 = time.perf_counter()
         init = init_uniform if self.init == "uniform" else init_glorot
-        params = init(self.info.policy, self.n_init, self.rng)
+        params = init(self.info.policy, self.n_init, self.init_rng)
         return self._evaluate_and_add(params, None, t0)[0]
 
     def step(self) -> LogEntry:
@@ -210,6 +215,13 @@ class MapElites:
         if bar is not None:
             bar.close()
         return self
+
+
+def initial_population_rng(seed: int, env: str, init: str) -> np.random.Generator:
+    """The generator of a run's initial population: one per (seed, environment, initial distribution),
+    shared by every method and add condition, so that a comparison's runs start from the same policies
+    (and can be compared seed by seed)."""
+    return make_rng(seed, "initial-population", env, init)
 
 
 def _progress_bar(total: int, initial: int, desc: str):

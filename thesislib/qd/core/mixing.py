@@ -4,14 +4,19 @@ Each strategy decides, for every selected parent, whether its child comes from
 the latent space (``True``) or from a parameter-space mutation (``False``):
 
 ``none``         always latent
-``fixed``        a fair coin per parent (half / half)
-``ucb``          a UCB1 bandit (:mod:`thesislib.qd.core.bandit`) over the latent fraction
-                 {0, .25, .5, .75, 1}, rewarded by the share of the batch that entered the archive
+``fixed``        exactly half and half (Algorithm 3): the first ``n // 2`` parents (drawn
+                 uniformly, so any half is a random half) in parameter space, the rest latent
+``ucb``          a two-armed UCB1 bandit (:mod:`thesislib.qd.core.bandit`; Algorithm 4): the
+                 whole batch latent (arm 0) or the whole batch in parameter space (arm 1),
+                 rewarded by the share of the batch that found a new behaviour (an empty cell)
 ``improvement``  the whole batch latent if the previous iteration discovered a new behaviour
                  (filled an empty cell), else the whole batch in parameter space (thesis
                  Algorithm 5; a coin flip at the start)
-``region``       latent where the parent's reconstruction error is below the collection's mean
-                 (PoMS's default): the autoencoder is trusted where it reconstructs well
+``region``       latent where the parent's *squared* reconstruction error is below the
+                 collection's mean squared error (Algorithm 6), that mean taken once per loop,
+                 after the manifold learning phase (the text; also the authors' code); at least
+                 one child of each kind (the authors' code: if no parent is above the threshold,
+                 the first goes to parameter space; if all are, the last goes latent)
 
 Every strategy reports its *mixing ratio*, the share of parameter-space children.
 """
@@ -23,10 +28,11 @@ import numpy as np
 from .archive import AddStatus
 from .bandit import UCB1
 
-__all__ = ["MIXINGS", "Mixing"]
+__all__ = ["MIXINGS", "UCB_ARMS", "Mixing"]
 
 MIXINGS = ("none", "fixed", "ucb", "improvement", "region")
-_ARMS = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+#: the ``ucb`` arms of Algorithm 4: latent fraction of the batch (arm 0 latent, arm 1 parameter space)
+UCB_ARMS = np.array([1.0, 0.0])
 
 
 class Mixing:
@@ -36,33 +42,37 @@ class Mixing:
         if name not in MIXINGS:
             raise ValueError(f"mixing {name!r} does not exist; allowed: {', '.join(MIXINGS)}")
         self.name = name
-        self.bandit = UCB1(_ARMS.size)
+        self.bandit = UCB1(UCB_ARMS.size)
         self.arm: int | None = None
         #: ``improvement``: whether the last batch filled an empty cell (``None`` before the first batch)
         self.filled_new_cell: bool | None = None
 
     def decide(self, errors: np.ndarray, threshold: float, rng: np.random.Generator) -> np.ndarray:
-        """``(n,)`` True for latent children, given the parents' reconstruction ``errors`` (n,)
-        and the collection's mean error ``threshold``."""
+        """``(n,)`` True for latent children, given the parents' *squared* reconstruction ``errors`` (n,)
+        and ``threshold``, the collection's mean squared error (``region``)."""
         n = errors.shape[0]
         if self.name == "none":
             return np.ones(n, dtype=bool)
         if self.name == "fixed":
-            return rng.random(n) < 0.5
+            return np.arange(n) >= n // 2
         if self.name == "ucb":
             self.arm = self.bandit.select()
-            return rng.random(n) < _ARMS[self.arm]
+            return np.full(n, bool(UCB_ARMS[self.arm]))
         if self.name == "improvement":
             if self.filled_new_cell is None:
                 return np.full(n, bool(rng.random() < 0.5))
             return np.full(n, self.filled_new_cell)
-        return errors < threshold  # region
+        latent = errors < threshold  # region
+        if n and latent.all():
+            latent[0] = False
+        elif n and not latent.any():
+            latent[-1] = True
+        return latent
 
     def update(self, latent: np.ndarray, status: np.ndarray) -> None:
         """Learn from a batch: ``latent`` (n,) the decisions, ``status`` (n,) the archive's answers."""
-        improved = status > 0
-        if self.name == "ucb" and self.arm is not None:
-            self.bandit.update(self.arm, float(improved.mean()) if improved.size else 0.0)
+        if self.name == "ucb" and self.arm is not None:  # Algorithm 4: how many new behaviours the arm found
+            self.bandit.update(self.arm, float((status == AddStatus.NEW).mean()) if status.size else 0.0)
         if self.name == "improvement":  # Algorithm 5: n_new = |C_t| - |C_{t-1}| > 0, whoever found it
             self.filled_new_cell = bool((status == AddStatus.NEW).any())
 

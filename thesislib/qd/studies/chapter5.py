@@ -20,7 +20,7 @@ from ..methods.registry import METHODS, TABLE_5_1
 
 __all__ = ["SearchBudget", "search_budget", "run_config", "run_search", "run_searches", "Study", "Chapter5Plan",
            "chapter5_plan", "select", "chapter5_jobs", "CH5_CORE_METHODS", "CH5_OTHER_METHODS", "CH5_ALL_METHODS",
-           "CH5_OTHER_MIXINGS", "CH5_SWEEP_FACTORS", "SMALL_SEED"]
+           "CH5_OTHER_MIXINGS", "CH5_SWEEP_FACTORS", "SMALL_SEED", "THESIS_LOOP_EVALUATIONS"]
 
 
 @dataclass(frozen=True)
@@ -49,7 +49,7 @@ _SEARCH = {  # the main comparison's budget on the Kicker (the other studies' bu
     "book": SearchBudget(n_init=500, batch_size=200, iterations_per_loop=50, loops=2, seeds=3, latent=None,
                          epochs=300, lr=1e-3),
     "full": SearchBudget(n_init=2000, batch_size=200, iterations_per_loop=100, loops=50, seeds=5, latent=None,
-                         epochs=10_000, lr=1e-5),
+                         epochs=20_000, lr=1e-5),  # §5.4.2: at most 2 x 10^4 epochs per training
 }
 
 
@@ -187,11 +187,20 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
     return Chapter5Plan(scale, tuple(studies))
 
 
-def select(plan: Chapter5Plan, studies=None, budget_factor: int = 1) -> Chapter5Plan:
-    """A plan with only the ``studies`` named (all if ``None``), each with ``budget_factor`` times as
-    many iterations per loop (the same loops and initial population): runs beyond a scale's budget,
-    e.g. the Kicker's core comparison at 5x the book's (``python -m thesislib chapter5 --study
-    core-kicker --budget-factor 5 --run``)."""
+#: the thesis' evaluations between two retrainings (§5.4.2: 100 iterations x 200 offspring per loop)
+THESIS_LOOP_EVALUATIONS = 100 * 200
+
+
+def select(plan: Chapter5Plan, studies=None, budget_factor: int = 1, multiplies: str = "loops") -> Chapter5Plan:
+    """A plan with only the ``studies`` named (all if ``None``), each run ``budget_factor`` times as
+    long by running ``budget_factor`` times as many loops (the same loops, retraining after each, the
+    same initial population): runs beyond a scale's budget, e.g. the Kicker's core comparison at 5x
+    the book's (``python -m thesislib chapter5 --study core-kicker --budget-factor 5 --run``). A loop
+    never grows, so the model is retrained at least every :data:`THESIS_LOOP_EVALUATIONS` evaluations,
+    as in the thesis. ``multiplies="iterations"`` rebuilds the plan of a results file written before
+    (provenance without ``budget_factor_multiplies``), whose factor lengthened each loop instead."""
+    if multiplies not in ("loops", "iterations"):
+        raise ValueError(f"multiplies must be 'loops' or 'iterations'; got {multiplies!r}")
     if isinstance(budget_factor, bool) or not isinstance(budget_factor, int) or budget_factor < 1:
         raise ValueError(f"budget_factor must be a positive integer; got {budget_factor!r}")
     names = [s.name for s in plan.studies]
@@ -199,7 +208,8 @@ def select(plan: Chapter5Plan, studies=None, budget_factor: int = 1) -> Chapter5
     unknown = [n for n in chosen if n not in names]
     if unknown:
         raise ValueError(f"study {unknown[0]!r} is not in chapter 5's {plan.scale} plan; it has {', '.join(names)}")
-    kept = tuple(replace(s, budget=replace(s.budget, iterations_per_loop=s.budget.iterations_per_loop * budget_factor))
+    field = "loops" if multiplies == "loops" else "iterations_per_loop"
+    kept = tuple(replace(s, budget=replace(s.budget, **{field: getattr(s.budget, field) * budget_factor}))
                  for s in plan.studies if s.name in chosen)
     return Chapter5Plan(plan.scale, kept)
 
