@@ -5,7 +5,8 @@ Each chapter notebook saves its closing table as ``claims_<chapter>.json`` in
 placeholder; at write time (``doctree-resolved``), after every notebook of the
 build has run, it is replaced by
 
-* a matrix chapter x verdict (how many claims of each chapter got each verdict),
+* a matrix chapter x verdict (how many thesis claims of each chapter got each
+  verdict; a chapter's self-checks of this project are counted apart),
 * one line per claim: a coloured verdict badge, the claim, its scale and seeds,
   linked to the claim's row in its chapter (the rows carry ``id="claim-chN-K"``).
 
@@ -22,7 +23,7 @@ from pathlib import Path
 from docutils import nodes
 from sphinx.util.docutils import SphinxDirective
 
-VERDICTS = ("holds", "holds weakly", "not at this scale", "contradicted")
+VERDICTS = ("holds", "inconclusive", "not at this scale", "contradicted")
 _TABLE_CALL = re.compile(r"ClaimsTable\(\s*[\"']([^\"']+)[\"']")
 
 
@@ -60,13 +61,16 @@ def summary_html(tables: list[dict], link) -> str:
     totals = dict.fromkeys(VERDICTS, 0)
     for data in tables:
         counts = dict.fromkeys(VERDICTS, 0)
-        for row in data["claims"]:
+        claims = [r for r in data["claims"] if r.get("kind", "thesis") == "thesis"]
+        for row in claims:
             counts[row["verdict"]] += 1
             totals[row["verdict"]] += 1
+        checks = len(data["claims"]) - len(claims)
         out.append(f'<tr><th><a href="#{html.escape(_section_id(data["chapter"]))}">{html.escape(_title(data["chapter"]))}'
                    f'</a> ({html.escape(data["scale"])})</th>')
         out += [f'<td class="count{" zero" if not counts[v] else ""}">{counts[v]}</td>' for v in VERDICTS]
-        out.append(f'<td class="count">{len(data["claims"])}</td></tr>')
+        out.append(f'<td class="count">{len(claims)}' + (f' <small>(+{checks} self-check{"s" if checks > 1 else ""})'
+                                                          f'</small>' if checks else "") + "</td></tr>")
     out.append("<tr><th>all chapters</th>" + "".join(f'<td class="count">{totals[v]}</td>' for v in VERDICTS)
                + f'<td class="count">{sum(totals.values())}</td></tr></tbody></table>')
     out.append(_machine_html(tables))
@@ -79,8 +83,9 @@ def summary_html(tables: list[dict], link) -> str:
             claim = html.escape(row["claim"])
             text = f'<a href="{html.escape(url)}">{claim}</a>' if url else claim
             seeds = row.get("seeds") or "exact"
-            out.append(f'<li>{_badge(row["verdict"])} {text} <span class="claim-meta">· {html.escape(data["scale"])} '
-                       f'scale · {html.escape(seeds)}</span></li>')
+            check = ' <span class="claim-kind">self-check, not counted</span>' if row.get("kind") == "self-check" else ""
+            out.append(f'<li>{_badge(row["verdict"])} {text}{check} <span class="claim-meta">· '
+                       f'{html.escape(data["scale"])} scale · {html.escape(seeds)}</span></li>')
         out.append("</ul>")
     out.append("</div>")
     return "".join(out)

@@ -4,65 +4,89 @@ import math
 import numpy as np
 import pytest
 
-from thesislib.claims import VERDICTS, ClaimsTable, Evidence, compare, exact
+from thesislib.claims import VERDICTS, ClaimsTable, Evidence, all_of, best, compare, exact, seeds_needed
 
 
 # --- the verdict rules (book/reproduction.md) -------------------------------------------------
+# Constructed seeds for each outcome, in both directions: the same noise gets the same word whatever its sign.
 
 
-def test_holds_needs_direction_three_seeds_and_the_smallest_p_three_seeds_allow():
+def test_holds_needs_significance_at_005_and_three_seeds_reach_it_only_by_separation():
     ev = compare([3.0, 4.0, 5.0], [1.0, 1.5, 2.0], ">")
-    assert ev.verdict == "holds"
+    assert ev.verdict == "holds" and ev.lean == "thesis"
     # 3 + 3 seeds: 20 ways to split the pooled ranks, complete separation is 1 of them
     assert ev.p == pytest.approx(1 / 20)
     assert ev.n == 3 and ev.seeds == "3 seeds each"
 
 
-def test_direction_without_significance_holds_weakly():
-    ev = compare([3.0, 1.2, 5.0], [1.0, 1.5, 2.0], ">")  # medians 3 > 1.5, but the ranges overlap
-    assert ev.verdict == "holds weakly"
-    assert ev.p > 0.05
+def test_significant_differences_either_way_get_mirror_verdicts():
+    a, b = [3.0, 4.0, 5.0, 6.0, 7.0], [1.0, 1.5, 2.0, 2.5, 2.9]
+    up, down = compare(a, b, ">"), compare(a, b, "<")
+    assert (up.verdict, down.verdict) == ("holds", "contradicted")
+    assert up.p == down.p == pytest.approx(1 / 252) and "the other direction" in down.rule
 
 
-def test_one_seed_in_the_thesis_direction_holds_weakly_only():
-    ev = compare([2.48], [2.35], ">")
-    assert ev.verdict == "holds weakly"
-    assert "fewer than 3" in ev.rule and ev.seeds == "1 seed each"
+@pytest.mark.parametrize("expect", [">", "<"])
+def test_a_non_significant_difference_is_inconclusive_in_both_directions(expect):
+    a, b = [3.0, 1.2, 5.0, 2.2, 2.6], [1.0, 1.5, 2.0, 2.4, 2.7]  # medians 2.6 > 2.0, ranges overlap
+    ev = compare(a, b, expect)
+    assert ev.verdict == "inconclusive" and ev.p > 0.05
+    assert ev.lean == ("thesis" if expect == ">" else "other")
+    assert ("leans the thesis' way" if expect == ">" else "leans the other way") in ev.rule
+    assert "more seeds" in ev.rule
 
 
-def test_significant_other_direction_is_contradicted_even_with_a_scale_argument():
-    ev = compare([1.0, 1.1, 1.2], [1.6, 1.7, 1.8], ">", at_scale="the thesis' gap opens after 1e5 evaluations")
-    assert ev.verdict == "contradicted"
-    assert "significant" in ev.rule and ev.p == pytest.approx(1 / 20)
+def test_one_seed_is_inconclusive_either_way_and_says_how_many_seeds_would_decide():
+    for a, b in (([2.48], [2.35]), ([1.30], [1.68])):
+        ev = compare(a, b, ">")
+        assert ev.verdict == "inconclusive" and ev.seeds == "1 seed each"
+        assert "smallest possible p = 0.5" in ev.rule and "3 per side can" in ev.rule
 
 
-def test_other_direction_within_spread_is_not_at_this_scale_only_with_evidence_for_scale():
-    a, b = [1.3, 1.2, 1.45], [1.68, 1.1, 1.7]
-    assert compare(a, b, ">", at_scale="Fig. 5.3: the curves separate late").verdict == "not at this scale"
-    assert compare(a, b, ">").verdict == "contradicted"
-
-
-def test_other_direction_outside_spread_is_contradicted_with_one_seed():
-    assert compare([1.30], [1.68], ">", at_scale="a larger run").verdict == "contradicted"
-
-
-def test_a_tie_is_not_the_thesis_direction():
-    ev = compare([2.0, 3.0, 4.0], [2.0, 3.0, 4.0], ">")
-    assert ev.verdict == "contradicted" and "no difference" in ev.rule
-    assert compare([2.0, 3.0, 4.0], [2.0, 3.0, 4.0], "<", at_scale="Fig. 3.8").verdict == "not at this scale"
-
-
-def test_less_than_and_paired():
+def test_the_level_is_never_inflated_to_the_smallest_p_the_seeds_allow():
+    # 3 paired units or 3 seeds against a constant: p >= 1/8, so never significant at 0.05
     ev = compare([1.0, 2.0, 3.0], [1.5, 2.6, 3.1], "<", paired=True)
-    assert ev.verdict == "holds"
-    assert ev.p == pytest.approx(1 / 8)  # 3 paired seeds: 2^3 sign flips
-    assert "(paired)" in ev.seeds
+    assert ev.verdict == "inconclusive" and ev.p == pytest.approx(1 / 8)
+    assert "(paired)" in ev.seeds and "5 pairs can" in ev.rule
+    assert compare([1.0, 2.0, 3.0], 0.0, ">").verdict == "inconclusive"
+    assert compare([1.0, 2.0, 3.0, 4.0, 5.0], 0.0, ">").verdict == "holds"  # 5 seeds: p = 1/32
+    assert seeds_needed(paired=True) == 5 and seeds_needed(paired=False) == 3
 
 
-def test_against_a_constant_with_many_seeds():
-    ev = compare(np.linspace(0.5, 0.9, 20), 0.3, ">", names=("random", "max variance"))
-    assert ev.verdict == "holds" and ev.p < 0.001
-    assert compare(np.linspace(0.5, 0.9, 20), 0.3, "<").verdict == "contradicted"
+def test_a_tie_is_inconclusive_not_a_verdict():
+    ev = compare([2.0, 3.0, 4.0], [2.0, 3.0, 4.0], ">")
+    assert ev.verdict == "inconclusive" and ev.lean == "none" and "no difference" in ev.rule
+
+
+def test_not_at_this_scale_only_for_a_budget_the_run_does_not_reach_whatever_the_lean():
+    for a, b in (([1.3, 1.2, 1.45], [1.68, 1.1, 1.7]), ([3.0, 4.0, 5.0], [1.0, 1.5, 2.0]),
+                 ([1.0, 1.1, 1.2], [1.6, 1.7, 1.8])):
+        ev = compare(a, b, ">", budget=(1e4, 1e6))
+        assert ev.verdict == "not at this scale" and "1.0% of it" in ev.rule
+    assert compare([3.0, 4.0, 5.0], [1.0, 1.5, 2.0], ">", budget=(1e6, 1e6)).verdict == "holds"
+
+
+def test_best_is_an_intersection_union_test():
+    poms, dde, iso = [5.0, 6.0, 7.0, 8.0, 9.0], [1.0, 2.0, 3.0, 4.0, 5.5], [0.0, 1.0, 1.5, 2.0, 2.5]
+    ev = best({"poms": poms, "dde": dde, "iso": iso}, "poms")
+    assert ev.verdict == "holds" and ev.p == pytest.approx(max(compare(poms, dde, ">").p, compare(poms, iso, ">").p))
+    # significantly ahead of one, level with another: not best, and not contradicted either
+    level = best({"poms": poms, "dde": [5.5, 6.5, 7.5, 8.5, 4.0], "iso": iso}, "poms")
+    assert level.verdict == "inconclusive" and "against dde" in level.rule
+    # significantly behind any one of them contradicts it, however far ahead of the others
+    behind = best({"poms": poms, "dde": [10.0, 11.0, 12.0, 13.0, 14.0], "iso": iso}, "poms")
+    assert behind.verdict == "contradicted" and "against dde: the other direction" in behind.rule
+    with pytest.raises(ValueError, match="claimed 'x' is not one of"):
+        best({"a": [1.0], "b": [2.0]}, "x")
+
+
+def test_all_of_joins_comparisons_and_needs_evidence():
+    parts = {"iso": compare([3.0, 4.0, 5.0], [1.0, 1.5, 2.0], ">"), "pca": compare([3.0], [2.0], ">")}
+    assert all_of(parts).verdict == "inconclusive"
+    with pytest.raises(ValueError, match="parts must be Evidence"):
+        all_of({"x": 0.3})
+    with pytest.raises(ValueError, match="parts is empty"):
+        all_of({})
 
 
 def test_nan_seeds_are_dropped_and_counted_inf_is_a_value():
@@ -85,7 +109,8 @@ def test_all_nan_is_an_error_naming_the_field():
         (dict(a=[], b=[2.0], expect=">"), "a is empty"),
         (dict(a=["x"], b=[2.0], expect=">"), "a must be numbers"),
         (dict(a=[1.0, 2.0], b=[1.0], expect=">", paired=True), "paired"),
-        (dict(a=[1.0], b=[2.0], expect=">", at_scale="  "), "at_scale"),
+        (dict(a=[1.0], b=[2.0], expect=">", budget=(1.0,)), "budget must be"),
+        (dict(a=[1.0], b=[2.0], expect=">", budget=(0, 5)), "budget must be positive"),
         (dict(a=[1.0], b=math.nan, expect=">"), "b is NaN"),
     ],
 )
@@ -123,11 +148,11 @@ def test_save_load_round_trip_html_and_anchors(tmp_path):
     assert path.name == "claims_ch9_test.json"
     row = json.loads(path.read_text())["claims"][0]
     assert "11 | 12" in row["measured"] and row["seeds"] == "1 seed each"
-    assert row["anchor"] == "claim-ch9-1" and row["verdict"] == "holds weakly"
+    assert row["anchor"] == "claim-ch9-1" and row["verdict"] == "inconclusive" and row["kind"] == "thesis"
     again = ClaimsTable.load(path)
     assert again.to_dict() == table.to_dict()
     html = table._repr_html_()
-    assert "a &lt;b&gt; claim" in html and "verdict-holds-weakly" in html
+    assert "a &lt;b&gt; claim" in html and "verdict-inconclusive" in html
     assert 'id="claim-ch9-2"' in html
     assert "11 \\| 12" in table.to_markdown()
 
@@ -140,20 +165,40 @@ def test_old_json_without_the_new_fields_still_loads(tmp_path):
     assert table.claims[0].seeds == "exact" and table.claims[0].verdict in VERDICTS
 
 
-def test_similarity_claims_follow_their_rules():
+def test_similarity_needs_an_equivalence_test():
     from thesislib.claims import similar
 
-    same = similar([10.0, 10.5, 9.8], [10.1, 9.9, 10.4], tolerance=0.1, names=("a", "b"))
-    assert same.verdict == "holds" and "tolerance 10%" in same.rule
-    assert similar([10.0], [10.2], tolerance=0.1).verdict == "holds weakly"  # one seed never holds
-    apart = similar([10.0, 10.1, 10.2], [20.0, 20.5, 21.0], tolerance=0.1)
-    assert apart.verdict == "contradicted" and "significantly" in apart.rule
-    loose = similar([10.0, 30.0], [14.0, 16.0], tolerance=0.1)  # 33 % apart, too few seeds to test
-    assert loose.verdict == "contradicted" and "more than the 10% tolerance" in loose.rule
+    same = similar([10.0, 10.1, 9.9, 10.05, 9.95], [10.0, 10.02, 9.98, 10.01, 9.99], tolerance=0.1)
+    assert same.verdict == "holds" and "equivalent within ±10%" in same.rule
+    # within the margin but too few seeds to show it: inconclusive, never holds
+    few = similar([10.0, 10.9, 9.2], [10.1, 9.6, 10.4], tolerance=0.1)
+    assert few.verdict == "inconclusive" and few.lean == "thesis"
+    one = similar([10.0], [10.2], tolerance=0.1)
+    assert one.verdict == "inconclusive" and "cannot show it" in one.rule
+    # significantly beyond the margin, either side: contradicted
+    for far in ([20.0, 21.0, 22.0, 23.0, 24.0], [1.0, 2.0, 3.0, 4.0, 5.0]):
+        apart = similar(far, [10.0, 10.1, 10.2, 10.3, 10.4], tolerance=0.1)
+        assert apart.verdict == "contradicted" and "significantly" in apart.rule
+    # noisy and apart, but not significantly beyond the margin: inconclusive
+    assert similar([10.0, 30.0], [14.0, 16.0], tolerance=0.1).verdict == "inconclusive"
+    # against a constant, with an absolute margin
+    assert similar([1.0, 1.01, 0.99, 1.02, 0.98], 1.0, tolerance=0.1, relative=False).verdict == "holds"
+    assert similar([1.0, 2.0], [1.0, 2.0], tolerance=0.1, budget=(10, 100)).verdict == "not at this scale"
     with pytest.raises(ValueError, match="tolerance must be positive"):
         similar([1.0], [1.0], tolerance=0)
     with pytest.raises(ValueError, match="b has no number that is not NaN"):
         similar([1.0], [float("nan")], tolerance=0.1)
+
+
+def test_self_checks_are_kept_apart_from_thesis_claims(tmp_path):
+    table = ClaimsTable("ch9_test", scale="smoke")
+    table.add("claim", "Fig. 1", exact(True, "ok"))
+    table.add("the two runs used matched steps", "(this book)", exact(False, "no"), self_check=True)
+    assert [c.kind for c in table.claims] == ["thesis", "self-check"]
+    assert table.thesis_claims == table.claims[:1] and table.self_checks == table.claims[1:]
+    html = table._repr_html_()
+    assert html.index("Self-checks of this project") > html.index('id="claim-ch9-1"')
+    assert ClaimsTable.load(table.save(tmp_path)).self_checks[0].kind == "self-check"
 
 
 def test_numbers_rounded_to_zero_carry_no_sign():

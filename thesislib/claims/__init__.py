@@ -15,12 +15,12 @@ the book's reproduction page and in :func:`compare`)::
     table.save()     # JSON in thesislib.paths.results_dir(), for the reproduction page
 
 A verdict is one of :data:`VERDICTS`. The package has three parts: :mod:`.statistics` (the permutation tests),
-:mod:`.verdicts` (the rules: :func:`compare`, :func:`similar`, :func:`exact`,
-:func:`beyond_budget`) and :mod:`.table` (:class:`ClaimsTable`).
+:mod:`.verdicts` (the rules: :func:`compare`, :func:`all_of`, :func:`best`,
+:func:`similar`, :func:`exact`, :func:`beyond_budget`) and :mod:`.table` (:class:`ClaimsTable`).
 """
 
 from .table import Claim, ClaimsTable
-from .verdicts import ALPHA, MIN_SEEDS, VERDICTS, Evidence, beyond_budget, compare, exact, similar
+from .verdicts import ALPHA, VERDICTS, Evidence, all_of, best, beyond_budget, compare, exact, seeds_needed, similar
 
-__all__ = ["VERDICTS", "ALPHA", "MIN_SEEDS", "Evidence", "Claim", "ClaimsTable", "compare", "similar", "exact",
-           "beyond_budget"]
+__all__ = ["VERDICTS", "ALPHA", "Evidence", "Claim", "ClaimsTable", "compare", "all_of", "best", "similar", "exact",
+           "beyond_budget", "seeds_needed"]

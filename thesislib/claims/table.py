@@ -1,7 +1,9 @@
 """A chapter's closing table: one row per claim, rendered in the notebook and the book, saved as JSON.
 
 ``table.add(claim, thesis, evidence)`` appends a row whose verdict comes from
-:mod:`thesislib.claims.verdicts`; the table renders as HTML (``_repr_html_``) and
+:mod:`thesislib.claims.verdicts`; ``self_check=True`` marks a row that checks
+this project rather than a claim of the thesis (matched step sizes, a time
+budget): such rows are shown apart and left out of the chapter's tallies; the table renders as HTML (``_repr_html_``) and
 as Markdown, and :meth:`ClaimsTable.save` writes ``claims_<chapter>.json`` through
 the library's atomic writer (:func:`thesislib.files.atomic_write_text`), with the
 numeric settings that decided its numbers (:func:`thesislib.dispatch.provenance`).
@@ -21,7 +23,9 @@ from ..files import atomic_write_text
 from ..paths import results_dir
 from .verdicts import VERDICTS, Evidence
 
-__all__ = ["Claim", "ClaimsTable"]
+__all__ = ["Claim", "ClaimsTable", "KINDS"]
+
+KINDS = ("thesis", "self-check")
 
 
 @dataclass(frozen=True)
@@ -37,10 +41,13 @@ class Claim:
     spread: str = ""
     p: float | None = None
     anchor: str = ""
+    kind: str = "thesis"  # "thesis": a claim of the thesis; "self-check": a check of this project (not tallied)
 
     def __post_init__(self):
         if self.verdict not in VERDICTS:
             raise ValueError(f"verdict must be one of {', '.join(VERDICTS)}; got {self.verdict!r}")
+        if self.kind not in KINDS:
+            raise ValueError(f"kind must be one of {', '.join(KINDS)}; got {self.kind!r}")
 
 
 def _slug(text: str) -> str:
@@ -55,16 +62,27 @@ class ClaimsTable:
         self.scale = _scale.current() if scale is None else _scale.validate(scale)
         self.claims: list[Claim] = []
 
-    def add(self, claim: str, thesis: str, evidence: Evidence, measured: str = "") -> Claim:
-        """Append one row; ``measured`` (optional) adds context to the evidence's summary."""
+    def add(self, claim: str, thesis: str, evidence: Evidence, measured: str = "", self_check: bool = False) -> Claim:
+        """Append one row; ``measured`` (optional) adds context to the evidence's summary; ``self_check``
+        marks a check of this project, not a thesis claim (shown apart, not tallied)."""
         if not isinstance(evidence, Evidence):
             raise ValueError("evidence must come from claims.compare(...) or claims.exact(...); "
                              f"got {type(evidence).__name__}")
         text = "; ".join(x for x in (evidence.summary, str(measured)) if x)
         row = Claim(str(claim), str(thesis), text, evidence.verdict, evidence.rule, evidence.seeds,
-                    evidence.spread, evidence.p, f"claim-{_slug(self.chapter.split('_', 1)[0])}-{len(self.claims) + 1}")
+                    evidence.spread, evidence.p, f"claim-{_slug(self.chapter.split('_', 1)[0])}-{len(self.claims) + 1}",
+                    "self-check" if self_check else "thesis")
         self.claims.append(row)
         return row
+
+    @property
+    def thesis_claims(self) -> list[Claim]:
+        """The rows that judge a claim of the thesis (the ones the tallies count)."""
+        return [c for c in self.claims if c.kind == "thesis"]
+
+    @property
+    def self_checks(self) -> list[Claim]:
+        return [c for c in self.claims if c.kind == "self-check"]
 
     def to_dict(self) -> dict:
         """The table and, under ``machine``, what decided its numbers (:func:`thesislib.dispatch.provenance`)."""
@@ -72,26 +90,40 @@ class ClaimsTable:
                 "machine": dispatch.provenance()}
 
     def to_markdown(self) -> str:
-        lines = ["| claim | thesis | measured | seeds | verdict |", "|---|---|---|---|---|"]
-        for c in self.claims:
-            cells = (c.claim, c.thesis, c.measured, c.seeds, c.verdict)
-            lines.append("| " + " | ".join(x.replace("|", "\\|") for x in cells) + " |")
+        lines = []
+        for title, rows in (("", self.thesis_claims), ("Self-checks of this project (not counted)", self.self_checks)):
+            if not rows:
+                continue
+            if title:
+                lines += ["", f"**{title}**", ""]
+            lines += ["| claim | thesis | measured | seeds | verdict |", "|---|---|---|---|---|"]
+            for c in rows:
+                cells = (c.claim, c.thesis, c.measured, c.seeds, c.verdict)
+                lines.append("| " + " | ".join(x.replace("|", "\\|") for x in cells) + " |")
         return "\n".join(lines)
+
+    def _rows_html(self, rows) -> str:
+        out = []
+        for c in rows:
+            i = self.claims.index(c) + 1
+            cells = "".join(f"<td>{html.escape(x)}</td>" for x in (c.claim, c.thesis, c.measured, c.seeds))
+            badge = (f'<span class="verdict-badge verdict-{c.verdict.replace(" ", "-")}">{c.verdict}</span>'
+                     f'<br><small>{html.escape(c.rule)}</small>')
+            out.append(f'<tr id="{c.anchor}"><td>{i}</td>{cells}'
+                       f'<td class="verdict verdict-{c.verdict.replace(" ", "-")}">{badge}</td></tr>')
+        return "".join(out)
 
     def _repr_html_(self) -> str:
         head = "".join(f"<th>{h}</th>" for h in ("#", "Thesis claim", "Thesis", f"Measured ({self.scale} scale)",
                                                  "Seeds", "Verdict"))
-        rows = []
-        for i, c in enumerate(self.claims, 1):
-            cells = "".join(f"<td>{html.escape(x)}</td>" for x in (c.claim, c.thesis, c.measured, c.seeds))
-            badge = (f'<span class="verdict-badge verdict-{c.verdict.replace(" ", "-")}">{c.verdict}</span>'
-                     f'<br><small>{html.escape(c.rule)}</small>')
-            rows.append(f'<tr id="{c.anchor}"><td>{i}</td>{cells}'
-                        f'<td class="verdict verdict-{c.verdict.replace(" ", "-")}">{badge}</td></tr>')
-        return (
-            f'<div class="claims-wrap"><table class="claims-table"><thead><tr>{head}</tr></thead>'
-            f"<tbody>{''.join(rows)}</tbody></table></div>"
-        )
+        body = f'<table class="claims-table"><thead><tr>{head}</tr></thead><tbody>{self._rows_html(self.thesis_claims)}' \
+               f"</tbody></table>"
+        if self.self_checks:
+            check_head = head.replace("Thesis claim", "Self-check of this project")
+            body += (f'<p class="claims-self-checks">Self-checks of this project: not claims of the thesis, '
+                     f'not counted in the tallies.</p><table class="claims-table claims-table-self-checks"><thead>'
+                     f"<tr>{check_head}</tr></thead><tbody>{self._rows_html(self.self_checks)}</tbody></table>")
+        return f'<div class="claims-wrap">{body}</div>'
 
     def save(self, folder: str | os.PathLike | None = None) -> Path:
         """Write ``claims_<chapter>.json`` into ``folder`` (default: :func:`thesislib.paths.results_dir`)

@@ -1,13 +1,23 @@
-"""The verdict rules: how a row's numbers become "holds", "holds weakly", "not at this scale" or "contradicted".
+"""The verdict rules: how a row's numbers become "holds", "inconclusive", "not at this scale" or "contradicted".
 
 Every chapter judges its claims with these functions, so that every row follows
-the same written rules (the book's reproduction page shows them):
+the same written rules, symmetric in the two directions (the book's
+reproduction page shows them):
 
 * :func:`compare`: a direction between per-seed numbers (or paired units), by
-  an exact one-sided permutation test (:mod:`thesislib.claims.statistics`);
-* :func:`similar`: two numbers within a stated tolerance;
+  an exact one-sided permutation test (:mod:`thesislib.claims.statistics`):
+  *holds* if the thesis' direction is significant at :data:`ALPHA`,
+  *contradicted* if the opposite direction is, *inconclusive* otherwise (with
+  the way it leans, its p-value and what would decide it);
+* :func:`all_of` / :func:`best`: a claim made of several comparisons, e.g. "one
+  method beats each other" (an intersection-union test: holds if every part
+  holds, contradicted if any part is, its p the largest);
+* :func:`similar`: an equivalence claim within a stated tolerance (two one-sided
+  tests); lacking power is inconclusive, never holds;
 * :func:`exact`: a deterministic check;
-* :func:`beyond_budget`: a number the thesis reached at a budget this run does not have.
+* :func:`beyond_budget`: a claim about a number, or a convergence, at a budget
+  this run does not reach (``compare(..., budget=...)`` does the same for a
+  comparison): *not at this scale*, whatever the run leans to.
 
 Each returns an :class:`Evidence`, which :class:`~thesislib.claims.table.ClaimsTable` turns into a row.
 """
@@ -21,13 +31,12 @@ import numpy as np
 
 from .statistics import permutation_p_signed, permutation_p_unpaired
 
-__all__ = ["VERDICTS", "ALPHA", "MIN_SEEDS", "Evidence", "compare", "similar", "exact", "beyond_budget"]
+__all__ = ["VERDICTS", "ALPHA", "Evidence", "compare", "all_of", "best", "similar", "exact", "beyond_budget",
+           "seeds_needed"]
 
-VERDICTS = ("holds", "holds weakly", "not at this scale", "contradicted")
-#: significance level of the one-sided permutation tests, unless the seeds cannot reach it
+VERDICTS = ("holds", "inconclusive", "not at this scale", "contradicted")
+#: significance level of every one-sided test, whatever the seeds allow (never raised to their smallest p)
 ALPHA = 0.05
-#: seeds needed (on each side of a comparison) before a direction can "hold"
-MIN_SEEDS = 3
 _EXPECT = {">": 1, "<": -1}
 
 
@@ -35,7 +44,9 @@ _EXPECT = {">": 1, "<": -1}
 class Evidence:
     """What a verdict rests on: the verdict, the rule that gave it, seeds, spread and p-value.
 
-    Made by :func:`compare` (per-seed numbers) or :func:`exact` (a deterministic check).
+    Made by :func:`compare` (per-seed numbers) or :func:`exact` (a deterministic check). ``lean`` is
+    the direction of the measured difference: ``"thesis"``, ``"other"`` or ``"none"`` (``""`` for an
+    exact check); ``p`` is the one-sided p-value of that direction.
     """
 
     verdict: str
@@ -45,6 +56,7 @@ class Evidence:
     spread: str = ""
     p: float | None = None
     n: int = 0
+    lean: str = ""
 
     def __post_init__(self):
         if self.verdict not in VERDICTS:
@@ -111,50 +123,70 @@ def _count(n: int, per: str) -> str:
     return f"{n} {per[:-1] if n == 1 and per.endswith('s') else per}"
 
 
+def seeds_needed(paired: bool, alpha: float = ALPHA) -> int:
+    """The fewest seeds (per side; pairs if ``paired``) whose exact test can reach ``p <= alpha``:
+    3 + 3 unpaired (p = 1/20 at perfect separation), 5 paired or against a constant (p = 1/32)."""
+    n = 1
+    while (0.5**n if paired else 1.0 / math.comb(2 * n, n)) > alpha + 1e-12:
+        n += 1
+    return n
+
+
+def _leans(lean: str, p: float) -> str:
+    way = {"thesis": "leans the thesis' way", "other": "leans the other way", "none": "no difference"}[lean]
+    return f"{way}, p = {p:.2g} (one-sided)"
+
+
+def _undecided(lean: str, p: float, p_min: float, n: int, per: str, paired: bool, constant: bool = False) -> str:
+    if p_min > ALPHA + 1e-12:
+        unit = " pairs" if paired and not constant else (" seeds" if constant else " per side")
+        need = (f"{_count(n, per)} cannot reach p ≤ {ALPHA:g} (smallest possible p = {p_min:.2g}); "
+                f"{seeds_needed(paired or constant)}{unit} can")
+    else:
+        need = "more seeds, or a larger budget, would decide it"
+    return f"{_leans(lean, p)}, needs ≤ {ALPHA:g}; {need}"
+
+
 def compare(a, b, expect: str, *, paired: bool = False, names: tuple[str, str] = ("a", "b"), unit: str = "",
-            fmt: str = ".3g", at_scale: str | None = None, per: str = "seeds") -> Evidence:
+            fmt: str = ".3g", per: str = "seeds", budget: tuple | None = None) -> Evidence:
     """Judge the claim "``a`` ``expect`` ``b``" from per-seed numbers, by the book's verdict rules.
 
     ``a`` and ``b`` hold one number per seed (``b`` may be a single number: a constant
     such as a thesis value, or the result of a deterministic method). The difference
     ``d`` is ``median(a) - median(b)`` (unpaired) or the median of the per-seed
-    differences ``a_i - b_i`` (``paired=True``, or ``b`` a constant). The p-value is
+    differences ``a_i - b_i`` (``paired=True``, or ``b`` a constant). The p-values are
     one-sided and exact: a permutation test on the pooled ranks (unpaired; the
-    Mann-Whitney statistic) or a sign-flip test on the signed ranks (paired or
-    against a constant; the Wilcoxon statistic). *Significant* means
-    ``p <= max(ALPHA, p_min)``, where ``p_min`` is the smallest p-value the seeds
-    allow (0.05 for 3 + 3 seeds, 0.125 for 3 paired seeds).
+    Mann-Whitney-Wilcoxon statistic) or a sign-flip test on the signed ranks (paired or
+    against a constant; the Wilcoxon signed-rank statistic). *Significant* means
+    ``p <= ALPHA`` (0.05), whatever the smallest p the seeds allow.
 
-    * ``"holds"``: ``d`` in the thesis' direction, at least :data:`MIN_SEEDS` seeds
-      (on each side), and significant.
-    * ``"holds weakly"``: ``d`` in the thesis' direction otherwise (not significant, or
-      fewer seeds).
-    * ``"not at this scale"``: ``d`` is zero or goes the other way, but not
-      significantly, and within the seeds' spread (the two seed ranges overlap; paired:
-      the range of the differences contains 0), *and* ``at_scale`` names the evidence
-      (a larger run, or the thesis' own figure) that the gap appears only at a larger scale.
-    * ``"contradicted"``: ``d`` is zero or goes the other way in every other case, in
-      particular whenever the other direction is significant.
+    * ``"holds"``: ``d`` in the thesis' direction, significant.
+    * ``"contradicted"``: ``d`` in the other direction, significant by the same rule.
+    * ``"inconclusive"``: neither; the rule says which way it leans, the p-value of
+      that way, and what would decide it (the seeds it needs, or more budget).
+    * ``"not at this scale"``: only with ``budget=(run, thesis)`` and ``run < thesis``,
+      for a claim about a state the thesis reached at its budget (a convergence, a count
+      at trial 50): the run's lean and p are shown, but cannot confirm or refute it.
 
     Args:
         a, b: per-seed numbers (NaN values are dropped and counted; ``inf`` is allowed).
         expect: ``">"`` (the thesis says ``a`` is larger) or ``"<"``.
-        paired: ``a[i]`` and ``b[i]`` come from the same seed.
+        paired: ``a[i]`` and ``b[i]`` come from the same seed (e.g. the same initial population).
         names: labels of ``a`` and ``b`` in the summary.
         unit, fmt: how numbers are printed (``fmt`` is a format spec).
-        at_scale: why a larger scale would show the thesis' direction (None: nothing does).
         per: what one number is a run of ("seeds", "collections", ...).
+        budget: ``(run, thesis)`` or ``(run, thesis, what)``: the budget of this run and the one
+            the claim is about (``what``: its unit, default "evaluations").
 
     Returns:
         an :class:`Evidence` with the verdict, the rule that gave it, the medians and
-        ranges, the seed counts and the p-value.
+        ranges, the seed counts, the p-value and the lean.
     """
     if expect not in _EXPECT:
         raise ValueError(f"expect must be one of {', '.join(map(repr, _EXPECT))}; got {expect!r}")
-    if at_scale is not None and not str(at_scale).strip():
-        raise ValueError("at_scale must name the evidence for a scale effect (a larger run, a thesis figure) or be None")
     if len(names) != 2:
         raise ValueError(f"names must be two labels (for a and b); got {names!r}")
+    short = _short_budget(budget)
     A = _values("a", a)
     constant = np.ndim(b) == 0
     B = _values("b", b)
@@ -178,7 +210,6 @@ def compare(a, b, expect: str, *, paired: bool = False, names: tuple[str, str] =
         d = float(np.median(diffs))
         n = int(diffs.size)
         p_up, p_down, p_min = permutation_p_signed(diffs)
-        overlap = bool(diffs.min() <= 0 <= diffs.max())
         spread = f"{names[0]} − {names[1]} per {per[:-1] if per.endswith('s') else per}: " \
                  f"{_fmt(float(diffs.min()), fmt, unit)} to {_fmt(float(diffs.max()), fmt, unit)}"
         seeds = _count(n, per) + (" (paired)" if not constant else "")
@@ -201,84 +232,166 @@ def compare(a, b, expect: str, *, paired: bool = False, names: tuple[str, str] =
         d = 0.0 if np.isnan(d) else float(d)
         n = int(min(A.size, B.size))
         p_up, p_down, p_min = permutation_p_unpaired(A, B)
-        overlap = bool(max(A.min(), B.min()) <= min(A.max(), B.max()))
-        rng = lambda x: f"{_fmt(float(x.min()), fmt, unit)}–{_fmt(float(x.max()), fmt, unit)}"  # noqa: E731
-        spread = f"ranges {rng(A)} vs {rng(B)}"
+        spread = f"ranges {_range(A, fmt, unit)} vs {_range(B, fmt, unit)}"
         seeds = f"{A.size} vs {_count(B.size, per)}" if A.size != B.size else f"{_count(A.size, per)} each"
         summary = f"{names[0]} {_fmt(ma, fmt, unit)} vs {names[1]} {_fmt(mb, fmt, unit)} (medians)"
     if dropped:
         seeds += f", {dropped} NaN dropped"
     p_thesis, p_other = (p_up, p_down) if sign > 0 else (p_down, p_up)
-    alpha = max(ALPHA, p_min)
-    enough = n >= MIN_SEEDS
-    direction = sign * d > 0
-    if direction and enough and p_thesis <= alpha + 1e-12:
-        verdict, rule, p = "holds", f"thesis' direction, p = {p_thesis:.2g} ≤ {alpha:.2g}", p_thesis
-    elif direction:
-        why = f"p = {p_thesis:.2g} > {alpha:.2g}" if enough else f"{_count(n, per)}, fewer than {MIN_SEEDS}"
-        verdict, rule, p = "holds weakly", f"thesis' direction, {why}", p_thesis
+    lean = "thesis" if sign * d > 0 else ("other" if sign * d < 0 else "none")
+    if lean == "none":  # a zero median difference: the ranks may still lean one way
+        lean = "thesis" if p_thesis < p_other else ("other" if p_other < p_thesis else "none")
+    p = p_other if lean == "other" else p_thesis
+    if short:
+        verdict, rule = "not at this scale", f"{short}; here it {_leans(lean, p)}"
+    elif lean == "thesis" and p_thesis <= ALPHA + 1e-12:
+        verdict, rule = "holds", f"the thesis' direction, p = {p_thesis:.2g} ≤ {ALPHA:g} (one-sided)"
+    elif lean == "other" and p_other <= ALPHA + 1e-12:
+        verdict, rule = "contradicted", f"the other direction, p = {p_other:.2g} ≤ {ALPHA:g} (one-sided)"
     else:
-        what = "no difference" if d == 0 else "the other direction"
-        if enough and p_other <= alpha + 1e-12:
-            verdict, rule, p = "contradicted", f"{what}, significant (p = {p_other:.2g})", p_other
-        elif overlap and at_scale:
-            verdict, rule, p = "not at this scale", f"{what} within the {per}' spread; {at_scale}", p_thesis
-        else:
-            reason = "outside the seeds' spread" if not overlap else "no evidence that scale would change it"
-            verdict, rule, p = "contradicted", f"{what}, {reason}", p_thesis
-    return Evidence(verdict, rule, f"{summary}; {spread}", seeds=seeds, spread=spread, p=float(p), n=n)
+        verdict, rule = "inconclusive", _undecided(lean, p, p_min, n, per, paired, constant)
+    return Evidence(verdict, rule, f"{summary}; {spread}", seeds=seeds, spread=spread, p=float(p), n=n, lean=lean)
+
+
+def _short_budget(budget) -> str:
+    """The rule text of a claim at a budget this run does not reach ("" if it does, or no budget is given)."""
+    if budget is None:
+        return ""
+    try:
+        run, thesis, *rest = budget
+        run, thesis = float(run), float(thesis)
+        what = str(rest[0]) if rest else "evaluations"
+    except (TypeError, ValueError):
+        raise ValueError(f"budget must be (run, thesis) or (run, thesis, what) numbers; got {budget!r}") from None
+    if not (run > 0 and thesis > 0):
+        raise ValueError(f"budget must be positive numbers; got {budget!r}")
+    if run >= thesis:
+        return ""
+    return f"a claim at {thesis:.3g} {what}; this run had {run:.3g} ({run / thesis:.1%} of it)"
+
+
+def _range(x: np.ndarray, fmt: str, unit: str) -> str:
+    return f"{_fmt(float(x.min()), fmt, unit)}–{_fmt(float(x.max()), fmt, unit)}"
+
+
+def all_of(parts: dict, *, what: str = "every part") -> Evidence:
+    """A claim that holds only if each of ``parts`` (``{label: Evidence}``, from :func:`compare`) holds:
+    an intersection-union test. *holds* if every part holds (its p, the largest of theirs, is then
+    <= ALPHA); *contradicted* if any part is contradicted (significantly the other way); *not at
+    this scale* if any part is and none is contradicted; otherwise *inconclusive*, naming the weakest part."""
+    if not parts:
+        raise ValueError("parts is empty: give at least one comparison")
+    bad = [k for k, v in parts.items() if not isinstance(v, Evidence)]
+    if bad:
+        raise ValueError(f"parts must be Evidence from claims.compare; {bad[0]!r} is {type(parts[bad[0]]).__name__}")
+    verdicts = {k: v.verdict for k, v in parts.items()}
+    thesis_side = [v.p for v in parts.values() if v.lean == "thesis" and v.p is not None]
+    if all(v == "holds" for v in verdicts.values()):
+        p = max(v.p for v in parts.values())
+        verdict, rule = "holds", f"{what}: each holds; largest p = {p:.2g} ≤ {ALPHA:g} (intersection-union)"
+    elif any(v == "contradicted" for v in verdicts.values()):
+        against = [k for k, v in verdicts.items() if v == "contradicted"]
+        p = min(parts[k].p for k in against)
+        verdict, rule = "contradicted", f"contradicted against {', '.join(against)}: {parts[against[0]].rule}"
+    elif any(v == "not at this scale" for v in verdicts.values()):
+        p = max(thesis_side) if thesis_side else 1.0
+        verdict, rule = "not at this scale", next(v.rule for v in parts.values() if v.verdict == "not at this scale")
+    else:
+        weakest = max((k for k in parts if verdicts[k] != "holds"), key=lambda k: (parts[k].lean != "thesis",
+                                                                                    parts[k].p))
+        p = parts[weakest].p
+        verdict, rule = "inconclusive", f"not yet against {weakest}: {parts[weakest].rule}"
+    lean = "thesis" if all(v.lean == "thesis" for v in parts.values()) else \
+        ("other" if any(v.lean == "other" for v in parts.values()) else "none")
+    summary = "; ".join(f"vs {k}: {v.summary.split(';')[0]} (p = {v.p:.2g})" for k, v in parts.items())
+    first = next(iter(parts.values()))
+    return Evidence(verdict, rule, summary, seeds=first.seeds, spread="", p=float(p), n=min(v.n for v in parts.values()),
+                    lean=lean)
+
+
+def best(values: dict, claimed: str, expect: str = ">", **options) -> Evidence:
+    """"``claimed`` is the best (``expect=">"``: highest; ``"<"``: lowest) of ``values``" (``{name:
+    per-seed numbers}``): :func:`compare` of ``claimed`` against each other entry, joined by
+    :func:`all_of`. ``options`` go to :func:`compare` (``paired``, ``unit``, ``fmt``, ``budget``...)."""
+    if claimed not in values:
+        raise ValueError(f"claimed {claimed!r} is not one of {', '.join(values)}")
+    if len(values) < 2:
+        raise ValueError("best needs at least two entries in values")
+    parts = {k: compare(values[claimed], v, expect, names=(claimed, k), **options)
+             for k, v in values.items() if k != claimed}
+    return all_of(parts, what=f"{claimed} against each other method")
 
 
 def similar(a, b, tolerance: float, *, names: tuple[str, str] = ("a", "b"), unit: str = "", fmt: str = ".3g",
-            per: str = "seeds") -> Evidence:
-    """Judge the claim "``a`` performs like ``b``" (within ``tolerance``, relative to ``b``'s median).
+            per: str = "seeds", relative: bool = True, budget: tuple | None = None) -> Evidence:
+    """Judge the claim "``a`` performs like ``b``", within ``tolerance``, by an equivalence test.
 
-    With ``r = |median(a) - median(b)| / |median(b)|`` and the two one-sided permutation tests of
-    :func:`compare` (independent seeds):
+    The margin is ``delta = tolerance * |median(b)|`` (``relative=True``) or ``tolerance`` itself.
+    Two one-sided exact tests (TOST, with the statistics of :func:`compare`) ask whether ``a`` is
+    above ``b - delta`` and below ``b + delta``:
 
-    * ``"holds"``: ``r <= tolerance``, neither direction significant, at least :data:`MIN_SEEDS`
-      seeds on each side;
-    * ``"holds weakly"``: ``r <= tolerance`` with fewer seeds;
-    * ``"contradicted"``: either direction significant, or ``r > tolerance``.
+    * ``"holds"``: both significant at ``ALPHA`` (the p shown is the larger of the two);
+    * ``"contradicted"``: ``a`` significantly above ``b + delta`` or below ``b - delta``;
+    * ``"inconclusive"``: neither, e.g. too few seeds to show equivalence (lacking power never holds);
+    * ``"not at this scale"``: with ``budget=(run, thesis)`` below the claim's budget.
 
     Args:
-        a, b: per-seed numbers (NaN dropped and counted).
-        tolerance: the largest relative difference still called similar (e.g. 0.1 for 10 %).
+        a, b: per-seed numbers (NaN dropped and counted); ``b`` may be one number (a constant).
+        tolerance: the margin, relative to ``median(b)`` (e.g. 0.1 for 10 %) or absolute.
     """
     try:
         tol = float(tolerance)
     except (TypeError, ValueError):
         raise ValueError(f"tolerance must be a number; got {tolerance!r}") from None
     if not tol > 0:
-        raise ValueError(f"tolerance must be positive (a relative difference, e.g. 0.1); got {tolerance!r}")
+        raise ValueError(f"tolerance must be positive (e.g. 0.1 for 10 %); got {tolerance!r}")
     if len(names) != 2:
         raise ValueError(f"names must be two labels (for a and b); got {names!r}")
+    short = _short_budget(budget)
+    constant = np.ndim(b) == 0
     A, B = _values("a", a), _values("b", b)
     dropped = int(np.isnan(A).sum() + np.isnan(B).sum())
     A, B = A[~np.isnan(A)], B[~np.isnan(B)]
     if A.size == 0 or B.size == 0:
         raise ValueError(f"{'a' if A.size == 0 else 'b'} has no number that is not NaN: nothing to judge")
     ma, mb = float(np.median(A)), float(np.median(B))
-    r = abs(ma - mb) / abs(mb) if mb != 0 else (0.0 if ma == 0 else math.inf)
-    p_up, p_down, p_min = permutation_p_unpaired(A, B)
-    n = int(min(A.size, B.size))
-    alpha = max(ALPHA, p_min)
-    enough = n >= MIN_SEEDS
-    rng = lambda x: f"{_fmt(float(x.min()), fmt, unit)}–{_fmt(float(x.max()), fmt, unit)}"  # noqa: E731
-    spread = f"ranges {rng(A)} vs {rng(B)}"
-    seeds = f"{A.size} vs {_count(B.size, per)}" if A.size != B.size else f"{_count(A.size, per)} each"
+    delta = tol * abs(mb) if relative else tol
+    margin = f"±{tol:.0%} of {names[1]}" if relative else f"±{_fmt(tol, fmt, unit)}"
+    if constant:
+        def test(shift):  # p(a - (b + shift) > 0), p(a - (b + shift) < 0)
+            return permutation_p_signed(A - (B[0] + shift))[:2]
+        p_min = 0.5**A.size
+        seeds = _count(A.size, per)
+        spread = f"range {_range(A, fmt, unit)}"
+    else:
+        def test(shift):
+            return permutation_p_unpaired(A, B + shift)[:2]
+        p_min = 1.0 / math.comb(A.size + B.size, A.size)
+        seeds = f"{A.size} vs {_count(B.size, per)}" if A.size != B.size else f"{_count(A.size, per)} each"
+        spread = f"ranges {_range(A, fmt, unit)} vs {_range(B, fmt, unit)}"
     if dropped:
         seeds += f", {dropped} NaN dropped"
-    p = min(p_up, p_down)
-    significant = enough and p <= alpha + 1e-12
-    within = r <= tol
-    if significant:
-        verdict, rule = "contradicted", f"one side significantly larger (p = {p:.2g} ≤ {alpha:.2g})"
-    elif not within:
-        verdict, rule = "contradicted", f"medians {r:.0%} apart, more than the {tol:.0%} tolerance"
-    elif enough:
-        verdict, rule = "holds", f"medians {r:.0%} apart (tolerance {tol:.0%}), no significant difference"
+    above_low, below_low = test(-delta)  # a > b - delta ; a < b - delta
+    above_high, below_high = test(+delta)  # a > b + delta ; a < b + delta
+    p_equiv = max(above_low, below_high)
+    p_out = min(below_low, above_high)
+    d = ma - mb
+    lean = "thesis" if abs(d) <= delta else "other"
+    n = int(min(A.size, B.size))
+    if short:
+        verdict, rule, p = "not at this scale", f"{short}; here the medians differ by {_fmt(d, fmt, unit)} " \
+                                                f"(margin {margin})", p_equiv
+    elif p_equiv <= ALPHA + 1e-12:
+        verdict, rule, p = "holds", f"equivalent within {margin}: both one-sided p ≤ {p_equiv:.2g} ≤ {ALPHA:g}", p_equiv
+    elif p_out <= ALPHA + 1e-12:
+        side = "above" if above_high <= below_low else "below"
+        verdict, rule, p = "contradicted", f"{names[0]} significantly {side} the margin {margin} (p = {p_out:.2g})", p_out
     else:
-        verdict, rule = "holds weakly", f"medians {r:.0%} apart (tolerance {tol:.0%}), {_count(n, per)}, fewer than {MIN_SEEDS}"
-    summary = f"{names[0]} {_fmt(ma, fmt, unit)} vs {names[1]} {_fmt(mb, fmt, unit)} (medians)"
-    return Evidence(verdict, rule, f"{summary}; {spread}", seeds=seeds, spread=spread, p=float(p), n=n)
+        need = (f"; {_count(n, per)} cannot show it (smallest possible p = {p_min:.2g})" if p_min > ALPHA + 1e-12
+                else "; more seeds would decide it")
+        where = "within" if lean == "thesis" else "outside"
+        verdict, rule, p = "inconclusive", f"medians {where} the margin {margin}, equivalence p = {p_equiv:.2g}{need}", \
+            p_equiv
+    summary = (f"{names[0]} {_fmt(ma, fmt, unit)} vs {names[1]} {_fmt(mb, fmt, unit)}"
+               f"{'' if constant else ' (medians)'}; margin {margin} = {_fmt(delta, fmt, unit)}")
+    return Evidence(verdict, rule, f"{summary}; {spread}", seeds=seeds, spread=spread, p=float(p), n=n, lean=lean)

@@ -25,10 +25,19 @@ def neighbour_distance_map(archive: GridArchive) -> np.ndarray:
     return out
 
 
-def parameter_correlation(archive: GridArchive) -> np.ndarray:
+def parameter_correlation(archive: GridArchive, elites: int | None = None, seed: int = 0) -> np.ndarray:
     """``(P, P)`` Pearson correlation between parameters over the collection's elites (Fig. 4.4).
-    Parameters that are constant over the collection get NaN rows."""
+    Parameters that are constant over the collection get NaN rows.
+
+    ``elites``: use that many elites, drawn without replacement by a generator seeded with ``seed``
+    (all if ``None`` or more than the collection holds), so collections of different sizes are
+    compared at the same sample size: the spread of sample correlations shrinks like
+    ``1 / sqrt(elites)`` even between independent parameters."""
     X = archive.params
+    if elites is not None and int(elites) < X.shape[0]:
+        if int(elites) < 2:
+            raise ValueError(f"elites must be at least 2; got {elites!r}")
+        X = X[np.sort(np.random.default_rng(seed).choice(X.shape[0], int(elites), replace=False))]
     if X.shape[0] < 2:
         raise ValueError("the correlation needs at least two elites")
     X = X - X.mean(axis=0)

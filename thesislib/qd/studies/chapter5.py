@@ -46,7 +46,7 @@ _SEARCH = {  # the main comparison's budget on the Kicker (the other studies' bu
     "smoke": SearchBudget(n_init=40, batch_size=20, iterations_per_loop=2, loops=2, seeds=2, latent=4, epochs=5,
                           lr=1e-3),
     # the Kicker: 2 x 50 x 200 = 20,000 after the initial policies (the 2D-Striker: half as many iterations)
-    "book": SearchBudget(n_init=500, batch_size=200, iterations_per_loop=50, loops=2, seeds=3, latent=None,
+    "book": SearchBudget(n_init=500, batch_size=200, iterations_per_loop=50, loops=2, seeds=5, latent=None,
                          epochs=300, lr=1e-3),
     "full": SearchBudget(n_init=2000, batch_size=200, iterations_per_loop=100, loops=50, seeds=5, latent=None,
                          epochs=20_000, lr=1e-5),  # §5.4.2: at most 2 x 10^4 epochs per training
@@ -117,7 +117,8 @@ class Chapter5Plan:
     ``core-<env>``: :data:`CH5_CORE_METHODS` on the Kicker and the 2D-Striker, each at its own budget,
     >= 3 seeds; ``small``: every method (:data:`CH5_ALL_METHODS`) on both, one seed, a small budget;
     ``pairs``: PoMS and MAPE-Iso on the other tasks; ``mixing``: PoMS with each of
-    :data:`CH5_OTHER_MIXINGS` on the 2D-Striker (the ``small`` PoMS run is the region-based one); ``mixed``:
+    :data:`CH5_OTHER_MIXINGS` on the Kicker (where the thesis finds region mixing best) and the 2D-Striker
+    (on par) (the ``small`` PoMS run is the region-based one); ``mixed``:
     PoMS and PoMS-PCA on the mixed-scale Kicker (§5.4.1); ``sweep``: ``poms`` and ``poms-pinv`` at
     Table 5.1's Sigma_theta times :data:`CH5_SWEEP_FACTORS`; ``param-noise``: PoMS with Sigma_theta read
     as a variance for its parameter-space children. The small-budget studies share one budget and
@@ -152,7 +153,8 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
 
     ``full``: the thesis' budget (2000 + 50 loops x 100 x 200) for the core comparison on all four
     tasks and the mixing and mixed-scale studies, 5 seeds. ``book``: the core comparison at 20,000
-    evaluations after 500 initial policies on the Kicker and 10,000 on the 2D-Striker, in 2 loops, 3 seeds;
+    evaluations after 500 initial policies on the Kicker and 10,000 on the 2D-Striker, in 2 loops, with the
+    thesis' 5 seeds;
     the small-budget studies (every method, the other tasks, the mixings, the mixed-scale Kicker,
     the sigma sweep) at 2,000 evaluations after the same 500 initial policies, one seed. ``smoke``:
     the same shape, tiny. ``seeds`` overrides the core comparison's seed count.
@@ -176,7 +178,7 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
                    Study("core-striker2d", ("striker2d",), CH5_CORE_METHODS, n, striker),
                    Study("small", ("kicker", "striker2d"), CH5_ALL_METHODS, 1, small, first_seed=SMALL_SEED),
                    Study("pairs", ("walker", "panda"), ("poms", "mape-iso"), 1, small, first_seed=SMALL_SEED),
-                   Study("mixing", ("striker2d",), ("poms",), 1, small,
+                   Study("mixing", ("kicker", "striker2d"), ("poms",), 1, small,
                          tuple({"mixing": m} for m in CH5_OTHER_MIXINGS), first_seed=SMALL_SEED),
                    Study("mixed", ("kicker-mixed",), ("poms", "poms-pca"), 1, small, first_seed=SMALL_SEED)]
     sigma = TABLE_5_1["kicker"][1]

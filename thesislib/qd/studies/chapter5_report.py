@@ -37,7 +37,8 @@ __all__ = ["PCT", "Chapter5Runs", "plan_evaluations", "final_coverage", "median"
            "plot_band", "steps_figure", "coverage_figure", "reconstruction_by_loop", "reconstruction_figure",
            "all_methods_figure", "sweep_figure", "mixing_figure", "mixed_figure", "archives_figure", "archive_frame",
            "qd_logs", "qd_score_curve", "quality_figure", "split_precomputed", "precomputed_summary",
-           "precomputed_figure", "coverage_rows", "quality_rows", "core_rows"]
+           "precomputed_figure", "fitness_trend", "coverage_rows", "quality_rows", "core_rows", "THESIS_LATENT_VS_ISO_P",
+           "LATENT_METHODS", "STRIKERS", "SIMILAR", "THESIS_EVALUATIONS"]
 
 #: how the coverage claims print their numbers (percent, two decimals)
 PCT = dict(unit=" %", fmt=".2f")
@@ -143,10 +144,10 @@ def split_precomputed(pre_runs, methods) -> tuple[list, list, dict]:
                                           and r["variant"] == ""] for env in envs_p for m in methods_p}
 
 
-def precomputed_summary(runs_p: dict, envs_p, methods_p) -> tuple[dict, dict]:
-    """``(final coverages, quality)`` of precomputed runs: ``{(env, m): [final coverage (%) per run]}`` and
+def precomputed_summary(runs_p: dict, envs_p, methods_p) -> tuple[dict, dict, dict]:
+    """``(final coverages, quality, trends)`` of precomputed runs: ``{(env, m): [final coverage (%) per run]}``,
     ``{(env, m): (median final average fitness, median final QD score)}``, the QD score shifted by the
-    lowest fitness any run of the task logged."""
+    lowest fitness any run of the task logged, and ``{(env, m): fitness_trend(runs)}``."""
     final_p = {k: final_coverage(rs) for k, rs in runs_p.items()}
     quality_p = {}
     for env in envs_p:
@@ -155,7 +156,8 @@ def precomputed_summary(runs_p: dict, envs_p, methods_p) -> tuple[dict, dict]:
             last = [r["log"][-1] for r in runs_p[(env, m)]]
             quality_p[(env, m)] = (median([e["fitness_mean"] for e in last]),
                                    median([e["fitness_sum"] - e["size"] * offset for e in last]))
-    return final_p, quality_p
+    trend_p = {k: fitness_trend(rs) for k, rs in runs_p.items()}
+    return final_p, quality_p, trend_p
 
 
 # ---- figures ----
@@ -397,50 +399,107 @@ def precomputed_figure(pre_split: dict):
 
 # ---- claims ----
 
-def coverage_rows(table, final_of, envs, methods, label="", measured=""):
-    """The core comparison's coverage claims (A1, §5.3.3.1, A4) on ``envs`` into ``table``, from the per-seed
-    final coverages ``final_of[(env, m)]`` of ``methods``; ``label`` marks the rows of another scale,
-    ``measured`` is said where the runs come from."""
+#: §5.4.4's Mann-Whitney-Wilcoxon test: the highest p of the latent-space methods (PoMS, MAPE-IsoLineDD, DDE)
+#: against MAPE-Iso, per task, at convergence with 5 seeds (PoMS alone on the Walker: 0.047)
+THESIS_LATENT_VS_ISO_P = {"walker": 0.25, "kicker": 0.009, "striker2d": 0.21, "panda": 0.009}
+#: the thesis' latent-space methods of that test (MAPE-IsoLineDD counts as one: it searches the elites' hypervolume)
+LATENT_METHODS = ("poms", "mape-isolinedd", "dde")
+#: the Strikers, where the thesis finds PoMS on par (A4) and all methods converging together (§5.4.4)
+STRIKERS = ("striker2d", "panda")
+#: the margin of the book's similarity claims: within 10 % of the other median
+SIMILAR = 0.1
+#: evaluations per run of the thesis' chapter 5 (2000 + 50 loops x 100 x 200, about 1e6)
+THESIS_EVALUATIONS = 2000 + 50 * 100 * 200
+
+
+def fitness_trend(rs) -> list[float]:
+    """Per run: the change of the elites' average fitness from the initial archive (iteration 0) to
+    the end, relative to the initial value's magnitude (Fig. 5.8's "trend")."""
+    return [(r["log"][-1]["fitness_mean"] - r["log"][0]["fitness_mean"]) / max(abs(r["log"][0]["fitness_mean"]), 1e-12)
+            for r in rs]
+
+
+def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluations=None):
+    """The core comparison's coverage claims on ``envs`` into ``table``, from the per-seed final
+    coverages ``final_of[(env, m)]`` of ``methods``; ``label`` marks the rows of another scale,
+    ``measured`` says where the runs come from, ``evaluations`` is the runs' budget (for the
+    convergence claim: a number, or ``{env: number}``).
+
+    * A1, all tasks but the Strikers: PoMS beats *each* other method (:func:`thesislib.claims.best`).
+    * §5.4.4: each latent-space method of the comparison covers more than MAPE-Iso (the thesis'
+      own test; its p is the largest of the pairs, as the thesis reports it).
+    * §5.3.3.1: the two Jacobian scalings perform alike (equivalence within 10 %).
+    * A4: PoMS at least 5 % above each other method (bipedal tasks) / on par with each (Strikers).
+    * §5.4.4, Strikers: all methods converge to the same coverage (a claim at convergence).
+    """
     others = [m for m in methods if m != "poms"]
     for e in envs:
-        nb = max(others, key=lambda m: median(final_of[(e, m)]))
-        table.add(f"A1{label}: PoMS reaches the highest coverage on {e}", "Fig. 5.3",
-                  claims.compare(final_of[(e, "poms")], final_of[(e, nb)], ">", names=("PoMS", nb), **PCT),
-                  measured=f"final coverage; {nb} is the best other of {', '.join(others)}{measured}")
-        if "mape-iso" in methods:
-            table.add(f"A1{label}: PoMS reaches a higher coverage than MAPE-Iso on {e}",
-                      "Mann-Whitney p vs MAPE-Iso: Kicker 0.009, 2D-Striker 0.21 (Walker 0.25, Panda 0.009)",
-                      claims.compare(final_of[(e, "poms")], final_of[(e, "mape-iso")], ">",
-                                     names=("PoMS", "MAPE-Iso"), **PCT),
-                      measured=f"final coverage{measured}")
+        values = {m: final_of[(e, m)] for m in methods}
+        names_all = ", ".join(others)
+        if e not in STRIKERS:
+            table.add(f"A1{label}: PoMS reaches the highest coverage on {e}", "Fig. 5.3",
+                      claims.best(values, "poms", **PCT),
+                      measured=f"final coverage; against each of {names_all}{measured}")
+        latent = [m for m in LATENT_METHODS if m in methods]
+        if "mape-iso" in methods and latent and e not in STRIKERS:
+            missing = [m for m in LATENT_METHODS if m not in methods]
+            table.add(f"§5.4.4{label}: each latent-space method covers more than MAPE-Iso on {e}",
+                      f"one-sided Mann-Whitney-Wilcoxon, highest p of PoMS, MAPE-IsoLineDD and DDE against "
+                      f"MAPE-Iso: p = {THESIS_LATENT_VS_ISO_P[e]:g}" + (" (PoMS alone: 0.047)" if e == "walker" else ""),
+                      claims.all_of({m: claims.compare(values[m], values["mape-iso"], ">", names=(m, "MAPE-Iso"), **PCT)
+                                     for m in latent}, what=f"{', '.join(latent)} against MAPE-Iso"),
+                      measured=f"final coverage{measured}"
+                      + (f"; {', '.join(missing)} not in this comparison" if missing else ""))
         if "poms-pinv" in methods:
             table.add(f"§5.3.3.1{label}: both Jacobian scalings achieve similar performance on {e}",
                       "§5.3.3.1 (eq. 5.7 and its pseudo-inverse)",
-                      claims.similar(final_of[(e, "poms")], final_of[(e, "poms-pinv")], tolerance=0.1,
-                                     names=("eq. 5.7", "pseudo-inverse, matched step"), **PCT),
+                      claims.similar(values["poms"], values["poms-pinv"], tolerance=SIMILAR,
+                                     names=("eq. 5.7", "pseudo-inverse"), **PCT),
                       measured=f"final coverage; the pseudo-inverse form at eq. 5.7's median decoded step{measured}")
-        gain = [100 * (v / max(median(final_of[(e, nb)]), 1e-12) - 1) for v in final_of[(e, "poms")]]
-        table.add(f"A4{label}: PoMS is well above (here: at least 5 %) the next best method in median coverage on {e}",
-                  "§5.4.3: Walker +15 %, Kicker +9 %",
-                  claims.compare(gain, 5.0, ">", names=(f"PoMS's gain over {nb}'s median", "the threshold"),
-                                 unit=" %", fmt=".0f"),
-                  measured=f"final coverage{measured}")
+        if e not in STRIKERS:
+            table.add(f"A4{label}: PoMS is well above (here: at least 5 %) every other method in median coverage "
+                      f"on {e}", "§5.4.4: Walker +15 %, Kicker +9 % over the next best",
+                      claims.all_of({m: claims.compare(values["poms"], [1.05 * v for v in values[m]], ">",
+                                                       names=("PoMS", f"1.05 × {m}"), **PCT) for m in others},
+                                    what="PoMS against 1.05 × each other method"),
+                      measured=f"final coverage{measured}")
+        else:
+            table.add(f"A4{label}: PoMS is on par with every other method on {e}", "§5.4.4: on par on the Strikers",
+                      claims.all_of({m: claims.similar(values["poms"], values[m], tolerance=SIMILAR,
+                                                       names=("PoMS", m), **PCT) for m in others},
+                                    what=f"PoMS within ±{SIMILAR:.0%} of each other method"),
+                      measured=f"final coverage{measured}")
+            top = max(methods, key=lambda m: median(values[m]))
+            low = min(methods, key=lambda m: median(values[m]))
+            lead = claims.compare(values[top], values[low], ">", names=(top, low), **PCT)
+            evals = evaluations.get(e) if isinstance(evaluations, dict) else evaluations
+            table.add(f"§5.4.4{label}: all methods converge to the same coverage on {e}",
+                      f"§5.4.4: p = {THESIS_LATENT_VS_ISO_P[e]:g}, \"all approaches converging to the same value\"",
+                      claims.similar(values[top], values[low], tolerance=SIMILAR, names=(top, low),
+                                     budget=(evals, THESIS_EVALUATIONS) if evals else None, **PCT),
+                      measured=f"highest against lowest median; at this budget {top} leads {low}: "
+                               f"{lead.summary.split(';')[0]}, {lead.verdict} (p = {lead.p:.2g}){measured}")
 
 
-def quality_rows(table, quality_of, envs, methods, label="", measured=""):
-    """The Fig. 5.8 claim on ``envs`` into ``table``: no one of ``methods`` ends highest in both the median
-    average fitness and the median QD score (``quality_of[(env, m)]``, that pair)."""
+def quality_rows(table, trend_of, envs, methods, label="", measured=""):
+    """The Fig. 5.8 claim on ``envs`` into ``table``: the elites' average fitness shows no upward trend
+    (fitness is not what the search maximises). ``trend_of[(env, m)]``: per-run relative changes from
+    :func:`fitness_trend`; every run of ``methods`` is one unit, and the claim holds if their change is
+    significantly below a rise of 10 %."""
     for e in envs:
-        top_avg = max(methods, key=lambda m: quality_of[(e, m)][0])
-        top_qd = max(methods, key=lambda m: quality_of[(e, m)][1])
-        table.add(f"No one method maximises both the average fitness and the QD score on {e}{label}", "Fig. 5.8",
-                  claims.exact(top_avg != top_qd, f"highest median average fitness: {top_avg}; highest median "
-                                                  f"QD score: {top_qd}"),
-                  measured=measured.removeprefix("; ").strip())
+        units = [v for m in methods for v in trend_of[(e, m)]]
+        per_method = ", ".join(f"{m} {100 * median(trend_of[(e, m)]):+.0f} %" for m in methods)
+        table.add(f"The elites' average fitness shows no upward trend on {e}{label}",
+                  "Fig. 5.8 (\"no upward trend, as the fitness is not maximised\")",
+                  claims.compare([100 * v for v in units], 10.0, "<", names=("change of the average fitness",
+                                                                            "a 10 % rise"), unit=" %", fmt=".0f",
+                                 per="runs"),
+                  measured=f"from the initial archive to the end, every run of {', '.join(methods)}; medians: "
+                           f"{per_method}{measured}")
 
 
-def core_rows(table, final_of, quality_of, envs, methods, label="", measured=""):
-    """The core comparison's claims rows (A1, §5.3.3.1, A4, Fig. 5.8) on ``envs``: :func:`coverage_rows`
-    and :func:`quality_rows`."""
-    coverage_rows(table, final_of, envs, methods, label=label, measured=measured)
-    quality_rows(table, quality_of, envs, methods, label=label, measured=measured)
+def core_rows(table, final_of, trend_of, envs, methods, label="", measured="", evaluations=None):
+    """The core comparison's claims rows (A1, §5.4.4, §5.3.3.1, A4, Fig. 5.8) on ``envs``:
+    :func:`coverage_rows` and :func:`quality_rows`."""
+    coverage_rows(table, final_of, envs, methods, label=label, measured=measured, evaluations=evaluations)
+    quality_rows(table, trend_of, envs, methods, label=label, measured=measured)
