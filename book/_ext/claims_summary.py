@@ -84,7 +84,9 @@ def summary_html(tables: list[dict], link) -> str:
             text = f'<a href="{html.escape(url)}">{claim}</a>' if url else claim
             seeds = row.get("seeds") or "exact"
             check = ' <span class="claim-kind">self-check, not counted</span>' if row.get("kind") == "self-check" else ""
-            out.append(f'<li>{_badge(row["verdict"])} {text}{check} <span class="claim-meta">· '
+            kind = ' class="self-check"' if check else ""
+            out.append(f'<li{kind}>{_badge(row["verdict"])} {text}{check} '
+                       f'<span class="claim-meta">· '
                        f'{html.escape(data["scale"])} scale · {html.escape(seeds)}</span></li>')
         out.append("</ul>")
     out.append("</div>")

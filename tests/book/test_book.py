@@ -227,8 +227,10 @@ def test_page_loads_cleanly_in_chromium(entry, server, browser, scale_of_build):
             assert captions and all(f"{scale_of_build} scale" in c for c in captions), (
                 f"{entry}: a caption does not name the scale: {[c for c in captions if 'scale' not in c][:3]}"
             )
-            assert page.locator("table.claims-table").count() == 1, f"{entry} has no claims table"
-            assert f"{scale_of_build} scale" in page.inner_text("table.claims-table")
+            main = "table.claims-table:not(.claims-table-self-checks)"  # the thesis' claims; self-checks apart
+            assert page.locator(main).count() == 1, f"{entry} has no claims table"
+            assert page.locator("table.claims-table-self-checks").count() <= 1
+            assert f"{scale_of_build} scale" in page.inner_text(main)
             rows = page.locator("table.claims-table tbody tr")
             assert rows.count() >= 2
             for i in range(rows.count()):
@@ -252,8 +254,10 @@ def test_reproduction_page_sums_up_and_links_every_row(server, browser, scale_of
         items = page.locator("ul.claims-list li")
         links = page.locator("ul.claims-list li a")
         total = int(matrix.locator("tbody tr").last.locator("td").last.inner_text())
-        assert items.count() == total == links.count(), "the list does not hold one linked line per claim"
-        assert page.locator("ul.claims-list .verdict-badge").count() == total
+        claims_only = page.locator("ul.claims-list li:not(.self-check)")  # self-checks are listed, not counted
+        assert claims_only.count() == total, "the list does not hold one line per counted claim"
+        assert items.count() == links.count(), "a line of the list is not linked to its row"
+        assert page.locator("ul.claims-list .verdict-badge").count() == items.count()
         assert f"{scale_of_build} scale" in page.inner_text("ul.claims-list")
         hrefs = [links.nth(i).get_attribute("href") for i in range(links.count())]
     finally:

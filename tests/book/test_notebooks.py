@@ -37,7 +37,11 @@ def test_notebook_runs_at_smoke_scale(source, tmp_path, smoke_env):
     assert saved.is_file(), f"{source.name} did not save its claims table ({saved.name})"
     rows = json.loads(saved.read_text(encoding="utf-8"))["claims"]
     assert rows and all(r["verdict"] for r in rows), f"{source.name} saved an empty claims table"
-    # the numbers and verdicts the notebook gave before issue 20's new layout (tests/qd_digests.py)
+    # the verdict rules (issue 21): no row holds or is contradicted by seeds without a significant test
+    for r in rows:
+        if r["verdict"] in ("holds", "contradicted") and r["seeds"] != "exact":
+            assert r["p"] is not None and r["p"] <= 0.05 + 1e-12, f"{source.name}: {r['claim']!r} ({r['verdict']})"
+    # the numbers and verdicts recorded for the notebook (tests/qd_digests.py; issue 21 re-recorded them)
     assert qd_digests.claims_digest(saved) == qd_digests.expected_layout()[f"claims/{source.stem}"], (
         f"{source.name}: its claims at smoke scale changed")
 

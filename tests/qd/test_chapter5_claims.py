@@ -11,9 +11,9 @@ from thesislib.qd.studies.chapter5_report import THESIS_EVALUATIONS, coverage_ro
 METHODS = ("poms", "poms-pinv", "dde", "mape-iso")
 
 
-def _rows(final_of, envs, evaluations=20_500):
+def _rows(final_of, envs, evaluations=20_500, paired=False):
     table = ClaimsTable("ch9_test", scale="smoke")
-    coverage_rows(table, final_of, envs, METHODS, evaluations=evaluations)
+    coverage_rows(table, final_of, envs, METHODS, evaluations=evaluations, paired=paired)
     return {c.claim.split(":")[0] + " | " + c.claim.split(" on ")[-1]: c for c in table.claims}, table
 
 
@@ -29,6 +29,10 @@ def test_a_clear_poms_lead_on_the_kicker_holds_against_each_method():
     latent = next(c for c in table.claims if "each latent-space method" in c.claim)
     assert latent.verdict == "holds" and "mape-isolinedd not in this comparison" in latent.measured
     assert next(c for c in table.claims if c.claim.startswith("§5.3.3.1")).verdict == "holds"
+    # paired by seed (shared initial populations): the signed-rank test; the thesis' own row stays unpaired
+    _, paired = _rows(final, ["kicker"], paired=True)
+    assert "(paired)" in next(c for c in paired.claims if c.claim.startswith("A1")).seeds
+    assert "(paired)" not in next(c for c in paired.claims if "each latent-space method" in c.claim).seeds
 
 
 def test_the_strikers_are_judged_for_parity_and_convergence_not_for_a_winner():

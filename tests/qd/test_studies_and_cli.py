@@ -17,7 +17,7 @@ from thesislib.qd.studies.chapter5 import (THESIS_LOOP_EVALUATIONS, chapter5_job
                                           search_budget, select)
 from thesislib.qd.io.runs import variant
 
-N_SMOKE = 49  # runs in chapter 5's smoke plan
+N_SMOKE = 53  # runs in chapter 5's smoke plan (issue 21: the mixings on the Kicker too)
 from thesislib.qd import make_run, run_loops
 from thesislib.qd.io.runs import RunsError, load_model, load_run, load_runs, missing_runs, run_name, runs_scale, summarise
 from thesislib.paths import REPO_ROOT

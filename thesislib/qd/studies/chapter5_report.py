@@ -419,11 +419,14 @@ def fitness_trend(rs) -> list[float]:
             for r in rs]
 
 
-def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluations=None):
+def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluations=None, paired=False):
     """The core comparison's coverage claims on ``envs`` into ``table``, from the per-seed final
     coverages ``final_of[(env, m)]`` of ``methods``; ``label`` marks the rows of another scale,
     ``measured`` says where the runs come from, ``evaluations`` is the runs' budget (for the
-    convergence claim: a number, or ``{env: number}``).
+    convergence claim: a number, or ``{env: number}``). ``paired``: the i-th run of every method
+    started from the same initial population (the same seed), so method-against-method comparisons
+    are paired by seed (Wilcoxon signed ranks); the thesis' own §5.4.4 test stays unpaired
+    (Mann-Whitney-Wilcoxon), as the thesis ran it.
 
     * A1, all tasks but the Strikers: PoMS beats *each* other method (:func:`thesislib.claims.best`).
     * §5.4.4: each latent-space method of the comparison covers more than MAPE-Iso (the thesis'
@@ -438,7 +441,7 @@ def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluat
         names_all = ", ".join(others)
         if e not in STRIKERS:
             table.add(f"A1{label}: PoMS reaches the highest coverage on {e}", "Fig. 5.3",
-                      claims.best(values, "poms", **PCT),
+                      claims.best(values, "poms", paired=paired, **PCT),
                       measured=f"final coverage; against each of {names_all}{measured}")
         latent = [m for m in LATENT_METHODS if m in methods]
         if "mape-iso" in methods and latent and e not in STRIKERS:
@@ -460,7 +463,8 @@ def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluat
             table.add(f"A4{label}: PoMS is well above (here: at least 5 %) every other method in median coverage "
                       f"on {e}", "§5.4.4: Walker +15 %, Kicker +9 % over the next best",
                       claims.all_of({m: claims.compare(values["poms"], [1.05 * v for v in values[m]], ">",
-                                                       names=("PoMS", f"1.05 × {m}"), **PCT) for m in others},
+                                                       names=("PoMS", f"1.05 × {m}"), paired=paired, **PCT)
+                                     for m in others},
                                     what="PoMS against 1.05 × each other method"),
                       measured=f"final coverage{measured}")
         else:
@@ -498,8 +502,9 @@ def quality_rows(table, trend_of, envs, methods, label="", measured=""):
                            f"{per_method}{measured}")
 
 
-def core_rows(table, final_of, trend_of, envs, methods, label="", measured="", evaluations=None):
+def core_rows(table, final_of, trend_of, envs, methods, label="", measured="", evaluations=None, paired=False):
     """The core comparison's claims rows (A1, §5.4.4, §5.3.3.1, A4, Fig. 5.8) on ``envs``:
     :func:`coverage_rows` and :func:`quality_rows`."""
-    coverage_rows(table, final_of, envs, methods, label=label, measured=measured, evaluations=evaluations)
+    coverage_rows(table, final_of, envs, methods, label=label, measured=measured, evaluations=evaluations,
+                  paired=paired)
     quality_rows(table, trend_of, envs, methods, label=label, measured=measured)
