@@ -59,7 +59,7 @@ from .interrupts import Interrupted, stop_on_signals
 from .manifold import TrainConfig
 from .pool import WorkerLost
 from .qd.io.checkpoints import CheckpointError, read_state
-from .qd.io.precomputed import PrecomputedError, record_call, write
+from .qd.io.precomputed import PrecomputedError, commit, record_call, write
 from .qd.io.runs import RunsError, run_name
 from .qd.methods.config import RunConfig
 from .qd.studies.batch import Batch, start_or_resume
@@ -171,10 +171,11 @@ def cmd_chapter5(args) -> int:
     batch = Batch(jobs, root, scale, report=lambda line, ok: print(line, file=sys.stdout if ok else sys.stderr,
                                                                     flush=True))
     started, t0 = dt.datetime.now(dt.timezone.utc), time.perf_counter()
+    code = commit()  # the code the runs import: a commit made while they run is not theirs
 
     def record() -> None:
         record_call(root, args.argv, started, time.perf_counter() - t0, batch.done, len(batch.failed),
-                    _plan_record(plan, args))
+                    _plan_record(plan, args), code_commit=code)
 
     try:
         with stop_on_signals(), _executor(args) as executor:

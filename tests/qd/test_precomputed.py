@@ -101,3 +101,15 @@ def test_a_provenance_from_other_settings_is_named():
     assert "AVX512 kernels" in settings_differ(other)
     same = {"calls": [{"commit": "abc", "machine": dispatch.provenance()}]}
     assert settings_differ(same) is None
+
+
+def test_a_call_records_the_commit_its_runs_started_from(tmp_path):
+    """A commit made while a long call runs is not the code its runs imported: the call passes the
+    commit it read when it started."""
+    import datetime as dt
+
+    from thesislib.qd.io.precomputed import record_call
+
+    path = record_call(tmp_path, ["chapter5", "--run"], dt.datetime.now(dt.timezone.utc), 1.0, 1, 0,
+                       code_commit="0123abc")
+    assert json.loads(path.read_text())["calls"][0]["commit"] == "0123abc"

@@ -92,13 +92,15 @@ def commit(repo: Path | None = None) -> str:
 
 
 def record_call(folder, argv: list[str], started: _dt.datetime, wall_seconds: float, runs_done: int,
-                runs_failed: int, extra: dict | None = None) -> Path:
-    """Append one call of ``chapter5 --run`` (its arguments ``argv``) to ``folder/provenance.json`` (atomically)."""
+                runs_failed: int, extra: dict | None = None, code_commit: str | None = None) -> Path:
+    """Append one call of ``chapter5 --run`` (its arguments ``argv``) to ``folder/provenance.json`` (atomically).
+    ``code_commit``: :func:`commit` when the call started (the code its runs imported); default: now."""
     folder = Path(folder)
     path = folder / PROVENANCE
     record = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {"format": FORMAT, "calls": []}
     record.update(extra or {})
-    record["calls"].append({"command": "python -m thesislib " + shlex.join(argv), "commit": commit(),
+    record["calls"].append({"command": "python -m thesislib " + shlex.join(argv),
+                            "commit": code_commit if code_commit is not None else commit(),
                             "started": started.isoformat(timespec="seconds"),
                             "finished": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                             "wall_seconds": round(float(wall_seconds), 1), "machine": machine(),
