@@ -101,3 +101,18 @@ def test_posterior_samples_match_the_posterior():
     post = gp.predict(Xs)
     np.testing.assert_allclose(samples.mean(axis=0), post.mean, atol=0.05)
     np.testing.assert_allclose(samples.var(axis=0), post.var, atol=0.05)
+
+
+def test_the_gpytorch_cross_check_runs_under_the_pins():
+    """Chapter 2 loads torch only through gpytorch: the cross-check turns oneDNN off like the rest of
+    the library, so its claims file records no problem (a book built before said "torch's oneDNN is on")."""
+    import subprocess
+    import sys
+
+    code = ("import thesislib, numpy as np; from thesislib import dispatch; "
+            "from thesislib.gp.kernels import SquaredExponential; from thesislib.gp.reference import gpytorch_posterior; "
+            "X = np.linspace(0, 1, 5)[:, None]; gpytorch_posterior(SquaredExponential(0.3), X, np.sin(X[:, 0]), X, 1e-4); "
+            "print(dispatch.problems())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "oneDNN" not in out.stdout, out.stdout

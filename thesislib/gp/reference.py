@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import dispatch
 from .kernels import (
     Kernel,
     Matern,
@@ -24,9 +25,16 @@ from .kernels import (
 __all__ = ["to_gpytorch", "gpytorch_posterior"]
 
 
-def _set(module, name: str, value: float) -> None:
+def _torch():
+    """torch, loaded (gpytorch is optional) with the numeric pins of :mod:`thesislib.dispatch` applied."""
     import torch
 
+    dispatch.pin_torch()  # oneDNN off, as everywhere else in the library: the same code paths on every CPU
+    return torch
+
+
+def _set(module, name: str, value: float) -> None:
+    torch = _torch()
     setattr(module, name, torch.tensor(float(value), dtype=torch.float64))
 
 
@@ -84,8 +92,8 @@ def gpytorch_posterior(kernel: Kernel, X, y, Xs, noise: float, batch_size: int =
         ``(mean, var)``, each ``(m,)``.
     """
     import gpytorch
-    import torch
 
+    torch = _torch()
     X = torch.as_tensor(np.asarray(X, dtype=np.float64).reshape(len(X), -1))
     Xs = torch.as_tensor(np.asarray(Xs, dtype=np.float64).reshape(len(Xs), -1))
     y = torch.as_tensor(np.asarray(y, dtype=np.float64).reshape(-1))
