@@ -182,7 +182,8 @@ def test_similarity_needs_an_equivalence_test():
     # noisy and apart, but not significantly beyond the margin: inconclusive
     assert similar([10.0, 30.0], [14.0, 16.0], tolerance=0.1).verdict == "inconclusive"
     # against a constant, with an absolute margin
-    assert similar([1.0, 1.01, 0.99, 1.02, 0.98], 1.0, tolerance=0.1, relative=False).verdict == "holds"
+    against = similar([1.0, 1.01, 0.99, 1.02, 0.98], 1.0, tolerance=0.1, relative=False)
+    assert against.verdict == "holds" and against.n == 5 and against.seeds == "5 seeds"
     assert similar([1.0, 2.0], [1.0, 2.0], tolerance=0.1, budget=(10, 100)).verdict == "not at this scale"
     with pytest.raises(ValueError, match="tolerance must be positive"):
         similar([1.0], [1.0], tolerance=0)

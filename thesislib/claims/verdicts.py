@@ -377,7 +377,7 @@ def similar(a, b, tolerance: float, *, names: tuple[str, str] = ("a", "b"), unit
     p_out = min(below_low, above_high)
     d = ma - mb
     lean = "thesis" if abs(d) <= delta else "other"
-    n = int(min(A.size, B.size))
+    n = int(A.size if constant else min(A.size, B.size))
     if short:
         verdict, rule, p = "not at this scale", f"{short}; here the medians differ by {_fmt(d, fmt, unit)} " \
                                                 f"(margin {margin})", p_equiv
