@@ -14,13 +14,13 @@ METHODS = ("poms", "poms-pinv", "dde", "mape-iso")
 def _rows(final_of, envs, evaluations=20_500, paired=False):
     table = ClaimsTable("ch9_test", scale="smoke")
     coverage_rows(table, final_of, envs, METHODS, evaluations=evaluations, paired=paired)
-    return {c.claim.split(":")[0] + " | " + c.claim.split(" on ")[-1]: c for c in table.claims}, table
+    return table
 
 
 def test_a_clear_poms_lead_on_the_kicker_holds_against_each_method():
     final = {("kicker", "poms"): [9.0, 9.5, 10.0, 10.5, 11.0], ("kicker", "poms-pinv"): [9.2, 9.6, 10.1, 10.4, 10.9],
              ("kicker", "dde"): [7.0, 7.2, 7.4, 7.6, 7.8], ("kicker", "mape-iso"): [5.0, 5.1, 5.2, 5.3, 5.4]}
-    rows, table = _rows(final, ["kicker"])
+    table = _rows(final, ["kicker"])
     claims = [c.claim for c in table.claims]
     assert any(c.startswith("§5.4.4") and "each latent-space method" in c for c in claims)
     best = next(c for c in table.claims if c.claim.startswith("A1"))
@@ -30,7 +30,7 @@ def test_a_clear_poms_lead_on_the_kicker_holds_against_each_method():
     assert latent.verdict == "holds" and "mape-isolinedd not in this comparison" in latent.measured
     assert next(c for c in table.claims if c.claim.startswith("§5.3.3.1")).verdict == "holds"
     # paired by seed (shared initial populations): the signed-rank test; the thesis' own row stays unpaired
-    _, paired = _rows(final, ["kicker"], paired=True)
+    paired = _rows(final, ["kicker"], paired=True)
     assert "(paired)" in next(c for c in paired.claims if c.claim.startswith("A1")).seeds
     assert "(paired)" not in next(c for c in paired.claims if "each latent-space method" in c.claim).seeds
 
@@ -38,7 +38,7 @@ def test_a_clear_poms_lead_on_the_kicker_holds_against_each_method():
 def test_the_strikers_are_judged_for_parity_and_convergence_not_for_a_winner():
     final = {("striker2d", "poms"): [4.0, 4.1, 4.2, 4.3, 4.4], ("striker2d", "poms-pinv"): [4.0, 4.1, 4.2, 4.3, 4.4],
              ("striker2d", "dde"): [6.0, 6.1, 6.2, 6.3, 6.4], ("striker2d", "mape-iso"): [4.0, 4.1, 4.2, 4.3, 4.5]}
-    _, table = _rows(final, ["striker2d"], evaluations=10_500)
+    table = _rows(final, ["striker2d"], evaluations=10_500)
     claims = {c.claim.rsplit(" on ", 1)[0]: c for c in table.claims}
     assert not any(c.startswith("A1") for c in claims)  # the thesis claims no winner there
     assert claims["A4: PoMS is on par with every other method"].verdict == "contradicted"  # DDE far above
