@@ -15,8 +15,10 @@
    after it falls), so both sides amortise the same resets.
 3. Where a lean Kicker episode's time goes (cProfile): Box2D's World.Step, the
    lidar ray casts, the policy, everything else; then, without the profiler,
-   World.Step's share, and the compiled engine's time against that Step time
-   (the floor no loop around the same physics can beat).
+   World.Step's share (what a loop around the wheel's physics could at most
+   win), and the compiled engine's whole time against that Step time (below 1:
+   its own Box2D steps faster than the wheel's binary, see
+   thesislib/envs/build_compiled.py).
 4. The evaluation engine's own cost: ``evaluate()`` in process against the bare
    episode calls it makes, and the bytes a worker sends back per episode with and
    without trajectories (what the search loops ask for: none).
@@ -197,8 +199,8 @@ def profile_split(args, rng) -> None:
     line = first + next(i for i, text in enumerate(src) if "return lambda obs: tanh" in text)
     policy = share(lambda k: k[0] == lean_bipeds.__file__ and k[1] == line)
     print(f"   World.Step {step:.0%}, lidar {lidar:.0%}, policy {policy:.0%}, everything else {1 - step - lidar - policy:.0%}")
-    # The compiled engine makes the same World.Step calls: time them in the lean engine without a profiler
-    # (a perf_counter pair around each call), and set the compiled engine's time against them.
+    # The compiled engine makes the same World.Step calls (on its own Box2D): time the wheel's in the lean engine
+    # without a profiler (a perf_counter pair around each call), and set the compiled engine's time against them.
     real, spent = lean_bipeds._step, [0.0]
 
     def timed_step(*a):
@@ -213,8 +215,8 @@ def profile_split(args, rng) -> None:
         lean_bipeds._step = real
     t = best_of(args.rounds, {"compiled": lambda: evaluate("kicker", P, trace=False, engine="compiled")})
     share = spent[0] / t_lean
-    print(f"   unprofiled: World.Step is {share:.0%} of the lean engine's time; the compiled engine takes "
-          f"{t['compiled'] / spent[0]:.2f}x that Step time, so compiled/lean is at most {1 / share:.2f}x here")
+    print(f"   unprofiled: the wheel's World.Step is {share:.0%} of the lean engine's time (a loop around it: at most "
+          f"{1 / share:.2f}x); the compiled engine's whole episode takes {t['compiled'] / spent[0]:.2f}x that Step time")
 
 
 def engine_overhead(args, rng) -> None:

@@ -43,6 +43,35 @@ def test_the_compiled_engine_is_built_where_a_compiler_is():
     assert compiled_box2d.available(), compiled_box2d.UNAVAILABLE
 
 
+def test_the_extension_runs_its_own_box2d_and_hides_it():
+    """Its Box2D is compiled in and hidden (none of its symbols can meet the wheel's), it does not link the
+    wheel's binary, and the self-check the build ran passes on the installed extension."""
+    import ctypes
+
+    from thesislib.envs import build_compiled
+
+    if not compiled_box2d.available():
+        pytest.skip("the extension is not built here")
+    lib = ctypes.CDLL(str(build_compiled.EXTENSION))
+    assert hasattr(lib, "PyInit__box2d_episodes")
+    for symbol in ("_ZN7b2World4StepEfii", "_ZN7b2WorldC1ERK6b2Vec2", "_ZN13b2ContactSolverC1EP16b2ContactSolverDef"):
+        assert not hasattr(lib, symbol), symbol
+    assert b"_Box2D.cpython" not in build_compiled.EXTENSION.read_bytes()  # no DT_NEEDED / rpath entry for it
+    assert compiled_box2d._ext.BOX2D_VERSION == (2, 3, 0)  # b2_version in the box2d-py 2.3.8 sources
+    assert compiled_box2d.self_check(n=2) is None
+
+
+def test_a_chain_shape_is_refused_with_a_clear_error():
+    from Box2D import b2ChainShape, b2FixtureDef
+
+    if not compiled_box2d.available():
+        pytest.skip("the extension is not built here")
+    chain = b2FixtureDef(shape=b2ChainShape(vertices=[(0, 0), (1, 0), (2, 1)]))
+    plain = chain
+    with pytest.raises(ValueError, match="polygon, edge or circle"):
+        compiled_box2d._ext.BipedParts([chain], plain, plain, plain)
+
+
 def _assert_identical(name: str, params: np.ndarray) -> None:
     ref = evaluate(name, params, engine="gymnasium")
     for engine in FAST:

@@ -1,13 +1,15 @@
 // The compiled engine's episode loops (thesislib.envs.compiled_box2d): Bipedal-Walker, Bipedal-Kicker
-// and 2D-Striker, driving the b2World that pybox2d built, through the Box2D code pybox2d's own binary
-// (_Box2D*.so) contains. Every Box2D call that does arithmetic (b2World::Step, RayCast,
-// b2RevoluteJoint::SetMotorSpeed / GetJointSpeed / GetJointAngle, ...) resolves to that binary's
-// symbols, so the physics is the same machine code the lean and gymnasium engines run; what is compiled
-// here is the loop around it, written with the double-precision operations, and their order, of the
-// Python loops it replaces (thesislib/envs/lean_bipeds.py, thesislib/envs/striker2d.py). The policy MLP
-// stays numpy's: the loop calls the Python callable it is given (see the module docstring of
-// compiled_box2d). Built without -march and with -ffp-contract=off, so no fused multiply-add can change
-// a rounding in the loop's own arithmetic (thesislib/envs/build_compiled.py).
+// and 2D-Striker, each in a world this extension builds and owns, on its own copy of Box2D 2.3.8: the
+// sdist's 45 sources, the sources the pinned box2d wheel was built from, compiled into this extension by
+// thesislib/envs/build_compiled.py (-O3 without -march and with -ffp-contract=off, so the float arithmetic
+// is the IEEE operations the source writes, in its order, as in the wheel's build; why: see that
+// module's docstring). Every Box2D object an episode touches comes from this copy: the worlds, the bodies,
+// the joints, and the shapes (copied field by field from pybox2d's fixture definitions, which share their
+// layout, so that their virtual functions are this copy's too). The loop around Box2D is written with the
+// double-precision operations, and their order, of the Python loops it replaces
+// (thesislib/envs/lean_bipeds.py, thesislib/envs/striker2d.py); the build checks the result against
+// the lean engine before it installs the extension, and tests/envs/test_lean_engine.py against the
+// gymnasium engine.
 //
 // The policy MLP (Mlp below) runs the very code numpy runs for `h @ W + b` and `np.tanh(h)`: OpenBLAS's
 // cblas_dgemv from numpy's own OpenBLAS, called with the arguments numpy's matmul passes for a vector
@@ -22,6 +24,8 @@
 
 #include <cmath>
 #include <cstdint>
+#include <memory>
+#include <stdexcept>
 #include <vector>
 
 namespace py = pybind11;
@@ -40,6 +44,44 @@ double sign(double a) { return a > 0 ? 1.0 : (a < 0 ? -1.0 : 0.0); }
 struct Hypot {
     py::object fn = py::module_::import("math").attr("hypot");
     double operator()(double x, double y) const { return fn(x, y).cast<double>(); }
+};
+
+// A shape of this Box2D copy holding the fields of a pybox2d shape: the implicit copy assignment copies
+// the members (type, radius, vertices, normals, ...) and leaves the virtual table this copy's.
+std::unique_ptr<b2Shape> copy_shape(const b2Shape* shape) {
+    switch (shape->GetType()) {
+        case b2Shape::e_polygon: {
+            auto copy = std::make_unique<b2PolygonShape>();
+            *copy = *static_cast<const b2PolygonShape*>(shape);
+            return copy;
+        }
+        case b2Shape::e_edge: {
+            auto copy = std::make_unique<b2EdgeShape>();
+            *copy = *static_cast<const b2EdgeShape*>(shape);
+            return copy;
+        }
+        case b2Shape::e_circle: {
+            auto copy = std::make_unique<b2CircleShape>();
+            *copy = *static_cast<const b2CircleShape*>(shape);
+            return copy;
+        }
+        default:
+            throw std::invalid_argument("a fixture's shape must be a polygon, edge or circle (chains are not copied)");
+    }
+}
+
+// A pybox2d fixture definition, copied: the same fields, the shape copied into this Box2D copy.
+struct FixtureCopy {
+    b2FixtureDef def;
+    std::unique_ptr<b2Shape> shape;
+    explicit FixtureCopy(const py::handle& proxy) {
+        const b2FixtureDef* source = ptr<b2FixtureDef>(proxy);
+        if (source->shape == nullptr) throw std::invalid_argument("a fixture definition has no shape");
+        def = *source;
+        def.userData = nullptr;
+        shape = copy_shape(source->shape);
+        def.shape = shape.get();
+    }
 };
 
 // gymnasium's lidar callback: the fraction of the last (closest so far) fixture reported.
@@ -71,12 +113,6 @@ struct BipedContacts : b2ContactListener {
         for (int i = 0; i < 2; ++i)
             if (lower[i] == a || lower[i] == b) ground[i] = false;
     }
-};
-
-// Restores a world's contact listener when the episode ends, however it ends.
-struct ListenerScope {
-    b2World* world;
-    ~ListenerScope() { world->SetContactListener(nullptr); }
 };
 
 std::vector<double> as_vector(const py::object& array_like) {
@@ -161,8 +197,33 @@ struct Policy {
     }
 };
 
+// What every episode of a biped task shares, in this Box2D copy (built once per task and process by
+// compiled_box2d): gymnasium's terrain fixtures and the hull's, legs' and lower legs' fixtures, copied
+// from pybox2d's definitions, and the lidar's world: the terrain alone, one static body per fixture in
+// gymnasium's order, as lean_bipeds._recipe builds it (never stepped; ray casts read it).
+class BipedParts {
+  public:
+    BipedParts(const py::list& terrain, const py::handle& hull, const py::handle& leg, const py::handle& lower)
+        : hull_(hull), leg_(leg), lower_(lower), lidar_world_(new b2World(b2Vec2(0.0f, -10.0f))) {
+        for (const auto& fd : terrain) terrain_.push_back(std::make_unique<FixtureCopy>(fd));
+        b2BodyDef static_def;
+        for (const auto& f : terrain_) lidar_world_->CreateBody(&static_def)->CreateFixture(&f->def);
+    }
+    const std::vector<std::unique_ptr<FixtureCopy>>& terrain() const { return terrain_; }
+    const b2FixtureDef* hull() const { return &hull_.def; }
+    const b2FixtureDef* leg() const { return &leg_.def; }
+    const b2FixtureDef* lower() const { return &lower_.def; }
+    b2World* lidar_world() const { return lidar_world_.get(); }
+    size_t fixtures() const { return terrain_.size(); }
+
+  private:
+    std::vector<std::unique_ptr<FixtureCopy>> terrain_;
+    FixtureCopy hull_, leg_, lower_;
+    std::unique_ptr<b2World> lidar_world_;
+};
+
 struct Biped {
-    // bodies and joints (addresses of pybox2d's objects)
+    // the episode's world, bodies and joints (BipedWorld's), and the lidar's world (BipedParts')
     b2World* world;
     b2World* lidar_world;
     b2Body* hull;
@@ -260,9 +321,9 @@ struct Biped {
 };
 
 // The constants of a biped episode (the bodies come from build_biped).
-Biped make_biped(const py::dict& k) {
+Biped make_biped(const py::dict& k, const BipedParts& parts) {
     Biped b;
-    b.lidar_world = ptr<b2World>(k["lidar_world"]);
+    b.lidar_world = parts.lidar_world();
     b.ball = nullptr;
     b.dt = k["dt"].cast<double>();
     b.fps = k["fps"].cast<double>();
@@ -300,22 +361,21 @@ struct BipedWorld {
     }
 };
 
-void build_biped(const py::dict& k, BipedWorld& w, Biped& b) {
+void build_biped(const py::dict& k, const BipedParts& parts, BipedWorld& w, Biped& b) {
     const double init_x = k["init_x"].cast<double>(), init_y = k["init_y"].cast<double>();
     const double leg_h = k["leg_h"].cast<double>(), leg_down = k["leg_down"].cast<double>();
     w.world = new b2World(b2Vec2(0.0f, -10.0f));  // pybox2d's b2World(): gravity (0, -10), allowSleeping True
     w.world->SetAllowSleeping(true);
     b2BodyDef terrain_def;  // static, at the origin
-    for (const auto& fd : k["terrain"].cast<py::list>())
-        w.world->CreateBody(&terrain_def)->CreateFixture(ptr<b2FixtureDef>(fd));
+    for (const auto& f : parts.terrain()) w.world->CreateBody(&terrain_def)->CreateFixture(&f->def);
     b2BodyDef hull_def;
     hull_def.type = b2_dynamicBody;
     hull_def.position.Set(static_cast<float32>(init_x), static_cast<float32>(init_y));
     w.hull = w.world->CreateBody(&hull_def);
-    w.hull->CreateFixture(ptr<b2FixtureDef>(k["hull_fd"]));
+    w.hull->CreateFixture(parts.hull());
     w.hull->ApplyForceToCenter(b2Vec2(static_cast<float32>(k["force"].cast<double>()), 0.0f), true);
-    b2FixtureDef* leg_fd = ptr<b2FixtureDef>(k["leg_fd"]);
-    b2FixtureDef* lower_fd = ptr<b2FixtureDef>(k["lower_fd"]);
+    const b2FixtureDef* leg_fd = parts.leg();
+    const b2FixtureDef* lower_fd = parts.lower();
     const double torque = k["torque"].cast<double>();
     int n = 0;
     for (int i : {-1, +1}) {
@@ -415,11 +475,11 @@ void build_biped(const py::dict& k, BipedWorld& w, Biped& b) {
 }
 
 // LeanWalker.episode after _build: returns (ok, values, accel, length, trace); ok False = a non-finite action.
-py::tuple walker_episode(const py::dict& k, const py::object& policy_object, int max_steps, bool keep_trace,
+py::tuple walker_episode(const py::dict& k, const BipedParts& parts, const py::object& policy_object, int max_steps, bool keep_trace,
                          int trace_every, double terrain_end_x) {
-    Biped w = make_biped(k);
+    Biped w = make_biped(k, parts);
     BipedWorld world;
-    build_biped(k, world, w);
+    build_biped(k, parts, world, w);
     Policy policy(policy_object);
     double prev[4], speeds[4], a[4];
     w.speeds(prev);
@@ -459,11 +519,11 @@ py::tuple walker_episode(const py::dict& k, const py::object& policy_object, int
 }
 
 // LeanKicker.episode after _build.
-py::tuple kicker_episode(const py::dict& k, const py::object& policy_object, int max_steps, int act_steps,
+py::tuple kicker_episode(const py::dict& k, const BipedParts& parts, const py::object& policy_object, int max_steps, int act_steps,
                          bool keep_trace, int trace_every, double x0, double y0, double kick_speed) {
-    Biped w = make_biped(k);
+    Biped w = make_biped(k, parts);
     BipedWorld world;
-    build_biped(k, world, w);
+    build_biped(k, parts, world, w);
     Policy policy(policy_object);
     Hypot hypot;
     double prev[4], speeds[4], a[4];
@@ -537,23 +597,87 @@ struct WallContacts : b2ContactListener {
     }
 };
 
-// LeanStriker2D.episode after Arena(): returns (ok, wall_hits, accel, length, trace).
+// The 2D-Striker's arena in its start state, built with the Box2D calls striker2d_task.Arena makes through
+// pybox2d, in their order and with their arguments: a world without gravity, the four walls (S, E, N, W;
+// static boxes), the puck (a bullet circle), the striker (a box). Owned here: deleted when the episode ends.
+struct StrikerArena {
+    std::unique_ptr<b2World> world;
+    b2Body* walls[4] = {nullptr, nullptr, nullptr, nullptr};
+    b2Body* puck = nullptr;
+    b2Body* striker = nullptr;
+    ~StrikerArena() {
+        if (world) world->SetContactListener(nullptr);
+    }
+};
+
+void build_arena(const py::dict& k, StrikerArena& arena, b2ContactListener* listener) {
+    auto f = [](double x) { return static_cast<float32>(x); };
+    const double width = k["width"].cast<double>(), half = width / 2;
+    const auto puck_start = k["puck_start"].cast<std::pair<double, double>>();
+    const auto striker_start = k["striker_start"].cast<std::pair<double, double>>();
+    arena.world = std::make_unique<b2World>(b2Vec2(0.0f, 0.0f));  // b2World(gravity=(0, 0)), allowSleeping True
+    arena.world->SetAllowSleeping(true);
+    arena.world->SetContactListener(listener);
+    const double walls[4][4] = {{half, 0.5, half, 0.5}, {width - 0.5, half, 0.5, half},  // S, E: position, half sizes
+                                {half, width - 0.5, half, 0.5}, {0.5, half, 0.5, half}};  // N, W
+    for (int i = 0; i < 4; ++i) {
+        b2BodyDef def;  // CreateStaticBody(position=...)
+        def.position.Set(f(walls[i][0]), f(walls[i][1]));
+        arena.walls[i] = arena.world->CreateBody(&def);
+        b2PolygonShape box;
+        box.SetAsBox(f(walls[i][2]), f(walls[i][3]));
+        b2FixtureDef fd;
+        fd.shape = &box;
+        fd.friction = f(0.1);
+        fd.restitution = f(0.0);
+        arena.walls[i]->CreateFixture(&fd);
+    }
+    b2BodyDef puck_def;
+    puck_def.type = b2_dynamicBody;
+    puck_def.position.Set(f(puck_start.first), f(puck_start.second));
+    puck_def.linearDamping = f(0.05);
+    puck_def.bullet = true;
+    arena.puck = arena.world->CreateBody(&puck_def);
+    b2CircleShape circle;
+    circle.m_radius = f(2.5);
+    b2FixtureDef puck_fd;
+    puck_fd.shape = &circle;
+    puck_fd.density = f(5.0);
+    puck_fd.friction = f(0.9);
+    puck_fd.restitution = f(0.1);
+    arena.puck->CreateFixture(&puck_fd);
+    b2BodyDef striker_def;
+    striker_def.type = b2_dynamicBody;
+    striker_def.position.Set(f(striker_start.first), f(striker_start.second));
+    striker_def.angle = f(0.0);
+    striker_def.linearDamping = f(0.05);
+    striker_def.angularDamping = f(0.5);
+    arena.striker = arena.world->CreateBody(&striker_def);
+    b2PolygonShape striker_box;
+    striker_box.SetAsBox(f(5.0), f(2.5));
+    b2FixtureDef striker_fd;
+    striker_fd.shape = &striker_box;
+    striker_fd.density = f(5.0);
+    striker_fd.friction = f(0.1);
+    arena.striker->CreateFixture(&striker_fd);
+}
+
+// LeanStriker2D.episode: returns (ok, wall_hits, accel, length, trace, final puck (x, y) in table units).
 py::tuple striker2d_episode(const py::dict& k, const py::object& policy_object, int max_steps, int act_steps,
                             bool keep_trace, int trace_every) {
     Policy policy(policy_object);
-    b2World* world = ptr<b2World>(k["world"]);
-    b2Body* striker = ptr<b2Body>(k["striker"]);
-    b2Body* puck = ptr<b2Body>(k["puck"]);
-    py::list walls = k["walls"];
+    WallContacts contacts;
+    StrikerArena arena;
+    build_arena(k, arena, &contacts);
+    b2World* world = arena.world.get();
+    b2Body* striker = arena.striker;
+    b2Body* puck = arena.puck;
     const double dt = k["dt"].cast<double>();
     const double scale[3] = {k["su"].cast<double>(), k["sv"].cast<double>(), k["sw"].cast<double>()};
     const double x0 = k["x0"].cast<double>(), y0 = k["y0"].cast<double>();
     Hypot hypot;
-    WallContacts contacts;
     contacts.puck = puck;
-    for (int i = 0; i < 4; ++i) contacts.walls[i] = ptr<b2Body>(walls[i]);
-    world->SetContactListener(&contacts);
-    ListenerScope scope{world};
+    for (int i = 0; i < 4; ++i) contacts.walls[i] = arena.walls[i];
     auto table = [](double x, double y, double& tx, double& ty) {  // table_xy
         tx = (x - 50.0) / 50.0;
         ty = (y - 25.0) / 50.0;
@@ -593,7 +717,7 @@ py::tuple striker2d_episode(const py::dict& k, const py::object& policy_object, 
         if (t < act_steps) {
             double a[3];
             policy(obs, a, 3);
-            if (!std::isfinite((a[0] + a[1]) + a[2])) return py::make_tuple(false, py::none(), 0.0, 0, py::none());
+            if (!std::isfinite((a[0] + a[1]) + a[2])) return py::make_tuple(false, py::none(), 0.0, 0, py::none(), py::none());
             for (int i = 0; i < 3; ++i)  // Striker2DTask.command
                 cmd[i] = (a[i] < -1.0 ? -1.0 : (a[i] > 1.0 ? 1.0 : a[i])) * scale[i];
         }
@@ -616,13 +740,22 @@ py::tuple striker2d_episode(const py::dict& k, const py::object& policy_object, 
         if (length < act_steps) obs = observation();
     }
     if (keep_trace) trace.append(point());
-    return py::make_tuple(true, contacts.hits, accel, length, trace);
+    return py::make_tuple(true, contacts.hits, accel, length, trace, point());
 }
 
 }  // namespace
 
 PYBIND11_MODULE(_box2d_episodes, m) {
-    m.doc() = "Episode loops of the Box2D tasks over pybox2d's worlds (see thesislib.envs.compiled_box2d).";
+    m.doc() = "Episode loops of the Box2D tasks on this extension's own Box2D (see thesislib.envs.compiled_box2d).";
+    // A failed b2Assert has set Python's AssertionError (b2Settings.h) and thrown: raise that error, as
+    // pybox2d's wrappers do.
+    py::register_exception_translator([](std::exception_ptr p) {
+        try {
+            if (p) std::rethrow_exception(p);
+        } catch (const b2AssertException&) {
+            if (!PyErr_Occurred()) PyErr_SetString(PyExc_AssertionError, "Box2D assertion failed");
+        }
+    });
     m.attr("BOX2D_VERSION") = py::make_tuple(b2_version.major, b2_version.minor, b2_version.revision);
     py::class_<Mlp>(m, "Mlp", "The policy MLP with numpy's own kernels: Mlp(layers, gemv_address, np.tanh).")
         .def(py::init<const py::list&, std::uintptr_t, const py::object&>())
@@ -632,6 +765,10 @@ PYBIND11_MODULE(_box2d_episodes, m) {
             mlp(x.data(), out.mutable_data());
             return out;
         });
+    py::class_<BipedParts>(m, "BipedParts",
+                           "A biped task's fixtures and lidar world in this Box2D copy: BipedParts(terrain, hull, leg, lower).")
+        .def(py::init<const py::list&, const py::handle&, const py::handle&, const py::handle&>())
+        .def_property_readonly("fixtures", &BipedParts::fixtures);
     m.def("walker_episode", &walker_episode);
     m.def("kicker_episode", &kicker_episode);
     m.def("striker2d_episode", &striker2d_episode);

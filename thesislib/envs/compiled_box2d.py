@@ -1,27 +1,33 @@
-"""The compiled engine of the Box2D tasks (``engine="compiled"``): the lean engine's episode loop in C++.
+"""The compiled engine of the Box2D tasks (``engine="compiled"``): the lean engine's episode loop in C++, on its own Box2D.
 
 A compiled class is its lean class with :meth:`episode` replaced by one call of
-the extension :mod:`thesislib.envs._box2d_episodes`. For the bipeds it builds the
-world itself with the Box2D calls the lean engine makes through pybox2d (the
-same bodies, fixtures, joints and forces, with the same arguments, in the same
-order, and the two start steps: ``LeanBiped.handles`` hands it gymnasium's
-fixture definitions and constants); the 2D-Striker's arena is built in Python.
-The extension then runs the episode: the motor settings, ``b2World::Step``, the lidar
-(``RayCast`` with a C++ callback), the contact flags (a C++ contact listener,
-replacing the Python one that Box2D called from inside every ``Step``), the
-observation, the end of the episode, the behaviour and the energy fitness, all
-written with the double-precision operations, and their order, of the Python
-loops (:mod:`thesislib.envs.lean_bipeds`, :mod:`thesislib.envs.striker2d`).
+the extension :mod:`thesislib.envs._box2d_episodes`, which holds its own copy of
+Box2D 2.3.8, compiled from the sources the pinned ``box2d`` wheel was built from
+(:mod:`thesislib.envs.build_compiled`). It builds each episode's world itself,
+with the Box2D calls the lean engine makes through pybox2d (the same bodies,
+fixtures, joints and forces, with the same arguments, in the same order, and
+the two start steps of the bipeds): ``LeanBiped.handles`` hands it gymnasium's
+constants and fixture definitions, whose shapes it copies into its own Box2D
+once per task and process (:class:`~thesislib.envs._box2d_episodes.BipedParts`,
+with the terrain-only world the lidar reads); the 2D-Striker's arena it builds
+from :mod:`thesislib.envs.striker2d_task`'s constants. The extension then runs
+the episode: the motor settings, ``b2World::Step``, the lidar (``RayCast`` with
+a C++ callback), the contact flags (a C++ contact listener, replacing the
+Python one that Box2D called from inside every ``Step``), the observation, the
+end of the episode, the behaviour and the energy fitness, all written with the
+double-precision operations, and their order, of the Python loops
+(:mod:`thesislib.envs.lean_bipeds`, :mod:`thesislib.envs.striker2d`).
 
 **Why this design (measured, issue 22).** A lean Kicker step spent about half of
 its time in ``World.Step`` and most of the rest in Python around it (SWIG
 getters and setters, building the observation, the lidar callbacks, and the
-Python contact listener that ``Step`` itself calls per contact). Driving the
-world pybox2d built, through the Box2D binary the pinned ``box2d`` wheel
-installs, keeps ``Step`` the exact machine code the other two engines run, so
-bit-identity does not depend on compiler flags for the physics; compiling Box2D
-here would have made it depend on them. The extension is built by
-:mod:`thesislib.envs.build_compiled` (``make venv``).
+Python contact listener that ``Step`` itself calls per contact). Moving the
+loop to C++ left ``Step`` almost all of a compiled episode (compiled/lean about
+1.6x on the bipeds); with Box2D compiled here at ``-O3``, with the same IEEE
+operations in the same order (the flags, and why they keep the bits, are in
+:mod:`thesislib.envs.build_compiled`), compiled/lean is about 2x on the bipeds
+and 5x on the 2D-Striker (``benchmarks/rollout_throughput.py``). The build installs the extension only
+after :func:`self_check` found its episodes identical to the lean engine's.
 
 **The policy MLP runs numpy's own kernels.** ``obs @ W`` goes through OpenBLAS,
 whose dgemv kernels sum in a CPU-specific order (pinned by
@@ -54,7 +60,8 @@ from .episode import NonFiniteAction
 from .biped_tasks import BallFlight
 from .lean_bipeds import LeanKicker, LeanWalker, forward
 from .striker2d import LeanStriker2D
-from .striker2d_task import ACTION_SCALES, DT, PUCK_START, Arena
+from .descriptors import wall_code
+from .striker2d_task import ACTION_SCALES, DT, PUCK_START, STRIKER_START, WIDTH
 
 try:
     from . import _box2d_episodes as _ext
@@ -64,7 +71,7 @@ except ImportError as err:  # not built here (see thesislib.envs.build_compiled)
     UNAVAILABLE = one_line(err)
 
 __all__ = ["CompiledWalker", "CompiledKicker", "CompiledStriker2D", "available", "report_fallback", "policy",
-           "UNAVAILABLE"]
+           "self_check", "UNAVAILABLE"]
 
 _REPORTED: list[bool] = []
 
@@ -123,6 +130,23 @@ class _Compiled:
         return available()
 
 
+_PARTS: dict[type, object] = {}
+
+
+def _biped_parts(env, handles: dict) -> object:
+    """The extension's copy of a biped task's fixtures and lidar world, built once per gymnasium class (its
+    terrain, :func:`~thesislib.envs.lean_bipeds._recipe`) and process."""
+    parts = _PARTS.get(env.reference)
+    if parts is None:
+        parts = _PARTS[env.reference] = _ext.BipedParts(handles["terrain"], handles["hull_fd"], handles["leg_fd"],
+                                                        handles["lower_fd"])
+    return parts
+
+
+#: the 2D-Striker's arena, as striker2d_task.Arena builds it
+_ARENA = {"width": WIDTH, "puck_start": tuple(map(float, PUCK_START)), "striker_start": tuple(map(float, STRIKER_START))}
+
+
 class CompiledWalker(_Compiled, LeanWalker):
     """Bipedal-Walker on the compiled engine (the lean engine's world, its loop in C++)."""
 
@@ -132,7 +156,7 @@ class CompiledWalker(_Compiled, LeanWalker):
             return super().episode(spec, layers, keep_trace, trace_every)
         h = self.handles()
         values, accel, length, trace = _finish(_ext.walker_episode(
-            h, policy(spec, layers), self.max_steps, keep_trace, trace_every, h["terrain_end_x"]), keep_trace)
+            h, _biped_parts(self, h), policy(spec, layers), self.max_steps, keep_trace, trace_every, h["terrain_end_x"]), keep_trace)
         return np.array(values), accel, length, trace
 
 
@@ -144,8 +168,9 @@ class CompiledKicker(_Compiled, LeanKicker):
         if _ext is None:
             return super().episode(spec, layers, keep_trace, trace_every)
         x0, y0 = self.ball_start
+        h = self.handles()
         values, accel, length, trace = _finish(_ext.kicker_episode(
-            self.handles(), policy(spec, layers), self.max_steps, self.act_steps, keep_trace, trace_every,
+            h, _biped_parts(self, h), policy(spec, layers), self.max_steps, self.act_steps, keep_trace, trace_every,
             float(x0), float(y0), float(BallFlight.kick_speed)), keep_trace)
         return np.array(values), accel, length, trace
 
@@ -157,11 +182,33 @@ class CompiledStriker2D(_Compiled, LeanStriker2D):
         """One episode: ``(behaviour (3,), sum |dq|, length, trace points)``, bit for bit the lean engine's."""
         if _ext is None:
             return super().episode(spec, layers, keep_trace, trace_every)
-        arena = Arena()
         su, sv, sw = ACTION_SCALES
-        handles = {"world": arena.world, "striker": arena.striker, "puck": arena.puck, "walls": list(arena.walls),
-                   "dt": DT, "su": su, "sv": sv, "sw": sw, "x0": PUCK_START[0], "y0": PUCK_START[1]}
-        hits, accel, length, trace = _finish(_ext.striker2d_episode(
-            handles, policy(spec, layers), self.max_steps, self.act_steps, keep_trace, trace_every), keep_trace)
-        arena.wall_hits.extend(hits)
-        return arena.behaviour(), accel, length, trace
+        handles = {**_ARENA, "dt": DT, "su": su, "sv": sv, "sw": sw, "x0": PUCK_START[0], "y0": PUCK_START[1]}
+        ok, hits, accel, length, trace, end = _ext.striker2d_episode(
+            handles, policy(spec, layers), self.max_steps, self.act_steps, keep_trace, trace_every)
+        if not ok:
+            raise NonFiniteAction
+        px, py = end
+        return np.array([wall_code(hits), py, px]), accel, length, trace if keep_trace else None  # Arena.behaviour
+
+
+def self_check(n: int = 4) -> str | None:
+    """Run ``2 n`` policies (U(-1, 1) and Glorot) per Box2D task on this engine and on the lean one; ``None``
+    if every evaluation is the same bit for bit, else what differs. The build runs it on a new extension
+    before installing it (:mod:`thesislib.envs.build_compiled`)."""
+    from ..evaluate import evaluate
+    from ..policies import init_glorot, init_uniform
+    from .registry import env_info
+
+    if _ext is None:
+        return f"the extension does not load ({UNAVAILABLE})"
+    for name in ("walker", "kicker", "striker2d"):
+        spec = env_info(name).policy
+        rng = np.random.default_rng(22)
+        params = np.concatenate([init_uniform(spec, n, rng), init_glorot(spec, n, rng)])
+        lean, compiled = evaluate(name, params, engine="lean"), evaluate(name, params, engine="compiled")
+        differ = [i for i, (a, b) in enumerate(zip(lean.items, compiled.items)) if not a.same_as(b)]
+        if differ or lean.n_failed or compiled.n_failed:
+            return (f"{name}: {len(differ)} of {len(params)} episodes differ, "
+                    f"{lean.n_failed} + {compiled.n_failed} failed")
+    return None
