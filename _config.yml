@@ -55,12 +55,14 @@ sphinx:
   local_extensions:
     claims_summary: book/_ext
     book_fixes: book/_ext
+    output_lint: book/_ext
   config:
     bibtex_reference_style: author_year
     bibtex_default_style: plain
     html_show_copyright: false
     nb_merge_streams: true
     html_static_path: ["book/_static"]
+    html_js_files: ["figure-zoom.js"]
     html_css_files: ["book.css"]
     math_numfig: true
     numfig: true

@@ -244,12 +244,17 @@ TIMING_CLAIMS = ("Exact GP inference over the whole grid after every trial is af
                  "Book-keeping (AE training, Jacobians, selection, archive)")
 
 
+#: a claims row's presentation fields (issue 23): where it sits, its budget, whether it was precomputed;
+#: left out of the digest, which pins the numbers and verdicts
+PRESENTATION = ("anchor", "budget", "fraction", "precomputed")
+
+
 def claims_digest(path) -> str:
     """sha256 of a chapter's saved claims (``claims_<chapter>.json``): every row but the timing ones
     (:data:`TIMING_CLAIMS`), without the anchors (row numbers) and in a fixed order, so that moving a
     row next to its evidence in the notebook does not change it, and a changed number or verdict does."""
     rows = json.loads(Path(path).read_text(encoding="utf-8"))["claims"]
-    kept = sorted(json.dumps({k: v for k, v in r.items() if k != "anchor"}, sort_keys=True) for r in rows
+    kept = sorted(json.dumps({k: v for k, v in r.items() if k not in PRESENTATION}, sort_keys=True) for r in rows
                   if not r["claim"].startswith(TIMING_CLAIMS))
     return hashlib.sha256(json.dumps(kept).encode()).hexdigest()
 

@@ -1,17 +1,24 @@
 """One visual style for every figure in the book.
 
 Call :func:`apply_style` once at the top of a notebook; use :func:`color` so a
-method or kernel has the same colour in every chapter.
+method or kernel has the same colour in every chapter. After :func:`apply_style`
+every pyplot figure checks its own layout when it is drawn: titles or axis
+labels that overlap give a :class:`FigureLayoutWarning` (:func:`title_overlaps`),
+which the book's output lint (:mod:`thesislib.output_lint`) turns into a failed
+build.
 """
 
 from __future__ import annotations
+
+import itertools
+import warnings
 
 import matplotlib as mpl
 import numpy as np
 import matplotlib.pyplot as plt
 
 __all__ = ["PALETTE", "EXTENDED", "COLUMN_WIDTH", "MIN_FONT_PT", "apply_style", "color", "linestyle", "figure",
-           "plot_posterior", "draw_to_array", "failed_cmap"]
+           "plot_posterior", "draw_to_array", "failed_cmap", "FigureLayoutWarning", "title_overlaps", "watch_layout"]
 
 #: Colour-blind-safe palette (Okabe & Ito 2008), in the order colours are handed out.
 PALETTE = ("#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#F0E442", "#000000")
@@ -41,7 +48,7 @@ _FIXED = {
     # chapter 5's methods: seven (and the Glorot baseline) told apart by colour, the
     # random-search baselines also by a dashed line (see linestyle)
     "poms": EXTENDED[0],
-    "poms-pinv": EXTENDED[5],
+    "poms-pinv": EXTENDED[8],  # olive: the sky blue EXTENDED[5] was hard to tell from PoMS's blue
     "mape-iso": EXTENDED[1],
     "mape-isolinedd": EXTENDED[2],
     "dde": EXTENDED[3],
@@ -116,8 +123,57 @@ def apply_style() -> None:
             "legend.frameon": False,
             "image.cmap": "viridis",
             "lines.linewidth": 1.5,
+            "figure.hooks": ["thesislib.plotting:watch_layout"],
         }
     )
+
+
+class FigureLayoutWarning(UserWarning):
+    """A figure was drawn with overlapping titles or axis labels (see :func:`title_overlaps`)."""
+
+
+def _labels(fig) -> list[tuple[str, object]]:
+    """``(name, Text)`` of every visible, non-empty title and axis label of ``fig`` (subfigures included)."""
+    found = []
+    for name in ("_suptitle", "_supxlabel", "_supylabel"):
+        text = getattr(fig, name, None)
+        if text is not None:
+            found.append(("figure", text))
+    for sub in getattr(fig, "subfigs", []):
+        found.extend(_labels(sub))
+    for ax in fig.axes:
+        for text in (ax.title, ax._left_title, ax._right_title, ax.xaxis.label, ax.yaxis.label):
+            found.append((ax, text))
+    return [(owner, t) for owner, t in found if t.get_visible() and t.get_text().strip()]
+
+
+def title_overlaps(fig, renderer=None) -> list[tuple[str, str]]:
+    """Pairs of texts of ``fig`` (axes titles, axis labels, the figure's titles) of different axes whose boxes
+    overlap once drawn, as ``(text, text)``; empty when the layout is clean."""
+    renderer = renderer or fig.canvas.get_renderer()
+    boxes = [(owner, t.get_text(), t.get_window_extent(renderer)) for owner, t in _labels(fig)]
+    out = []
+    for (o1, s1, b1), (o2, s2, b2) in itertools.combinations(boxes, 2):
+        if o1 is not o2 and b1.width > 0 and b2.width > 0 and b1.overlaps(b2):
+            inter = min(b1.x1, b2.x1) - max(b1.x0, b2.x0), min(b1.y1, b2.y1) - max(b1.y0, b2.y0)
+            if inter[0] > 1 and inter[1] > 1:  # more than a pixel each way: touching is not overlapping
+                out.append((s1, s2))
+    return out
+
+
+def _check_layout(event) -> None:
+    fig = event.canvas.figure
+    said = fig.__dict__.setdefault("_thesislib_layout_said", set())
+    for a, b in title_overlaps(fig, event.renderer):
+        if (a, b) not in said:
+            said.add((a, b))
+            warnings.warn(f"in a figure, {a!r} overlaps {b!r}", FigureLayoutWarning, stacklevel=2)
+
+
+def watch_layout(fig) -> None:
+    """Make ``fig`` check :func:`title_overlaps` each time it is drawn (``figure.hooks``, set by
+    :func:`apply_style`)."""
+    fig.canvas.mpl_connect("draw_event", _check_layout)
 
 
 def figure(nrows: int = 1, ncols: int = 1, width: float = COLUMN_WIDTH, height: float | None = None, **kwargs):

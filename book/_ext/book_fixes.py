@@ -8,7 +8,9 @@
 * pybullet prints "pybullet build time: ..." on stderr when it is imported; those lines are
   removed from the cell outputs (any other stderr output stays visible).
 * the ``build-info`` directive: the scale, machine and package versions of this build.
-* the MyST substitution ``{{ scale }}``: the scale this build ran at (figure captions name it).
+* the MyST substitution ``{{ scale }}``: the scale this build ran at (figure captions name it), and the
+  budget phrases of :func:`caption_substitutions` (``{{ ch5_core }}`` ...): the budgets and seeds the
+  captions state beside the thesis'.
 """
 
 from __future__ import annotations
@@ -21,6 +23,12 @@ from pathlib import Path
 
 from docutils import nodes
 from sphinx.util.docutils import SphinxDirective
+
+from thesislib import scale as _scale
+from thesislib.informed.experiment import budget as ch3_budget
+from thesislib.qd.studies.chapter4 import collection_budget
+from thesislib.qd.studies.chapter5 import chapter5_plan
+from thesislib.qd.studies.chapter5_report import THESIS_EVALUATIONS
 
 _NOISE = re.compile(r"^pybullet build time: .*$\n?", re.MULTILINE)
 PACKAGES = ("thesislib", "numpy", "scipy", "torch", "gpytorch", "matplotlib", "mujoco", "box2d", "pybullet",
@@ -118,16 +126,91 @@ def _cpu_name() -> str:
     return platform.processor() or "unknown"
 
 
-def _scale_substitution(app, config):
-    from thesislib import scale as _scale
+#: the book's budget phrases for figure captions: what each chapter ran, beside the thesis' (issue 23).
+#: Captions are written in the notebooks' cell metadata, so they take these as MyST substitutions
+#: (``{{ ch5_core }}`` ...), computed here from the chapters' plans at the build's scale: no budget in a
+#: caption is typed in.
+def _n(x: float) -> str:
+    return f"{x:,.0f}"
 
+
+def _seeds(n: int) -> str:
+    return f"{n} seed" + ("" if n == 1 else "s")
+
+
+def caption_substitutions(scale: str | None = None, runs: str = "") -> dict[str, str]:
+    """``{name: phrase}`` for ``scale`` (default: the current one). ``runs``: the ``THESISLIB_RUNS`` folder
+    chapter 5 reads instead of running (then its phrases say so: the runs' budgets are in its tables)."""
+    scale = _scale.current() if scale is None else _scale.validate(scale)
+    b3 = ch3_budget(scale)
+    b4 = collection_budget(scale)
+    plan = chapter5_plan(scale)
+    core = {env: st for st in plan.studies if st.name.startswith("core") for env in st.envs}
+    small = plan.study("sweep")
+    thesis5 = f"thesis: 5 seeds, {_n(THESIS_EVALUATIONS)} evaluations per run"
+    subs = {
+        "ch3_2link": f"{_seeds(b3.seeds_2link)}, {b3.trials_2link} trials on a {b3.res_2link}×{b3.res_2link} grid "
+                     "(thesis: 150 trials on 150×150)",
+        "ch3_5link": f"{_seeds(b3.seeds_5link)}, {b3.trials_5link} trials (thesis: 300)",
+        "ch3_small": f"{_seeds(b3.seeds_small)}, {b3.trials_small} trials (thesis: one run of 70)",
+        "ch4_collection": f"{_seeds(b4.seeds)} per add condition, {_n(b4.evaluations)} evaluations per collection "
+                          "(thesis: 5 seeds, 2,000,000)",
+        "ch5_core": (f"{', '.join(f'{_seeds(st.seeds)} and {_n(st.budget.evaluations)} evaluations per run on {env}' for env, st in core.items())} "
+                     f"({thesis5})"),
+        "ch5_small": f"{_seeds(small.seeds)}, {_n(small.budget.evaluations)} evaluations per run ({thesis5})",
+    }
+    if runs:
+        subs["ch5_core"] = subs["ch5_small"] = "runs read from THESISLIB_RUNS (their budgets and seeds: see the tables)"
+    return subs
+
+
+def _scale_substitution(app, config):
     subs = dict(getattr(config, "myst_substitutions", None) or {})
     subs.setdefault("scale", _scale.current())
+    for name, phrase in caption_substitutions(runs=os.environ.get("THESISLIB_RUNS", "").strip()).items():
+        subs.setdefault(name, phrase)
     config.myst_substitutions = subs
+
+
+_EXEC_HEADER = ["Document", "Modified", "Method", "Run Time (s)", "Status"]
+#: the book scale's bound on a cold build (README, intro): the execution table sets its total against it
+BOUND_MINUTES = 45
+
+
+def _exec_table(app, doctree, docname):
+    """myst-nb's execution table, readable everywhere: the status in words (its emoji is a box where no
+    emoji font is installed), a total row, and a caption that sets the total against the 45-minute bound."""
+    for table in list(doctree.findall(nodes.table)):
+        thead = next(iter(table.findall(nodes.thead)), None)
+        if thead is None or [e.astext() for e in thead.findall(nodes.entry)] != _EXEC_HEADER:
+            continue
+        tbody = next(iter(table.findall(nodes.tbody)))
+        total, methods = 0.0, set()
+        for row in tbody.findall(nodes.row):
+            entries = list(row.findall(nodes.entry))
+            status = entries[-1]
+            for text in list(status.findall(nodes.Text)):
+                if text.astext() in ("\u2705", "\u274c"):
+                    text.parent.replace(text, nodes.Text("ran" if text.astext() == "\u2705" else "failed"))
+            methods.add(entries[2].astext())
+            try:
+                total += float(entries[3].astext())
+            except ValueError:
+                pass
+        row = nodes.row()
+        for text in ("total", "", "", f"{total:.0f} ({total / 60:.1f} min)", ""):
+            row += nodes.entry("", nodes.paragraph(text=text))
+        tbody += row
+        verdict = "within" if total / 60 <= BOUND_MINUTES else "over"
+        table.insert(0, nodes.title(text=(
+            f"How long each chapter's cells ran when they last ran: {total / 60:.1f} min in all, {verdict} the "
+            f"{BOUND_MINUTES}-minute bound of a cold build at book scale (a cold build adds starting each kernel "
+            "and writing the pages)")))
 
 
 def setup(app):
     app.connect("config-inited", _scale_substitution)
+    app.connect("doctree-resolved", _exec_table)
     app.connect("doctree-read", _drop_noise)
     app.connect("html-page-context", _page_context, priority=500)
     app.add_directive("build-info", BuildInfoDirective)

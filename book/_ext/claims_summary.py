@@ -5,10 +5,15 @@ Each chapter notebook saves its closing table as ``claims_<chapter>.json`` in
 placeholder; at write time (``doctree-resolved``), after every notebook of the
 build has run, it is replaced by
 
-* a matrix chapter x verdict (how many thesis claims of each chapter got each
-  verdict; a chapter's self-checks of this project are counted apart),
-* one line per claim: a coloured verdict badge, the claim, its scale and seeds,
-  linked to the claim's row in its chapter (the rows carry ``id="claim-chN-K"``).
+* a matrix chapter x verdict (how many thesis claims of each chapter this build
+  computed got each verdict), with each chapter's budget as a share of the
+  thesis', its seeds, and its rows from precomputed results (counted apart, so
+  no claim is counted twice) and self-checks;
+* filters by verdict, chapter and precomputed rows (a few lines of inline
+  script, no CDN);
+* one line per claim: a coloured verdict badge, the claim linked to its row in
+  its chapter (the rows carry ``id="claim-chN-K"``), the thesis' number against
+  the measured one, p, seeds and budget; the self-checks of this project apart.
 
 A chapter's page is found by the ``ClaimsTable("<chapter>")`` call in its source.
 """
@@ -54,42 +59,145 @@ def _chapter_pages(app) -> dict[str, str]:
     return pages
 
 
+def _is_check(row: dict) -> bool:
+    return row.get("kind", "thesis") == "self-check"
+
+
+def _percent(f: float) -> str:
+    return f"{100 * f:.2g} %" if f < 0.1 else f"{100 * f:.0f} %"
+
+
+def _budget_text(rows: list[dict]) -> str:
+    """The chapter's budgets as a fraction of the thesis' (range over its rows), or "—"."""
+    fractions = sorted({r["fraction"] for r in rows if r.get("fraction")})
+    if not fractions:
+        return "—"
+    lo, hi = fractions[0], fractions[-1]
+    return _percent(lo) if lo == hi else f"{_percent(lo)}–{_percent(hi)}"
+
+
+def _seeds_text(rows: list[dict]) -> str:
+    counts = sorted({int(n) for r in rows for n in re.findall(r"(\d+) seeds?\b", r.get("seeds") or "")})
+    if not counts:
+        return "exact"
+    return f"{counts[0]}" if len(counts) == 1 else ", ".join(map(str, counts))
+
+
+def _p_text(p) -> str:
+    return "" if p is None else f"p = {p:.2g}"
+
+
+def _line(data: dict, row: dict, link) -> str:
+    """One claim as a list item: verdict, claim (linked to its row), thesis against measured, p, seeds, budget."""
+    anchor = row.get("anchor") or ""
+    url = link(data["chapter"], anchor) if anchor else None
+    claim = html.escape(row["claim"])
+    text = f'<a href="{html.escape(url)}">{claim}</a>' if url else claim
+    meta = [f"thesis: {html.escape(row['thesis'])}", f"measured: {html.escape(row['measured'])}"]
+    meta += [html.escape(x) for x in (_p_text(row.get("p")), row.get("seeds") or "exact") if x]
+    if row.get("budget"):
+        meta.append(html.escape(f"{row['budget']} ({_percent(row['fraction'])})" if row.get("fraction")
+                                else row["budget"]))
+    tags = ""
+    if row.get("precomputed"):
+        tags += ' <span class="claim-kind">precomputed, not rerun by this build</span>'
+    if _is_check(row):
+        tags += ' <span class="claim-kind">self-check, not counted</span>'
+    classes = " ".join(c for c, on in (("self-check", _is_check(row)), ("precomputed", row.get("precomputed"))) if on)
+    return (f'<li class="{classes}" data-verdict="{html.escape(row["verdict"])}" '
+            f'data-chapter="{html.escape(data["chapter"])}">{_badge(row["verdict"])} {text}{tags}'
+            f'<br><span class="claim-meta">{" · ".join(meta)}</span></li>')
+
+
+_FILTER_SCRIPT = """
+(function () {
+  var root = document.currentScript.parentNode;
+  var verdicts = root.querySelectorAll('input[name=claims-verdict]');
+  var chapter = root.querySelector('select[name=claims-chapter]');
+  var pre = root.querySelector('input[name=claims-precomputed]');
+  function apply() {
+    var on = {};
+    verdicts.forEach(function (box) { on[box.value] = box.checked; });
+    var shown = 0, all = 0;
+    root.querySelectorAll('ul.claims-list li').forEach(function (li) {
+      var keep = on[li.dataset.verdict] && (!chapter.value || li.dataset.chapter === chapter.value)
+                 && (pre.checked || !li.classList.contains('precomputed'));
+      li.hidden = !keep; all += 1; if (keep) { shown += 1; }
+    });
+    root.querySelectorAll('.claims-section').forEach(function (sec) {
+      sec.hidden = !sec.querySelector('li:not([hidden])');
+    });
+    root.querySelector('.claims-filter-count').textContent = shown + ' of ' + all + ' lines shown';
+  }
+  verdicts.forEach(function (box) { box.addEventListener('change', apply); });
+  chapter.addEventListener('change', apply);
+  pre.addEventListener('change', apply);
+  apply();
+})();
+"""
+
+
 def summary_html(tables: list[dict], link) -> str:
-    """The matrix and the per-claim list as HTML; ``link(chapter, anchor)`` gives a row's URL or None."""
-    out = ['<div class="claims-summary">', '<table class="claims-matrix"><thead><tr><th>chapter (scale)</th>']
-    out += [f"<th>{_badge(v)}</th>" for v in VERDICTS] + ["<th>claims</th></tr></thead><tbody>"]
+    """The dashboard as HTML: the chapter x verdict matrix (with each chapter's budget against the
+    thesis', seeds and precomputed rows), the filters, one line per claim by chapter, the self-checks
+    apart. ``link(chapter, anchor)`` gives a row's URL or None.
+
+    The matrix counts each chapter's thesis claims computed by this build; rows from precomputed
+    results (which judge the same claims again, at a larger budget) are counted in their own column,
+    not in the verdicts, so no claim is counted twice."""
+    head = "".join(f"<th>{_badge(v)}</th>" for v in VERDICTS)
+    out = ['<div class="claims-summary"><div class="claims-matrix-wrap"><table class="claims-matrix">',
+           "<caption>The thesis' claims by chapter and verdict in this build; budget: the runs' budget as a share "
+           "of the thesis' (per row on the lines below)</caption>",
+           f"<thead><tr><th>chapter (scale)</th>{head}<th>claims</th><th>budget</th><th>seeds</th>"
+           "<th>precomputed rows</th></tr></thead><tbody>"]
     totals = dict.fromkeys(VERDICTS, 0)
+    n_pre = 0
     for data in tables:
+        claims = [r for r in data["claims"] if not _is_check(r)]
+        built = [r for r in claims if not r.get("precomputed")]
+        pre = [r for r in claims if r.get("precomputed")]
+        n_pre += len(pre)
         counts = dict.fromkeys(VERDICTS, 0)
-        claims = [r for r in data["claims"] if r.get("kind", "thesis") == "thesis"]
-        for row in claims:
+        for row in built:
             counts[row["verdict"]] += 1
             totals[row["verdict"]] += 1
         checks = len(data["claims"]) - len(claims)
         out.append(f'<tr><th><a href="#{html.escape(_section_id(data["chapter"]))}">{html.escape(_title(data["chapter"]))}'
                    f'</a> ({html.escape(data["scale"])})</th>')
         out += [f'<td class="count{" zero" if not counts[v] else ""}">{counts[v]}</td>' for v in VERDICTS]
-        out.append(f'<td class="count">{len(claims)}' + (f' <small>(+{checks} self-check{"s" if checks > 1 else ""})'
-                                                          f'</small>' if checks else "") + "</td></tr>")
+        out.append(f'<td class="count claims-total">{len(built)}</td>'
+                   + f'<td>{html.escape(_budget_text(built))}</td><td>{html.escape(_seeds_text(built))}</td>'
+                   f'<td class="count">{len(pre) if pre else "—"}'
+                   + (f' <small>({html.escape(_budget_text(pre))} budget)</small>' if pre else "")
+                   + (f'<br><small>+{checks} self-check{"s" if checks > 1 else ""}</small>' if checks else "")
+                   + "</td></tr>")
     out.append("<tr><th>all chapters</th>" + "".join(f'<td class="count">{totals[v]}</td>' for v in VERDICTS)
-               + f'<td class="count">{sum(totals.values())}</td></tr></tbody></table>')
+               + f'<td class="count claims-total">{sum(totals.values())}</td><td></td><td></td>'
+               f'<td class="count">{n_pre or "—"}</td></tr></tbody></table></div>')
     out.append(_machine_html(tables))
+    # the filters
+    boxes = "".join(f'<label><input type="checkbox" name="claims-verdict" value="{html.escape(v)}" checked> '
+                    f"{_badge(v)}</label>" for v in VERDICTS)
+    options = "".join(f'<option value="{html.escape(d["chapter"])}">{html.escape(_title(d["chapter"]))}</option>'
+                      for d in tables)
+    out.append('<div class="claims-filter"><span>Show:</span>' + boxes
+               + f'<label>chapter <select name="claims-chapter"><option value="">all</option>{options}</select></label>'
+               '<label><input type="checkbox" name="claims-precomputed" value="1" checked> precomputed rows</label>'
+               '<span class="claims-filter-count"></span></div>')
     for data in tables:
-        out.append(f'<h3 id="{html.escape(_section_id(data["chapter"]))}">{html.escape(_title(data["chapter"]))} '
-                   f'<small>({html.escape(data["scale"])} scale)</small></h3><ul class="claims-list">')
-        for k, row in enumerate(data["claims"], 1):
-            anchor = row.get("anchor") or ""
-            url = link(data["chapter"], anchor) if anchor else None
-            claim = html.escape(row["claim"])
-            text = f'<a href="{html.escape(url)}">{claim}</a>' if url else claim
-            seeds = row.get("seeds") or "exact"
-            check = ' <span class="claim-kind">self-check, not counted</span>' if row.get("kind") == "self-check" else ""
-            kind = ' class="self-check"' if check else ""
-            out.append(f'<li{kind}>{_badge(row["verdict"])} {text}{check} '
-                       f'<span class="claim-meta">· '
-                       f'{html.escape(data["scale"])} scale · {html.escape(seeds)}</span></li>')
-        out.append("</ul>")
-    out.append("</div>")
+        claims = [r for r in data["claims"] if not _is_check(r)]
+        if not claims:
+            continue
+        out.append(f'<section class="claims-section"><h3 id="{html.escape(_section_id(data["chapter"]))}">'
+                   f'{html.escape(_title(data["chapter"]))} <small>({html.escape(data["scale"])} scale)</small></h3>'
+                   '<ul class="claims-list">' + "".join(_line(data, r, link) for r in claims) + "</ul></section>")
+    checks = [(d, r) for d in tables for r in d["claims"] if _is_check(r)]
+    if checks:
+        out.append('<section class="claims-section"><h3 id="summary-self-checks">Self-checks of this project '
+                   '<small>(not claims of the thesis; not counted)</small></h3><ul class="claims-list">'
+                   + "".join(_line(d, r, link) for d, r in checks) + "</ul></section>")
+    out.append(f"<script>{_FILTER_SCRIPT}</script></div>")
     return "".join(out)
 
 

@@ -253,12 +253,20 @@ def test_reproduction_page_sums_up_and_links_every_row(server, browser, scale_of
         assert matrix.locator("tbody tr").count() == len(CHAPTERS) + 1  # one row per chapter and the total
         items = page.locator("ul.claims-list li")
         links = page.locator("ul.claims-list li a")
-        total = int(matrix.locator("tbody tr").last.locator("td").last.inner_text())
-        claims_only = page.locator("ul.claims-list li:not(.self-check)")  # self-checks are listed, not counted
+        total = int(matrix.locator("tbody tr").last.locator("td.claims-total").inner_text())
+        # self-checks and precomputed rows are listed, not counted in the verdicts
+        claims_only = page.locator("ul.claims-list li:not(.self-check):not(.precomputed)")
         assert claims_only.count() == total, "the list does not hold one line per counted claim"
         assert items.count() == links.count(), "a line of the list is not linked to its row"
         assert page.locator("ul.claims-list .verdict-badge").count() == items.count()
-        assert f"{scale_of_build} scale" in page.inner_text("ul.claims-list")
+        assert f"{scale_of_build} scale" in page.inner_text("div.claims-summary")
+        # the dashboard comes first, the rules after it; the filters work without a kernel or a CDN
+        assert page.locator("div.claims-summary").bounding_box()["y"] < page.locator("h2", has_text="How a verdict is reached").bounding_box()["y"]
+        page.uncheck("input[name=claims-verdict][value='holds']")
+        hidden = page.locator("ul.claims-list li[data-verdict='holds']:visible").count()
+        assert hidden == 0 and f"{items.count() - page.locator('ul.claims-list li[data-verdict=holds]').count()} of " \
+            in page.inner_text(".claims-filter-count")
+        page.check("input[name=claims-verdict][value='holds']")
         hrefs = [links.nth(i).get_attribute("href") for i in range(links.count())]
     finally:
         visit.close()

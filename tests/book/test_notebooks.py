@@ -12,6 +12,7 @@ import jupytext
 import pytest
 
 import qd_digests
+from thesislib import output_lint
 from thesislib.paths import REPO_ROOT
 
 NOTEBOOKS = sorted((REPO_ROOT / "notebooks").glob("*.md"))
@@ -23,15 +24,21 @@ def test_notebook_runs_at_smoke_scale(source, tmp_path, smoke_env):
     notebook = jupytext.read(source)
     target = tmp_path / f"{source.stem}.ipynb"
     jupytext.write(notebook, target)
+    env = {k: v for k, v in smoke_env.items() if k != "MPLBACKEND"}  # the kernel's inline backend, as in the book:
+    # figures are drawn, so the output lint sees them
     proc = subprocess.run(
-        [sys.executable, "-m", "pytest", "--nbmake", "--nbmake-timeout=600", "-p", "no:cacheprovider", "-q", str(target)],
+        [sys.executable, "-m", "pytest", "--nbmake", "--nbmake-timeout=600", "--overwrite", "-p", "no:cacheprovider", "-q",
+         str(target)],
         cwd=tmp_path,
-        env=smoke_env,
+        env=env,
         capture_output=True,
         text=True,
         timeout=900,
     )
     assert proc.returncode == 0, f"{source.name} failed at smoke scale:\n{proc.stdout[-6000:]}\n{proc.stderr[-3000:]}"
+    # what a reader sees (issue 23): the output lint of the executed notebook
+    problems = output_lint.lint_notebook(target, source.name)
+    assert not problems, f"{source.name}: the output lint found\n" + "\n".join(map(str, problems))
     chapter = _table_name(source)
     saved = tmp_path / "results" / "smoke" / f"claims_{chapter}.json"
     assert saved.is_file(), f"{source.name} did not save its claims table ({saved.name})"
@@ -47,7 +54,7 @@ def test_notebook_runs_at_smoke_scale(source, tmp_path, smoke_env):
 
 
 def _table_name(source: Path) -> str:
-    found = re.findall(r'ClaimsTable\("([^"]+)"\)', source.read_text(encoding="utf-8"))
+    found = re.findall(r'ClaimsTable\(\s*"([^"]+)"', source.read_text(encoding="utf-8"))
     assert len(found) == 1, f"{source.name} must create exactly one ClaimsTable; found {found}"
     return found[0]
 

@@ -58,7 +58,9 @@ def test_the_extension_runs_its_own_box2d_and_hides_it():
         assert not hasattr(lib, symbol), symbol
     assert b"_Box2D.cpython" not in build_compiled.EXTENSION.read_bytes()  # no DT_NEEDED / rpath entry for it
     assert compiled_box2d._ext.BOX2D_VERSION == (2, 3, 0)  # b2_version in the box2d-py 2.3.8 sources
-    assert compiled_box2d.self_check(n=2) is None
+    from thesislib.engine_check import self_check
+
+    assert self_check(n=2) is None
 
 
 def test_a_chain_shape_is_refused_with_a_clear_error():

@@ -42,12 +42,29 @@ class Claim:
     p: float | None = None
     anchor: str = ""
     kind: str = "thesis"  # "thesis": a claim of the thesis; "self-check": a check of this project (not tallied)
+    budget: str = ""  # the run's budget against the thesis' ("20,500 of 1e+06 evaluations per run"); "" if none
+    fraction: float | None = None  # the run's budget as a fraction of the thesis'
+    precomputed: bool = False  # from a committed results file, not computed by this build
 
     def __post_init__(self):
         if self.verdict not in VERDICTS:
             raise ValueError(f"verdict must be one of {', '.join(VERDICTS)}; got {self.verdict!r}")
         if self.kind not in KINDS:
             raise ValueError(f"kind must be one of {', '.join(KINDS)}; got {self.kind!r}")
+
+
+def _budget(budget) -> tuple[str, float] | None:
+    """``(text, fraction)`` for ``(run, thesis, what)``; None for None."""
+    if budget is None:
+        return None
+    try:
+        run, thesis, what = budget
+        run, thesis = float(run), float(thesis)
+    except (TypeError, ValueError):
+        raise ValueError(f"budget must be (run, thesis, what), two positive numbers and a unit; got {budget!r}") from None
+    if not (run > 0 and thesis > 0):
+        raise ValueError(f"budget must be (run, thesis, what) with positive numbers; got {budget!r}")
+    return f"{run:,.0f} of {thesis:,.0f} {what}", run / thesis
 
 
 def _slug(text: str) -> str:
@@ -57,23 +74,41 @@ def _slug(text: str) -> str:
 class ClaimsTable:
     """The claims of one chapter, rendered as a table and saved as JSON."""
 
-    def __init__(self, chapter: str, scale: str | None = None):
+    def __init__(self, chapter: str, scale: str | None = None, budget: tuple | None = None):
+        """``budget``: ``(run, thesis, what)``, the budget of this chapter's runs against the thesis' (rows
+        may give their own); ``None`` where the chapter's checks have no budget (exact computations)."""
         self.chapter = str(chapter)
         self.scale = _scale.current() if scale is None else _scale.validate(scale)
+        self.budget = _budget(budget)
         self.claims: list[Claim] = []
 
-    def add(self, claim: str, thesis: str, evidence: Evidence, measured: str = "", self_check: bool = False) -> Claim:
+    def add(self, claim: str, thesis: str, evidence: Evidence, measured: str = "", self_check: bool = False,
+            budget: tuple | None | str = "table", precomputed: bool = False) -> Claim:
         """Append one row; ``measured`` (optional) adds context to the evidence's summary; ``self_check``
-        marks a check of this project, not a thesis claim (shown apart, not tallied)."""
+        marks a check of this project, not a thesis claim (shown apart, not tallied); ``budget``
+        ``(run, thesis, what)`` is the row's own, ``None`` none, and by default the table's (none for an
+        exact check: a computation, not a search); ``precomputed`` marks a row computed from a committed
+        results file rather than by this build."""
         if not isinstance(evidence, Evidence):
             raise ValueError("evidence must come from claims.compare(...) or claims.exact(...); "
                              f"got {type(evidence).__name__}")
         text = "; ".join(x for x in (evidence.summary, str(measured)) if x)
+        if isinstance(budget, str):
+            if budget != "table":
+                raise ValueError(f"budget must be (run, thesis, what), None or 'table'; got {budget!r}")
+            spent = None if evidence.seeds == "exact" else self.budget
+        else:
+            spent = _budget(budget)
         row = Claim(str(claim), str(thesis), text, evidence.verdict, evidence.rule, evidence.seeds,
                     evidence.spread, evidence.p, f"claim-{_slug(self.chapter.split('_', 1)[0])}-{len(self.claims) + 1}",
-                    "self-check" if self_check else "thesis")
+                    "self-check" if self_check else "thesis", *(spent or ("", None)), bool(precomputed))
         self.claims.append(row)
         return row
+
+    def use_budget(self, budget: tuple | None) -> None:
+        """The budget ``(run, thesis, what)`` of the rows added from now on (``None``: none), e.g. before
+        the rows of another study."""
+        self.budget = _budget(budget)
 
     @property
     def thesis_claims(self) -> list[Claim]:
@@ -116,12 +151,16 @@ class ClaimsTable:
     def _repr_html_(self) -> str:
         head = "".join(f"<th>{h}</th>" for h in ("#", "Thesis claim", "Thesis", f"Measured ({self.scale} scale)",
                                                  "Seeds", "Verdict"))
-        body = f'<table class="claims-table"><thead><tr>{head}</tr></thead><tbody>{self._rows_html(self.thesis_claims)}' \
-               f"</tbody></table>"
+        counts = {v: sum(c.verdict == v for c in self.thesis_claims) for v in VERDICTS}
+        tally = ", ".join(f"{n} {v}" for v, n in counts.items() if n)
+        caption = (f"The thesis' claims checked by this chapter at {self.scale} scale, with the verdicts of the "
+                   f"rules on the reproduction page ({tally or 'none yet'})")
+        body = (f'<table class="claims-table"><caption>{html.escape(caption)}</caption><thead><tr>{head}</tr></thead>'
+                f"<tbody>{self._rows_html(self.thesis_claims)}</tbody></table>")
         if self.self_checks:
             check_head = head.replace("Thesis claim", "Self-check of this project")
-            body += (f'<p class="claims-self-checks">Self-checks of this project: not claims of the thesis, '
-                     f'not counted in the tallies.</p><table class="claims-table claims-table-self-checks"><thead>'
+            body += ('<table class="claims-table claims-table-self-checks"><caption>Self-checks of this project: '
+                     "not claims of the thesis, not counted in the tallies</caption><thead>"
                      f"<tr>{check_head}</tr></thead><tbody>{self._rows_html(self.self_checks)}</tbody></table>")
         return f'<div class="claims-wrap">{body}</div>'
 

@@ -27,7 +27,7 @@ order, whatever ``-O`` level reorders around it. The transcendental functions
 ``-O3`` for Box2D, ``-O2`` for the loop. The build then runs the same
 policies' episodes on the new extension and on the lean engine (pybox2d's
 wheel) in a child process and installs the extension only if they are
-identical (:func:`thesislib.envs.compiled_box2d.self_check`);
+identical (:func:`thesislib.engine_check.self_check`);
 ``tests/envs/test_lean_engine.py`` checks it against the gymnasium engine.
 
 **Why a Box2D compiled here (measured, issue 22).** The compiled episode loop
@@ -138,15 +138,14 @@ def _box2d_objects(cxx: str, root: Path, build_dir: Path) -> list[Path]:
         obj = out / (src.relative_to(root).as_posix().replace("/", "_") + ".o")
         if obj.is_file() and obj.stat().st_mtime >= src.stat().st_mtime:
             return obj
-        tmp = obj.with_suffix(".tmp.o")
-        proc = subprocess.run([cxx, *BOX2D_FLAGS, f"-I{root}", f"-I{include}", "-c", str(src), "-o", str(tmp)],
-                              capture_output=True, text=True)
-        if proc.returncode != 0:
-            tmp.unlink(missing_ok=True)
-            first = next((line for line in proc.stderr.splitlines() if "error" in line), proc.stderr.strip()[:200])
-            raise BuildError(f"{Path(cxx).name} failed on {src.name}: {first}")
-        os.replace(tmp, obj)
-        return obj
+        def compile_into(target):
+            proc = subprocess.run([cxx, *BOX2D_FLAGS, f"-I{root}", f"-I{include}", "-c", str(src), "-o", str(target)],
+                                  capture_output=True, text=True)
+            if proc.returncode != 0:
+                first = next((line for line in proc.stderr.splitlines() if "error" in line), proc.stderr.strip()[:200])
+                raise BuildError(f"{Path(cxx).name} failed on {src.name}: {first}")
+
+        return atomic_write(obj, compile_into, suffix=".o")
 
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, min(2, os.cpu_count() or 1))) as pool:
         return list(pool.map(compile_one, sources))
@@ -192,13 +191,13 @@ def build(force: bool = False, cache: Path | None = None, check: bool = True) ->
 
 
 def _self_check(extension: Path) -> None:
-    """Run :func:`thesislib.envs.compiled_box2d.self_check` on ``extension`` in a child process;
+    """Run :func:`thesislib.engine_check.self_check` on ``extension`` in a child process;
     :class:`BuildError` with its message if the episodes differ from the lean engine's."""
     code = ("import importlib.util, sys\n"
             f"spec = importlib.util.spec_from_file_location('thesislib.envs._box2d_episodes', {str(extension)!r})\n"
             "ext = importlib.util.module_from_spec(spec); spec.loader.exec_module(ext)\n"
             "sys.modules['thesislib.envs._box2d_episodes'] = ext\n"
-            "from thesislib.envs.compiled_box2d import self_check\n"
+            "from thesislib.engine_check import self_check\n"
             "problem = self_check()\n"
             "print(problem or 'identical'); sys.exit(1 if problem else 0)\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=HERE.parent.parent,

@@ -27,7 +27,7 @@ loop to C++ left ``Step`` almost all of a compiled episode (compiled/lean about
 operations in the same order (the flags, and why they keep the bits, are in
 :mod:`thesislib.envs.build_compiled`), compiled/lean is about 2x on the bipeds
 and 5x on the 2D-Striker (``benchmarks/rollout_throughput.py``). The build installs the extension only
-after :func:`self_check` found its episodes identical to the lean engine's.
+after :func:`thesislib.engine_check.self_check` found its episodes identical to the lean engine's.
 
 **The policy MLP runs numpy's own kernels.** ``obs @ W`` goes through OpenBLAS,
 whose dgemv kernels sum in a CPU-specific order (pinned by
@@ -71,7 +71,7 @@ except ImportError as err:  # not built here (see thesislib.envs.build_compiled)
     UNAVAILABLE = one_line(err)
 
 __all__ = ["CompiledWalker", "CompiledKicker", "CompiledStriker2D", "available", "report_fallback", "policy",
-           "self_check", "UNAVAILABLE"]
+           "UNAVAILABLE"]
 
 _REPORTED: list[bool] = []
 
@@ -191,24 +191,3 @@ class CompiledStriker2D(_Compiled, LeanStriker2D):
         px, py = end
         return np.array([wall_code(hits), py, px]), accel, length, trace if keep_trace else None  # Arena.behaviour
 
-
-def self_check(n: int = 4) -> str | None:
-    """Run ``2 n`` policies (U(-1, 1) and Glorot) per Box2D task on this engine and on the lean one; ``None``
-    if every evaluation is the same bit for bit, else what differs. The build runs it on a new extension
-    before installing it (:mod:`thesislib.envs.build_compiled`)."""
-    from ..evaluate import evaluate
-    from ..policies import init_glorot, init_uniform
-    from .registry import env_info
-
-    if _ext is None:
-        return f"the extension does not load ({UNAVAILABLE})"
-    for name in ("walker", "kicker", "striker2d"):
-        spec = env_info(name).policy
-        rng = np.random.default_rng(22)
-        params = np.concatenate([init_uniform(spec, n, rng), init_glorot(spec, n, rng)])
-        lean, compiled = evaluate(name, params, engine="lean"), evaluate(name, params, engine="compiled")
-        differ = [i for i, (a, b) in enumerate(zip(lean.items, compiled.items)) if not a.same_as(b)]
-        if differ or lean.n_failed or compiled.n_failed:
-            return (f"{name}: {len(differ)} of {len(params)} episodes differ, "
-                    f"{lean.n_failed} + {compiled.n_failed} failed")
-    return None

@@ -43,14 +43,18 @@ def covariance_figure(matrices: dict):
     Args:
         matrices: ``{title: (m, m) kernel matrix}``, drawn left to right.
     """
-    fig, axes = figure(1, len(matrices), width=10, height=2.9)
-    for ax, (name, K) in zip(axes[0], matrices.items()):
+    cols = 2  # two per row: four titles side by side would run into each other at the column's width
+    rows = -(-len(matrices) // cols)
+    fig, axes = figure(rows, cols, height=2.7 * rows + 0.3)
+    for ax, (name, K) in zip(axes.flat, matrices.items()):
         im = ax.imshow(K, extent=(0, 1, 1, 0), vmin=0, vmax=1, interpolation="nearest")
         ax.set_title(name)
         ax.set_xlabel("x'")
+        ax.set_ylabel("x")
         ax.grid(False)
-    axes[0, 0].set_ylabel("x")
-    fig.colorbar(im, ax=axes[0].tolist(), shrink=0.8, label="k(x, x')")
+    for ax in list(axes.flat)[len(matrices):]:
+        ax.set_visible(False)
+    fig.colorbar(im, ax=axes.ravel().tolist(), shrink=0.8, label="k(x, x')")
     return fig
 
 

@@ -42,7 +42,7 @@ def sizes_figure(runs: dict, conditions, seeds):
     axes[0, 0].set_xlabel("evaluations")
     axes[0, 0].set_ylabel("filled cells")
     axes[0, 0].legend(ncols=2)
-    axes[0, 0].set_title(f"median over {len(seeds)} seed(s)")
+    axes[0, 0].set_title(f"median over {len(seeds)} seed" + ("s" if len(seeds) > 1 else ""))
     return fig
 
 
@@ -67,7 +67,7 @@ def neighbour_distance_figure(maps: dict, archives: dict, grid):
         img = maps[c].reshape(grid.shape)[r0:r1, c0:c1]
         im = ax.imshow(img, origin="lower", aspect="auto", cmap=failed_cmap("viridis", "white"), interpolation="nearest",
                        extent=(col_edges[c0], col_edges[c1], row_edges[r0], row_edges[r1]), vmin=lo, vmax=hi)
-        ax.set_title(f"{c} ({archives[c].size})")
+        ax.set_title(f"{c}\n{archives[c].size} elites")  # two lines: four long names side by side would overlap
         ax.grid(False)
     axes[1, 3].axis("off")
     for ax in axes[1, :3]:
@@ -89,7 +89,7 @@ def correlation_figure(shown: dict, spreads: dict, n: int = 150):
     fig, axes = figure(2, 4, width=12, height=5.6)
     for ax, (c, block) in zip(axes.flat, shown.items()):
         im = ax.imshow(block, cmap=plt.get_cmap("RdBu_r", 11), vmin=-1, vmax=1, interpolation="nearest")
-        ax.set_title(f"{c} (σ = {spreads[c]:.2f})")
+        ax.set_title(f"{c}\nσ = {spreads[c]:.2f}")
         ax.set_xticks([])
         ax.set_yticks([])
         ax.grid(False)
@@ -163,7 +163,7 @@ def training_figure(histories: dict, collections, best_test: dict, model: str = 
         h = histories[(c, model)]
         ax.plot(h.train, label="train", color=color(c))
         ax.plot(h.test, label="held out", color=color(c), ls="--")
-        ax.set_title(f"{c}: best held-out {best_test[c]:.0f}")
+        ax.set_title(f"{c}\nbest held-out {best_test[c]:.0f}")
         ax.set_xlabel("epoch")
         ax.set_yscale("log")
     axes[0, 0].set_ylabel("reconstruction loss (sum of squares)")

@@ -419,11 +419,19 @@ def fitness_trend(rs) -> list[float]:
             for r in rs]
 
 
-def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluations=None, paired=False):
+def _row_budget(evaluations, env):
+    """A row's ``budget=`` for :meth:`ClaimsTable.add`: the runs' evaluations against the thesis' (None if unknown)."""
+    evals = evaluations.get(env) if isinstance(evaluations, dict) else evaluations
+    return (evals, THESIS_EVALUATIONS, "evaluations per run") if evals else None
+
+
+def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluations=None, paired=False,
+                  precomputed=False):
     """The core comparison's coverage claims on ``envs`` into ``table``, from the per-seed final
     coverages ``final_of[(env, m)]`` of ``methods``; ``label`` marks the rows of another scale,
     ``measured`` says where the runs come from, ``evaluations`` is the runs' budget (for the
-    convergence claim: a number, or ``{env: number}``). ``paired``: the i-th run of every method
+    convergence claim and every row's budget: a number, or ``{env: number}``); ``precomputed`` marks the rows
+    as computed from a committed results file. ``paired``: the i-th run of every method
     started from the same initial population (the same seed), so method-against-method comparisons
     are paired by seed (Wilcoxon signed ranks); the thesis' own §5.4.4 test stays unpaired
     (Mann-Whitney-Wilcoxon), as the thesis ran it.
@@ -438,11 +446,12 @@ def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluat
     others = [m for m in methods if m != "poms"]
     for e in envs:
         values = {m: final_of[(e, m)] for m in methods}
+        row = {"budget": _row_budget(evaluations, e), "precomputed": precomputed}
         names_all = ", ".join(others)
         if e not in STRIKERS:
             table.add(f"A1{label}: PoMS reaches the highest coverage on {e}", "Fig. 5.3",
                       claims.best(values, "poms", paired=paired, **PCT),
-                      measured=f"final coverage; against each of {names_all}{measured}")
+                      measured=f"final coverage; against each of {names_all}{measured}", **row)
         latent = [m for m in LATENT_METHODS if m in methods]
         if "mape-iso" in methods and latent and e not in STRIKERS:
             missing = [m for m in LATENT_METHODS if m not in methods]
@@ -452,13 +461,14 @@ def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluat
                       claims.all_of({m: claims.compare(values[m], values["mape-iso"], ">", names=(m, "MAPE-Iso"), **PCT)
                                      for m in latent}, what=f"{', '.join(latent)} against MAPE-Iso"),
                       measured=f"final coverage{measured}"
-                      + (f"; {', '.join(missing)} not in this comparison" if missing else ""))
+                      + (f"; {', '.join(missing)} not in this comparison" if missing else ""), **row)
         if "poms-pinv" in methods:
             table.add(f"§5.3.3.1{label}: both Jacobian scalings achieve similar performance on {e}",
                       "§5.3.3.1 (eq. 5.7 and its pseudo-inverse)",
                       claims.similar(values["poms"], values["poms-pinv"], tolerance=SIMILAR,
                                      names=("eq. 5.7", "pseudo-inverse"), **PCT),
-                      measured=f"final coverage; the pseudo-inverse form at eq. 5.7's median decoded step{measured}")
+                      measured=f"final coverage; the pseudo-inverse form at eq. 5.7's median decoded step{measured}",
+                      **row)
         if e not in STRIKERS:
             table.add(f"A4{label}: PoMS is well above (here: at least 5 %) every other method in median coverage "
                       f"on {e}", "§5.4.4: Walker +15 %, Kicker +9 % over the next best",
@@ -466,13 +476,13 @@ def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluat
                                                        names=("PoMS", f"1.05 × {m}"), paired=paired, **PCT)
                                      for m in others},
                                     what="PoMS against 1.05 × each other method"),
-                      measured=f"final coverage{measured}")
+                      measured=f"final coverage{measured}", **row)
         else:
             table.add(f"A4{label}: PoMS is on par with every other method on {e}", "§5.4.4: on par on the Strikers",
                       claims.all_of({m: claims.similar(values["poms"], values[m], tolerance=SIMILAR,
                                                        names=("PoMS", m), **PCT) for m in others},
                                     what=f"PoMS within ±{SIMILAR:.0%} of each other method"),
-                      measured=f"final coverage{measured}")
+                      measured=f"final coverage{measured}", **row)
             top = max(methods, key=lambda m: median(values[m]))
             low = min(methods, key=lambda m: median(values[m]))
             lead = claims.compare(values[top], values[low], ">", names=(top, low), **PCT)
@@ -482,14 +492,14 @@ def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluat
                       claims.similar(values[top], values[low], tolerance=SIMILAR, names=(top, low),
                                      budget=(evals, THESIS_EVALUATIONS) if evals else None, **PCT),
                       measured=f"highest against lowest median; at this budget {top} leads {low}: "
-                               f"{lead.summary.split(';')[0]}, {lead.verdict} (p = {lead.p:.2g}){measured}")
+                               f"{lead.summary.split(';')[0]}, {lead.verdict} (p = {lead.p:.2g}){measured}", **row)
 
 
-def quality_rows(table, trend_of, envs, methods, label="", measured=""):
+def quality_rows(table, trend_of, envs, methods, label="", measured="", evaluations=None, precomputed=False):
     """The Fig. 5.8 claim on ``envs`` into ``table``: the elites' average fitness shows no upward trend
     (fitness is not what the search maximises). ``trend_of[(env, m)]``: per-run relative changes from
     :func:`fitness_trend`; every run of ``methods`` is one unit, and the claim holds if their change is
-    significantly below a rise of 10 %."""
+    significantly below a rise of 10 %. ``evaluations`` and ``precomputed``: as for :func:`coverage_rows`."""
     for e in envs:
         units = [v for m in methods for v in trend_of[(e, m)]]
         per_method = ", ".join(f"{m} {100 * median(trend_of[(e, m)]):+.0f} %" for m in methods)
@@ -499,12 +509,14 @@ def quality_rows(table, trend_of, envs, methods, label="", measured=""):
                                                                             "a 10 % rise"), unit=" %", fmt=".0f",
                                  per="runs"),
                   measured=f"from the initial archive to the end, every run of {', '.join(methods)}; medians: "
-                           f"{per_method}{measured}")
+                           f"{per_method}{measured}", budget=_row_budget(evaluations, e), precomputed=precomputed)
 
 
-def core_rows(table, final_of, trend_of, envs, methods, label="", measured="", evaluations=None, paired=False):
+def core_rows(table, final_of, trend_of, envs, methods, label="", measured="", evaluations=None, paired=False,
+              precomputed=False):
     """The core comparison's claims rows (A1, §5.4.4, §5.3.3.1, A4, Fig. 5.8) on ``envs``:
     :func:`coverage_rows` and :func:`quality_rows`."""
     coverage_rows(table, final_of, envs, methods, label=label, measured=measured, evaluations=evaluations,
-                  paired=paired)
-    quality_rows(table, trend_of, envs, methods, label=label, measured=measured)
+                  paired=paired, precomputed=precomputed)
+    quality_rows(table, trend_of, envs, methods, label=label, measured=measured, evaluations=evaluations,
+                 precomputed=precomputed)
