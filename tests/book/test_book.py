@@ -150,8 +150,8 @@ class Visit:
     """A page opened in chromium, with every console error, page error, failed response and
     request to another host recorded (such requests are blocked, so the test never waits on them)."""
 
-    def __init__(self, browser, server, entry):
-        self.page = browser.new_page(viewport={"width": 1280, "height": 900})
+    def __init__(self, browser, server, entry, width: int = 1280):
+        self.page = browser.new_page(viewport={"width": width, "height": 900})
         self.problems: list[str] = []
         self.outside: list[str] = []
         page = self.page
@@ -239,6 +239,27 @@ def test_page_loads_cleanly_in_chromium(entry, server, browser, scale_of_build):
                 cells = row.locator("td").all_inner_texts()
                 assert cells[-1].split("\n")[0].strip() in VERDICTS, f"{entry} row {i + 1}: {cells[-1]!r}"
                 assert cells[-2].strip(), f"{entry} row {i + 1} does not say its seeds"
+    finally:
+        visit.close()
+
+
+#: what on a page may be wider than a phone: blocks that scroll inside themselves (code, the claims matrix,
+#: result tables, display maths) and the theme's hidden side bars
+_UNCLIPPED = """() => { const out = []; document.querySelectorAll('article *').forEach(e => {
+  const r = e.getBoundingClientRect(); if (r.right <= window.innerWidth + 2 || r.width == 0) return;
+  let a = e.parentElement; while (a) { if (getComputedStyle(a).overflowX != 'visible') return; a = a.parentElement; }
+  out.push(e.tagName + '.' + e.className + ': ' + (e.textContent || '').trim().slice(0, 50)); }); return out.slice(0, 5); }"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("entry", _toc_files())
+def test_no_page_scrolls_sideways_on_a_phone(entry, server, browser):
+    """At 390 px (a phone) nothing in a page's text column is wider than the screen: tables become blocks
+    or scroll inside themselves, long names break, equations scroll in their own box."""
+    visit = Visit(browser, server, entry, width=390)
+    try:
+        wide = visit.page.evaluate(_UNCLIPPED)
+        assert not wide, f"{entry} at 390 px: wider than the screen: {wide}"
     finally:
         visit.close()
 
