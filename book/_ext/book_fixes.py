@@ -202,6 +202,8 @@ def _exec_table(app, doctree, docname):
             row += nodes.entry("", nodes.paragraph(text=text))
         tbody += row
         verdict = "within" if total / 60 <= BOUND_MINUTES else "over"
+        if not table["ids"]:  # a captioned table needs an id (Sphinx numbers captioned tables by it)
+            table["ids"].append("execution-statistics")
         table.insert(0, nodes.title(text=(
             f"How long each chapter's cells ran when they last ran: {total / 60:.1f} min in all, {verdict} the "
             f"{BOUND_MINUTES}-minute bound of a cold build at book scale (a cold build adds starting each kernel "
