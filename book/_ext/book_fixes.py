@@ -28,6 +28,8 @@ from thesislib import scale as _scale
 from thesislib.informed.experiment import budget as ch3_budget
 from thesislib.qd.studies.chapter4 import collection_budget
 from thesislib.qd.studies.chapter5 import chapter5_plan
+from thesislib.paths import REPO_ROOT as REPO
+from thesislib.qd.io.precomputed import read as read_precomputed
 from thesislib.qd.studies.chapter5_report import THESIS_EVALUATIONS
 
 _NOISE = re.compile(r"^pybullet build time: .*$\n?", re.MULTILINE)
@@ -159,6 +161,13 @@ def caption_substitutions(scale: str | None = None, runs: str = "") -> dict[str,
                      f"({thesis5})"),
         "ch5_small": f"{_seeds(small.seeds)}, {_n(small.budget.evaluations)} evaluations per run ({thesis5})",
     }
+    files = sorted((REPO / "book" / "precomputed").glob("*.json"))
+    pre = []
+    for f in files:
+        runs_f, prov = read_precomputed(f)
+        evals = sorted({r["log"][-1]["evaluations"] for r in runs_f})
+        pre.append(f"{f.name}: {_seeds(prov['seeds'])}, {' / '.join(map(_n, evals))} evaluations per run")
+    subs["ch5_precomputed"] = ("; ".join(pre) + f" ({thesis5})") if pre else "none committed"
     if runs:
         subs["ch5_core"] = subs["ch5_small"] = "runs read from THESISLIB_RUNS (their budgets and seeds: see the tables)"
     return subs
