@@ -150,7 +150,7 @@ def summary_html(tables: list[dict], link) -> str:
            "<caption>The thesis' claims by chapter and verdict in this build; budget: the runs' budget as a share "
            "of the thesis' (per row on the lines below)</caption>",
            f"<thead><tr><th>chapter (scale)</th>{head}<th>claims</th><th>budget</th><th>seeds</th>"
-           "<th>precomputed rows</th></tr></thead><tbody>"]
+           "<th>pre&shy;computed</th></tr></thead><tbody>"]
     totals = dict.fromkeys(VERDICTS, 0)
     n_pre = 0
     for data in tables:
@@ -166,14 +166,13 @@ def summary_html(tables: list[dict], link) -> str:
         out.append(f'<tr><th><a href="#{html.escape(_section_id(data["chapter"]))}">{html.escape(_title(data["chapter"]))}'
                    f'</a> ({html.escape(data["scale"])})</th>')
         out += [f'<td class="count{" zero" if not counts[v] else ""}">{counts[v]}</td>' for v in VERDICTS]
-        out.append(f'<td class="count claims-total">{len(built)}</td>'
-                   + f'<td>{html.escape(_budget_text(built))}</td><td>{html.escape(_seeds_text(built))}</td>'
-                   f'<td class="count">{len(pre) if pre else "—"}'
-                   + (f' <small>({html.escape(_budget_text(pre))} budget)</small>' if pre else "")
+        out.append(f'<td class="count"><span class="claims-total">{len(built)}</span>'
                    + (f'<br><small>+{checks} self-check{"s" if checks > 1 else ""}</small>' if checks else "")
-                   + "</td></tr>")
+                   + f'</td><td>{html.escape(_budget_text(built))}</td><td>{html.escape(_seeds_text(built))}</td>'
+                   f'<td class="count">{len(pre) if pre else "—"}'
+                   + (f'<br><small>at {html.escape(_budget_text(pre))}</small>' if pre else "") + "</td></tr>")
     out.append("<tr><th>all chapters</th>" + "".join(f'<td class="count">{totals[v]}</td>' for v in VERDICTS)
-               + f'<td class="count claims-total">{sum(totals.values())}</td><td></td><td></td>'
+               + f'<td class="count"><span class="claims-total">{sum(totals.values())}</span></td><td></td><td></td>'
                f'<td class="count">{n_pre or "—"}</td></tr></tbody></table></div>')
     out.append(_machine_html(tables))
     # the filters

@@ -52,7 +52,10 @@ _WIDE_JS = """() => {
   for (const el of document.querySelectorAll(sel)) {
     const r = el.getBoundingClientRect();
     if (r.width === 0) continue;
-    if (el.scrollWidth > el.clientWidth + 2 || r.right > box.right + 2 || r.left < box.left - 2) {
+    // code and printed text keep their lines and scroll inside their own box (issue 23: wrapped Python
+    // reads as wrongly indented); the box itself must stay inside the column
+    const scrolls = el.matches('pre') && getComputedStyle(el).overflowX === 'auto';
+    if ((!scrolls && el.scrollWidth > el.clientWidth + 2) || r.right > box.right + 2 || r.left < box.left - 2) {
       const label = el.closest('[id]') ? el.closest('[id]').id : '';
       out.push(`${el.tagName.toLowerCase()}.${String(el.className).slice(0, 40)} in #${label}: ` +
                `${Math.round(Math.max(el.scrollWidth, r.width))} px, column ${Math.round(box.width)} px`);
@@ -274,7 +277,7 @@ def test_reproduction_page_sums_up_and_links_every_row(server, browser, scale_of
         assert matrix.locator("tbody tr").count() == len(CHAPTERS) + 1  # one row per chapter and the total
         items = page.locator("ul.claims-list li")
         links = page.locator("ul.claims-list li a")
-        total = int(matrix.locator("tbody tr").last.locator("td.claims-total").inner_text())
+        total = int(matrix.locator("tbody tr").last.locator(".claims-total").inner_text())
         # self-checks and precomputed rows are listed, not counted in the verdicts
         claims_only = page.locator("ul.claims-list li:not(.self-check):not(.precomputed)")
         assert claims_only.count() == total, "the list does not hold one line per counted claim"
