@@ -210,13 +210,15 @@ def _exec_table(app, doctree, docname):
         for text in ("total", "", "", f"{total:.0f} ({total / 60:.1f} min)", ""):
             row += nodes.entry("", nodes.paragraph(text=text))
         tbody += row
-        verdict = "within" if total / 60 <= BOUND_MINUTES else "over"
+        if _scale.current() == "book":
+            against = (f", {'within' if total / 60 <= BOUND_MINUTES else 'over'} the {BOUND_MINUTES}-minute bound of "
+                       "a cold build (which adds starting each kernel and writing the pages)")
+        else:
+            against = f" at {_scale.current()} scale (the {BOUND_MINUTES}-minute bound is the book scale's)"
         if not table["ids"]:  # a captioned table needs an id (Sphinx numbers captioned tables by it)
             table["ids"].append("execution-statistics")
         table.insert(0, nodes.title(text=(
-            f"How long each chapter's cells ran when they last ran: {total / 60:.1f} min in all, {verdict} the "
-            f"{BOUND_MINUTES}-minute bound of a cold build at book scale (a cold build adds starting each kernel "
-            "and writing the pages)")))
+            f"How long each chapter's cells ran when they last ran: {total / 60:.1f} min in all{against}")))
 
 
 def setup(app):
