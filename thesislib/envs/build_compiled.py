@@ -39,11 +39,11 @@ The same sources compiled here with GCC 12 ``-O3 -ffp-contract=off`` stepped
 about 9.5 % faster than the wheel's GCC 10 build on a synthetic biped-like
 scene (``-O2``: 4 %; ``-flto`` adds nothing), and the real episodes gained
 more: with every Box2D object of an episode from this copy, compiled/lean rose
-to about 2.0-2.1x on the bipeds and about 5x on the 2D-Striker, and a compiled
-Kicker episode takes less time than the wheel's ``Step`` calls of the same lean
-episode (``benchmarks/rollout_throughput.py`` parts 1 and 3, same machine,
-alternating rounds; which part of Box2D accounts for the difference was not
-profiled). Every object must come from one copy, because two copies of Box2D
+to about 1.9x on the bipeds and 4.6-4.8x on the 2D-Striker, and a compiled
+Kicker episode takes 0.80-0.83x the time of the wheel's ``Step`` calls alone in
+the same lean episode (``benchmarks/rollout_throughput.py`` parts 1 and 3, two
+runs on a quiet machine, alternating rounds; which part of Box2D accounts for
+the difference was not profiled). Every object must come from one copy, because two copies of Box2D
 keep separate contact-function tables and virtual tables: the worlds (episode,
 lidar, 2D-Striker arena) are built here, and the shapes are copied from
 pybox2d's fixture definitions field by field (:file:`_box2d_episodes.cpp`).

@@ -25,8 +25,8 @@ Python contact listener that ``Step`` itself calls per contact). Moving the
 loop to C++ left ``Step`` almost all of a compiled episode (compiled/lean about
 1.6x on the bipeds); with Box2D compiled here at ``-O3``, with the same IEEE
 operations in the same order (the flags, and why they keep the bits, are in
-:mod:`thesislib.envs.build_compiled`), compiled/lean is about 2x on the bipeds
-and 5x on the 2D-Striker (``benchmarks/rollout_throughput.py``). The build installs the extension only
+:mod:`thesislib.envs.build_compiled`), compiled/lean is about 1.9x on the bipeds
+and 4.6-4.8x on the 2D-Striker (``benchmarks/rollout_throughput.py``). The build installs the extension only
 after :func:`thesislib.engine_check.self_check` found its episodes identical to the lean engine's.
 
 **The policy MLP runs numpy's own kernels.** ``obs @ W`` goes through OpenBLAS,
