@@ -56,6 +56,7 @@ sphinx:
     claims_summary: book/_ext
     book_fixes: book/_ext
     output_lint: book/_ext
+    chapter_frame: book/_ext
   config:
     bibtex_reference_style: author_year
     bibtex_default_style: plain

@@ -100,7 +100,8 @@ def failed_cmap(name: str = "viridis", failed: str = "#d9d9d9"):
 
 def apply_style() -> None:
     """Set the book's matplotlib defaults: figures as wide as the HTML column (about 690 px), no
-    text below :data:`MIN_FONT_PT` points at the size shown."""
+    text below :data:`MIN_FONT_PT` points at the size shown, and in a notebook PNGs at twice that
+    resolution (shown at the same size)."""
     mpl.rcParams.update(
         {
             "figure.dpi": 130,
@@ -126,6 +127,19 @@ def apply_style() -> None:
             "figure.hooks": ["thesislib.plotting:watch_layout"],
         }
     )
+    _retina()
+
+
+def _retina() -> None:
+    """In a notebook, figures are shown as PNGs at twice their pixel size, at the same size on the page
+    (sharp on high-density screens and when opened full size; issue 23). Nothing outside IPython."""
+    try:
+        from IPython import get_ipython
+        from matplotlib_inline.backend_inline import set_matplotlib_formats
+    except ImportError:
+        return
+    if get_ipython() is not None:
+        set_matplotlib_formats("retina")
 
 
 class FigureLayoutWarning(UserWarning):

@@ -17,6 +17,7 @@ import functools
 import http.server
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -242,6 +243,27 @@ def test_page_loads_cleanly_in_chromium(entry, server, browser, scale_of_build):
                 cells = row.locator("td").all_inner_texts()
                 assert cells[-1].split("\n")[0].strip() in VERDICTS, f"{entry} row {i + 1}: {cells[-1]!r}"
                 assert cells[-2].strip(), f"{entry} row {i + 1} does not say its seeds"
+            # the chapter opens with what it shows and what it cost in this build, and ends with what held
+            frame = page.locator("div.chapter-frame")
+            assert frame.count() == 1, f"{entry} has no opening box"
+            assert frame.bounding_box()["y"] < figures.first.bounding_box()["y"], f"{entry}: the opening box is not first"
+            cost = frame.locator("p.chapter-cost").inner_text()
+            assert re.search(r"took \d[\d.]* (s|minutes) when they last ran", cost), f"{entry}: {cost!r}"
+            summary = page.locator("div.chapter-summary")
+            assert summary.count() == 1, f"{entry} has no closing summary"
+            assert summary.bounding_box()["y"] > page.locator(main).bounding_box()["y"]
+            counted = int(re.match(r"(\d+) claims? of the thesis", summary.inner_text()).group(1))
+            named = summary.locator("ul li a").count()
+            precomputed = summary.locator("p", has_text="From precomputed").locator("a").count()
+            judged = page.locator(f"{main} tbody tr").count()
+            assert counted == named and counted + precomputed == judged, (
+                f"{entry}: the summary counts {counted}, names {named} (+{precomputed} precomputed) claims; "
+                f"the table has {judged} rows")
+            # figures are PNGs at twice the size they are shown at (sharp on high-density screens)
+            sizes = figures.evaluate_all("imgs => imgs.filter(i => !i.closest('.frame-slider'))"
+                                         ".map(i => [i.naturalWidth, i.getBoundingClientRect().width, i.src.slice(-40)])")
+            soft = [s for s in sizes if s[1] > 0 and s[0] < 1.8 * s[1]]
+            assert not soft, f"{entry}: figures drawn at less than twice their shown size: {soft[:3]}"
     finally:
         visit.close()
 
@@ -263,6 +285,26 @@ def test_no_page_scrolls_sideways_on_a_phone(entry, server, browser):
     try:
         wide = visit.page.evaluate(_UNCLIPPED)
         assert not wide, f"{entry} at 390 px: wider than the screen: {wide}"
+    finally:
+        visit.close()
+
+
+#: the narrowest a claims cell may be drawn (px): on a phone the rows become cards (issue 23: the
+#: "Measured" column had shrunk to 1-3 characters a line)
+MIN_CLAIMS_CELL_PX = {1280: 60, 390: 250}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("width", sorted(MIN_CLAIMS_CELL_PX))
+@pytest.mark.parametrize("entry", CHAPTERS)
+def test_claims_cells_keep_a_readable_width(entry, width, server, browser):
+    visit = Visit(browser, server, entry, width=width)
+    try:
+        cells = visit.page.locator("table.claims-table td").evaluate_all(
+            "tds => tds.filter(td => td.innerText.trim().length > 3).map(td => [Math.round(td.getBoundingClientRect().width), td.innerText.slice(0, 30)])")
+        assert cells, f"{entry}: no claims cells"
+        narrow = [c for c in cells if c[0] < MIN_CLAIMS_CELL_PX[width]]
+        assert not narrow, f"{entry} at {width} px: claims cells narrower than {MIN_CLAIMS_CELL_PX[width]} px: {narrow[:4]}"
     finally:
         visit.close()
 

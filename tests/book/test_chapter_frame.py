@@ -1,0 +1,55 @@
+"""The chapters' opening cost line and closing summary (book/_ext/chapter_frame.py), on made-up inputs."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+
+import pytest
+from thesislib.paths import REPO_ROOT
+
+_spec = importlib.util.spec_from_file_location("chapter_frame", REPO_ROOT / "book" / "_ext" / "chapter_frame.py")
+frame = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(frame)
+
+STARTED = 1_000_000.0
+
+
+@pytest.mark.parametrize("mtime, said", [(STARTED + 5, "this build ran them"), (STARTED - 3600, "from its cache")])
+def test_the_cost_line_tells_a_run_of_this_build_from_a_cache_hit(mtime, said):
+    data = {"mtime": mtime, "runtime": 293.4, "method": "cache", "succeeded": True}
+    text = frame.cost_text(data, "book", STARTED)
+    assert "At book scale its cells took 4.9 minutes when they last ran" in text
+    assert said in text
+
+
+def test_the_cost_line_gives_seconds_for_short_chapters_and_says_when_nothing_ran():
+    assert "took 12 s" in frame.cost_text({"mtime": 0, "runtime": 12.2, "method": "cache"}, "smoke", STARTED)
+    assert "failed" in frame.cost_text({"mtime": STARTED, "runtime": 5.0, "method": "cache", "succeeded": False},
+                                       "smoke", STARTED)
+    assert "did not execute" in frame.cost_text(None, "smoke", STARTED)
+
+
+def _row(verdict, claim, precomputed=False, kind="thesis"):
+    return {"claim": claim, "verdict": verdict, "anchor": f"claim-ch9-{claim}", "precomputed": precomputed,
+            "kind": kind}
+
+
+def test_the_summary_counts_names_and_links_each_claim_once():
+    data = {"scale": "smoke", "claims": [
+        _row("holds", "a"), _row("contradicted", "b"), _row("holds", "c"), _row("inconclusive", "d", precomputed=True),
+        _row("holds", "check", kind="self-check")]}
+    out = frame.summary_html(data, lambda anchor: f"#{anchor}")
+    assert out.count("claims of the thesis") == 1
+    assert "3 claims of the thesis judged by this build at smoke scale:</strong> 2 holds, 1 contradicted." in out
+    held = re.search(r"verdict-holds\">holds</span> (.*?)</li>", out).group(1)
+    assert '<a href="#claim-ch9-a">#1</a> a' in held and '<a href="#claim-ch9-c">#3</a> c' in held
+    assert "From precomputed runs" in out and "1 inconclusive" in out and "#claim-ch9-d" in out
+    assert "Self-checks of this project</strong> (not counted): 1 holds" in out
+    assert "#claim-ch9-check" not in out  # self-checks are counted, not listed
+    assert "not at this scale" not in out  # no empty verdict line
+
+
+def test_the_summary_escapes_claims():
+    out = frame.summary_html({"scale": "book", "claims": [_row("holds", "x < y & z")]}, lambda a: f"#{a}")
+    assert "x &lt; y &amp; z" in out
