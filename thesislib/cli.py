@@ -9,6 +9,10 @@
     python -m thesislib chapter5 --scale full --out runs/full --run --workers 2   # or run them all here
     python -m thesislib chapter5 --scale book --study core-kicker --budget-factor 5 --out runs/k5 --run
     python -m thesislib summarise --runs runs/k5 --out book/precomputed/kicker-5x.json   # commit this file
+    python -m thesislib chapter4 --scale book --study thousand --out runs/c4       # chapter 4's collections
+    python -m thesislib chapter4 --scale book --study thousand --out runs/c4 --run --workers 2
+    python -m thesislib summarise --runs runs/c4 --out book/precomputed/ch4-thousand.json
+    python -m thesislib chapter5 --scale full --estimate --workers 16        # what a plan costs, before it runs
     THESISLIB_RUNS=runs/full make book                                   # notebook 04 plots those runs
 
 ``run`` runs one chapter-5 run of any method (``--method``, one of
@@ -34,6 +38,14 @@ the file; an unreachable ``--scheduler`` is one after ``--connect-timeout``
 seconds. ``chapter5 --run`` goes on past a run that fails, lists the failures
 at the end (exit code 1), and a second call retries them.
 
+``chapter4`` does the same for notebook 03 (:mod:`thesislib.qd.studies.chapter4`): one
+``run`` command per collection (add condition x seed; MAPE-Iso on the core loop,
+checkpointed), then the autoencoder studies on the finished collections
+(:mod:`thesislib.qd.studies.chapter4_models`), which ``--run`` runs after the
+collections (``--stage`` picks one part); both resume and go on past failures.
+``--estimate`` (both) prints what a plan costs on this machine
+(:mod:`thesislib.estimate`) instead of running it.
+
 ``chapter5`` lists the runs behind notebook 04
 (:func:`thesislib.qd.studies.chapter5.chapter5_jobs`) as ``run`` command lines,
 each with its own folder (:func:`thesislib.qd.io.runs.run_name`), ready for a
@@ -47,6 +59,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime as dt
+import json
 import sys
 import time
 import typing
@@ -63,6 +76,7 @@ from .qd.io.precomputed import PrecomputedError, commit, record_call, write
 from .qd.io.runs import RunsError, run_name
 from .qd.methods.config import RunConfig
 from .qd.studies.batch import Batch, start_or_resume
+from .qd.studies.chapter4 import chapter4_plan, collection_run, model_jobs, select4, study_folder, study_jobs
 from .qd.studies.chapter5 import chapter5_jobs, chapter5_plan, run_config, search_budget, select
 
 _REQUIRED = {"env": "kicker", "method": "poms", "seed": 0}  # RunConfig fields run_config takes positionally
@@ -164,6 +178,11 @@ def cmd_chapter5(args) -> int:
         return 2
     jobs = chapter5_jobs(plan)
     root = Path(args.out)
+    if args.estimate:
+        from .estimate import estimate_chapter5
+
+        print(estimate_chapter5(plan, args.workers, dask=bool(args.scheduler)).text())
+        return 0
     if not args.run:
         for config, loops in jobs:
             print(_command_line(config, loops, scale, root / run_name(config)))
@@ -198,6 +217,73 @@ def cmd_chapter5(args) -> int:
     return 0
 
 
+def cmd_chapter4(args) -> int:
+    scale = _scale.validate(args.scale, "--scale")
+    try:
+        plan = select4(chapter4_plan(scale), args.study, args.budget_factor)
+    except ValueError as err:
+        print(f"thesislib: {str(err).replace('budget_factor', '--budget-factor')}", file=sys.stderr)
+        return 2
+    root = Path(args.out)
+    if args.estimate:
+        from .estimate import estimate_chapter4
+
+        print(estimate_chapter4(plan, args.workers, dask=bool(args.scheduler)).text())
+        return 0
+    by_study = [(st, study_jobs(st)) for st in plan.studies]
+    if not args.run:
+        for st, jobs in by_study:
+            for config, loops in jobs:
+                print(_command_line(config, loops, scale, root / study_folder(st, config)))
+        studies = "".join(f" --study {st.name}" for st in plan.studies)
+        factor = f" --budget-factor {args.budget_factor}" if args.budget_factor != 1 else ""
+        print(f"# then, on the finished collections, the autoencoder studies ({len(model_jobs(plan))} jobs):\n"
+              f"python -m thesislib chapter4 --scale {scale}{studies}{factor} --out {root} --run --stage models")
+        return 0
+    report = lambda line, ok: print(line, file=sys.stdout if ok else sys.stderr, flush=True)  # noqa: E731
+    started, t0 = dt.datetime.now(dt.timezone.utc), time.perf_counter()
+    code = commit()
+    done, failed, current = 0, [], None
+
+    def record() -> None:
+        record_call(root, args.argv, started, time.perf_counter() - t0, done, len(failed),
+                    {"kind": "chapter4", "scale": plan.scale, "studies": [st.name for st in plan.studies],
+                     "budget_factor": args.budget_factor}, code_commit=code)
+
+    try:
+        with stop_on_signals(), _executor(args) as executor:
+            if args.stage in ("all", "collections"):
+                for st, jobs in by_study:
+                    batch = Batch(jobs, root / st.name, scale, report=report, build=collection_run)
+                    current = batch
+                    batch.run(executor)
+                    done += batch.done
+                    failed += [f"{st.name}/{line}" for line in batch.failed]
+            if args.stage in ("all", "models"):
+                from .qd.studies.chapter4_models import run_model_jobs
+
+                current = None
+                d, f = run_model_jobs(model_jobs(plan), root, executor, report=report)
+                done, failed = done + d, failed + f
+    except Interrupted as stop:
+        record()
+        folder = current.current if current is not None else None
+        print(f"\nthesislib: stopped by {stop}"
+              + (f" during {folder}; {_checkpoint_line(folder)}" if folder else "")
+              + ". Continue with the same command (finished collections and model jobs are skipped, unfinished "
+              "collections resumed).", file=sys.stderr)
+        return 128 + stop.signum
+    except ValueError as err:
+        print(f"thesislib: {err}", file=sys.stderr)
+        return 2
+    record()
+    if failed:
+        print(f"thesislib: {len(failed)} jobs failed (the others are done); run the same command again to retry "
+              f"them:\n  " + "\n  ".join(failed), file=sys.stderr)
+        return 1
+    return 0
+
+
 def _plan_record(plan, args) -> dict:
     """What ``provenance.json`` says about the plan a ``chapter5 --run`` call ran."""
     return {"scale": plan.scale, "studies": [st.name for st in plan.studies], "budget_factor": args.budget_factor,
@@ -205,8 +291,12 @@ def _plan_record(plan, args) -> dict:
 
 
 def cmd_summarise(args) -> int:
+    from .qd.io import collections as ch4_files
+
     try:
-        out = write(args.runs, args.out)
+        prov = Path(args.runs) / "provenance.json"
+        kind = json.loads(prov.read_text(encoding="utf-8")).get("kind") if prov.exists() else None
+        out = (ch4_files.write if kind == "chapter4" else write)(args.runs, args.out)
     except (PrecomputedError, RunsError, ValueError) as err:
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
@@ -254,8 +344,23 @@ def build_parser() -> argparse.ArgumentParser:
                    help="times as many loops as the scale gives (each loop as long, the model retrained after "
                    "each, the same initial population)")
     _add_executor_args(c)
+    c.add_argument("--estimate", action="store_true", help="print what the plan costs on this machine (evaluations, "
+                   "measured throughput, training time, wall time on --workers cores or Dask workers) instead")
+    g = sub.add_parser("chapter4", help="list (or run) the collections and autoencoder studies behind notebook 03")
+    g.add_argument("--scale", default=None, help="smoke, book or full (default: THESISLIB_SCALE)")
+    g.add_argument("--out", required=True, help="runs folder (one sub-folder per study and collection)")
+    g.add_argument("--run", action="store_true", help="run them here instead of printing (each call is recorded in "
+                   "--out/provenance.json: command, commit, dates, machine, wall time)")
+    g.add_argument("--stage", choices=("all", "collections", "models"), default="all",
+                   help="with --run: the collections, the autoencoder studies on finished ones, or both (default)")
+    g.add_argument("--study", action="append", default=None,
+                   help="only this study of the plan (repeatable; collections, thousand)")
+    g.add_argument("--budget-factor", type=int, default=1,
+                   help="times as many MAP-Elites iterations per collection (the same initial policies)")
+    g.add_argument("--estimate", action="store_true", help="print what the plan costs on this machine instead")
+    _add_executor_args(g)
     s = sub.add_parser("summarise", help="write the summaries of a runs folder, with its provenance, to one JSON file")
-    s.add_argument("--runs", required=True, help="a folder made by `chapter5 --run`")
+    s.add_argument("--runs", required=True, help="a folder made by `chapter5 --run` or `chapter4 --run`")
     s.add_argument("--out", required=True, help="the JSON file to write (e.g. book/precomputed/<name>.json)")
     return parser
 
@@ -276,6 +381,8 @@ def main(argv=None) -> int:
         except _scale.ScaleError as err:
             print(f"thesislib: {err}", file=sys.stderr)
             return 2
+    if args.command == "chapter4":
+        return cmd_chapter4(args)
     return cmd_chapter5(args) if args.command == "chapter5" else cmd_run(args)
 
 

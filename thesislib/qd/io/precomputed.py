@@ -93,7 +93,7 @@ def commit(repo: Path | None = None) -> str:
 
 def record_call(folder, argv: list[str], started: _dt.datetime, wall_seconds: float, runs_done: int,
                 runs_failed: int, extra: dict | None = None, code_commit: str | None = None) -> Path:
-    """Append one call of ``chapter5 --run`` (its arguments ``argv``) to ``folder/provenance.json`` (atomically).
+    """Append one call of ``chapter5 --run`` or ``chapter4 --run`` (its arguments ``argv``) to ``folder/provenance.json`` (atomically).
     ``code_commit``: :func:`commit` when the call started (the code its runs imported); default: now."""
     folder = Path(folder)
     path = folder / PROVENANCE
@@ -138,19 +138,19 @@ def write(runs_folder, out) -> Path:
     return out
 
 
-def _check_provenance(provenance, where) -> None:
+def _check_provenance(provenance, where, command: str = "chapter5") -> None:
     if not isinstance(provenance, dict) or provenance.get("format") != FORMAT:
         raise PrecomputedError(f"{where}: provenance format {provenance.get('format') if isinstance(provenance, dict) else None!r}, "
                                f"expected {FORMAT}")
     calls = provenance.get("calls")
     if not isinstance(calls, list) or not calls:
-        raise PrecomputedError(f"{where}: the provenance records no call of `chapter5 --run`")
+        raise PrecomputedError(f"{where}: the provenance records no call of `{command} --run`")
     for i, call in enumerate(calls):
         for key, kind in _CALL_KEYS.items():
             if not isinstance(call.get(key), kind if kind is not float else (int, float)):
                 raise PrecomputedError(f"{where}: call {i} of the provenance lacks {key!r} ({kind.__name__})")
-        if not call["command"].startswith("python -m thesislib chapter5"):
-            raise PrecomputedError(f"{where}: call {i} ran {call['command']!r}, not `python -m thesislib chapter5`")
+        if not call["command"].startswith(f"python -m thesislib {command}"):
+            raise PrecomputedError(f"{where}: call {i} ran {call['command']!r}, not `python -m thesislib {command}`")
 
 
 def read(path) -> tuple[list[dict], dict]:

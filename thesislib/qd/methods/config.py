@@ -110,6 +110,8 @@ class RunConfig:
                              f"got {self.ae_init!r}")
         if not isinstance(self.train, TrainConfig):
             raise ValueError(f"train must be a TrainConfig; got {type(self.train).__name__}")
+        if not m.uses_model:  # nothing is trained: one canonical value, so equal runs have equal configurations
+            fill("train", TrainConfig())
 
     @property
     def uses_model(self) -> bool:

@@ -26,9 +26,11 @@ __all__ = ["start_or_resume", "Batch"]
 
 
 def start_or_resume(folder, config: RunConfig | None, loops: int | None, executor=None, scale: str | None = None,
-                    progress: bool = False) -> MapElites:
+                    progress: bool = False, build: Callable = make_run) -> MapElites:
     """Run ``config`` for ``loops`` loops in ``folder``, checkpointing after each; with ``config=None``,
     continue the checkpoint in ``folder`` up to ``loops`` (default: the loops it was started for).
+    ``build(config, executor)`` makes a new run (default :func:`~thesislib.qd.methods.build.make_run`;
+    chapter 4's collections name their random streams their own way).
 
     A new run refuses a folder that already holds a checkpoint (:class:`CheckpointError`).
     """
@@ -39,7 +41,7 @@ def start_or_resume(folder, config: RunConfig | None, loops: int | None, executo
     else:
         if (folder / "state.json").exists():
             raise CheckpointError(f"{folder} already holds a checkpoint; use --resume to continue it")
-        run = make_run(config, executor)
+        run = build(config, executor)
         run.meta["scale"] = scale
     return checkpoints.run_loops(run, int(loops), folder, progress=progress)
 
@@ -47,14 +49,15 @@ def start_or_resume(folder, config: RunConfig | None, loops: int | None, executo
 class Batch:
     """Jobs ``[(config, loops), ...]`` run one after another into ``root`` (see the module docstring).
 
-    ``report(line, ok)`` hears one line per finished or failed run. After :meth:`run`: ``done`` counts
+    ``report(line, ok)`` hears one line per finished or failed run; ``build`` makes a new run (see
+    :func:`start_or_resume`). After :meth:`run`: ``done`` counts
     the runs completed, ``failed`` lists ``"<run name>: <error>"`` lines, ``current`` is the folder of
     the run in progress (for an interrupt's message).
     """
 
     def __init__(self, jobs, root, scale: str, report: Callable[[str, bool], None] | None = None,
-                 progress: bool = True):
-        self.jobs, self.root, self.scale = list(jobs), Path(root), scale
+                 progress: bool = True, build: Callable = make_run):
+        self.jobs, self.root, self.scale, self.build = list(jobs), Path(root), scale, build
         self.report = report or (lambda line, ok: None)
         self.progress = progress
         self.done = 0
@@ -64,7 +67,7 @@ class Batch:
     def _one(self, config: RunConfig, loops: int, executor) -> MapElites:
         folder = self.current = self.root / run_name(config)
         if not (folder / "state.json").exists():
-            return start_or_resume(folder, config, loops, executor, self.scale, self.progress)
+            return start_or_resume(folder, config, loops, executor, self.scale, self.progress, self.build)
         run = checkpoints.resume(folder, executor, expect=config)
         if run.config != config:
             raise CheckpointError(f"{folder} holds a run with another configuration than chapter 5's at "

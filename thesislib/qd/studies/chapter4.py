@@ -1,22 +1,44 @@
-"""Chapter 4's collection study: budgets per scale and runs that a process pool can share out.
+"""Chapter 4's collection study: budgets per scale, the plan of its studies, and runs that a pool can share out.
 
 :func:`run_collection` runs one MAP-Elites collection (one add condition, one
 seed) and returns its archive and log; :func:`run_collections` runs many,
 spread over an executor (each run is serial inside; runs are independent, so
-the results do not depend on how they are spread).
+the results do not depend on how they are spread). A collection is the core
+loop's MAPE-Iso run (:func:`collection_config`: a
+:class:`~thesislib.qd.methods.config.RunConfig` with the add condition), so the
+command line runs the same collections with a checkpoint every
+``checkpoint_every`` iterations (the archive does not depend on where a run is
+cut into loops).
+
+:func:`chapter4_plan` lists the chapter's studies at a scale, and
+:func:`chapter4_jobs` / :func:`model_jobs` their collections and the
+autoencoder studies run on finished collections (``python -m thesislib chapter4``).
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ... import scale as _scale
-from ..core.archive import GridArchive
+from ...manifold import TrainConfig
+from ..core.archive import ADD_CONDITIONS, GridArchive
 from ..core.emitters import IsoEmitter
 from ..core.loop import LogEntry, MapElites
+from ..io.runs import run_name
+from ..methods.config import RunConfig
 
-__all__ = ["CollectionBudget", "collection_budget", "run_collection", "run_collections"]
+__all__ = ["CollectionBudget", "collection_budget", "collection_config", "collection_run", "run_collection", "run_collections",
+           "CH4_ENV", "CH4_MODELS", "CH4_STUDIED", "Chapter4Study", "Chapter4Plan", "chapter4_plan", "select4",
+           "chapter4_jobs", "study_jobs", "study_folder", "model_jobs", "train_config"]
+
+#: the task of chapter 4: the original Bipedal-Kicker, raw positions as observations (what §5.4.1
+#: later calls the mixed-scale Kicker; chapter 4 ran before the rescaled task existed)
+CH4_ENV = "kicker-mixed"
+#: the autoencoders chapter 4 compares (§4.4)
+CH4_MODELS = ("ae-fc", "ae-cnn", "vae", "ae-lipschitz")
+#: the collections the thesis trains them on (Figs. 4.5-4.7)
+CH4_STUDIED = ("neighbour-different", "timing-last", "random")
 
 
 @dataclass(frozen=True)
@@ -52,11 +74,36 @@ def collection_budget(scale: str | None = None) -> CollectionBudget:
     return _PRESETS[_scale.current() if scale is None else _scale.validate(scale)]
 
 
+def collection_config(env: str, condition: str, seed: int, budget: CollectionBudget, sigma: float = 0.1,
+                      checkpoint_every: int | None = None) -> RunConfig:
+    """The core loop's configuration of one collection: MAPE-Iso (theta + N(0, sigma^2 I)) with the add
+    condition ``condition``; one loop of ``checkpoint_every`` iterations between checkpoints (default:
+    the whole run in one loop)."""
+    every = budget.iterations if checkpoint_every is None else int(checkpoint_every)
+    if every < 1 or budget.iterations % every:
+        raise ValueError(f"checkpoint_every must divide the {budget.iterations} iterations; got {checkpoint_every!r}")
+    return RunConfig(env=env, method="mape-iso", seed=seed, sigma=sigma, add_condition=condition,
+                     n_init=budget.n_init, batch_size=budget.batch_size, iterations_per_loop=every)
+
+
+def collection_run(config: RunConfig, executor=None) -> MapElites:
+    """The run of a collection's ``config`` (:func:`collection_config`), with chapter 4's random streams
+    (named by the add condition, as they were before the command line existed; a run built by
+    :func:`~thesislib.qd.methods.build.make_run` names them by the method). A checkpoint stores the
+    streams' states, so a resumed collection continues them whichever way it was built."""
+    if config.method != "mape-iso":
+        raise ValueError(f"a chapter-4 collection is a mape-iso run; got method {config.method!r}")
+    run = MapElites(config.env, IsoEmitter(config.sigma), config.add_condition, config.batch_size, config.n_init,
+                    "uniform", config.seed, executor, iterations_per_loop=config.iterations_per_loop,
+                    torch_threads=config.torch_threads)
+    run.config = config
+    return run
+
+
 def run_collection(env: str, condition: str, seed: int, budget: CollectionBudget, sigma: float = 0.1):
     """One MAP-Elites run with MAPE-Iso mutation; returns ``(archive, log)``."""
-    me = MapElites(env, IsoEmitter(sigma), condition, batch_size=budget.batch_size, n_init=budget.n_init, seed=seed)
-    me.run(budget.iterations)
-    return me.archive, me.log
+    run = collection_run(collection_config(env, condition, seed, budget, sigma)).run_loops(1)
+    return run.archive, run.log
 
 
 def _run(args):
@@ -69,3 +116,118 @@ def run_collections(env: str, conditions, seeds, budget: CollectionBudget, execu
     jobs = [(env, c, s, budget, sigma) for c in conditions for s in seeds]
     results = map(_run, jobs) if executor is None else executor.map(_run, jobs)
     return {(job[1], job[2]): res for job, res in zip(jobs, results)}
+
+
+# -- the plan behind ``python -m thesislib chapter4`` ------------------------------
+
+
+def train_config(budget: CollectionBudget) -> TrainConfig:
+    """The autoencoders' training at ``budget``: Adam, batch 64, the oldest 30 % held out, the slope
+    stopping rule (the thesis' §4.4.1), with the budget's learning rate and epoch cap."""
+    return TrainConfig(lr=budget.lr, max_epochs=budget.epochs, min_epochs=min(100, budget.epochs),
+                       window=min(100, budget.epochs), seed=0)
+
+
+@dataclass(frozen=True)
+class Chapter4Study:
+    """Collections of every add condition in ``conditions`` on ``env``, ``seeds`` seeds each, at
+    ``budget``, checkpointed every ``checkpoint_every`` iterations; then each of ``models`` trained on
+    the collections of ``studied`` (every seed)."""
+
+    name: str
+    env: str
+    conditions: tuple[str, ...]
+    seeds: int
+    budget: CollectionBudget
+    checkpoint_every: int
+    models: tuple[str, ...] = CH4_MODELS
+    studied: tuple[str, ...] = CH4_STUDIED
+
+    @property
+    def collections(self) -> int:
+        return len(self.conditions) * self.seeds
+
+    @property
+    def evaluations(self) -> int:
+        return self.collections * self.budget.evaluations
+
+
+@dataclass(frozen=True)
+class Chapter4Plan:
+    scale: str
+    studies: tuple[Chapter4Study, ...]
+
+    def study(self, name: str) -> Chapter4Study:
+        for s in self.studies:
+            if s.name == name:
+                return s
+        raise ValueError(f"chapter 4's plan has no study {name!r}; it has {', '.join(s.name for s in self.studies)}")
+
+
+#: the committed study (issue 24): collections of at least 1,000 elites on the thesis' task, 3 seeds
+_THOUSAND = CollectionBudget(n_init=1000, batch_size=200, iterations=250, seeds=3, latent=20, epochs=300, lr=1e-3,
+                             grid_points=25)
+
+
+def chapter4_plan(scale: str | None = None) -> Chapter4Plan:
+    """Chapter 4's studies at ``scale``: ``collections``, the notebook's own (every add condition, the
+    scale's budget and seeds, the autoencoders on seed 0's collections of :data:`CH4_STUDIED` in the
+    notebook, on every seed's here); at ``book`` scale also ``thousand``, collections of 1,000 elites
+    and more (51,000 evaluations each, 3 seeds) for the committed results under ``book/precomputed/``.
+    ``smoke`` has a tiny ``thousand`` of the same shape, for the tests."""
+    scale = _scale.current() if scale is None else _scale.validate(scale)
+    b = collection_budget(scale)
+    studies = [Chapter4Study("collections", CH4_ENV, ADD_CONDITIONS, b.seeds, b, b.iterations)]
+    if scale == "book":
+        studies.append(Chapter4Study("thousand", CH4_ENV, ADD_CONDITIONS, _THOUSAND.seeds, _THOUSAND, 25))
+    elif scale == "smoke":
+        studies.append(Chapter4Study("thousand", CH4_ENV, ADD_CONDITIONS[:2], 2, replace(b, seeds=2, iterations=4), 2,
+                                     models=("ae-fc", "vae"), studied=ADD_CONDITIONS[:2]))
+    return Chapter4Plan(scale, tuple(studies))
+
+
+def select4(plan: Chapter4Plan, studies=None, budget_factor: int = 1) -> Chapter4Plan:
+    """A plan with only the ``studies`` named (all if ``None``), each collection ``budget_factor`` times
+    as many iterations (the same initial policies)."""
+    if isinstance(budget_factor, bool) or not isinstance(budget_factor, int) or budget_factor < 1:
+        raise ValueError(f"budget_factor must be a positive integer; got {budget_factor!r}")
+    names = [s.name for s in plan.studies]
+    chosen = names if studies is None else list(studies)
+    unknown = [n for n in chosen if n not in names]
+    if unknown:
+        raise ValueError(f"study {unknown[0]!r} is not in chapter 4's {plan.scale} plan; it has {', '.join(names)}")
+    kept = tuple(replace(s, budget=replace(s.budget, iterations=s.budget.iterations * budget_factor))
+                 for s in plan.studies if s.name in chosen)
+    return Chapter4Plan(plan.scale, kept)
+
+
+def study_jobs(study: Chapter4Study) -> list[tuple[RunConfig, int]]:
+    """The collections of ``study`` as ``[(RunConfig, loops), ...]`` for :class:`~thesislib.qd.studies.batch.Batch`
+    run into ``<runs folder>/<study name>`` (see :func:`study_folder`)."""
+    configs = [collection_config(study.env, c, seed, study.budget, checkpoint_every=study.checkpoint_every)
+               for c in study.conditions for seed in range(study.seeds)]
+    return [(config, study.budget.iterations // study.checkpoint_every) for config in configs]
+
+
+def chapter4_jobs(plan: Chapter4Plan) -> list[tuple[Chapter4Study, RunConfig, int]]:
+    """Every collection of ``plan``: ``[(study, RunConfig, loops), ...]``."""
+    return [(st, config, loops) for st in plan.studies for config, loops in study_jobs(st)]
+
+
+def study_folder(study: Chapter4Study, config: RunConfig) -> str:
+    """Where a collection of ``study`` lives inside the runs folder."""
+    return f"{study.name}/{run_name(config)}"
+
+
+def model_jobs(plan: Chapter4Plan) -> list[tuple[str, str, str, Chapter4Study]]:
+    """The autoencoder studies on finished collections: ``[(collection folder, model, result file, study), ...]``
+    (paths inside the runs folder; the result file is one small JSON, written when the job is done)."""
+    jobs = []
+    for st in plan.studies:
+        for condition in st.studied:
+            for seed in range(st.seeds):
+                config = collection_config(st.env, condition, seed, st.budget, checkpoint_every=st.checkpoint_every)
+                folder = study_folder(st, config)
+                for model in st.models:
+                    jobs.append((folder, model, f"{folder}/models/{model}.json", st))
+    return jobs

@@ -1,0 +1,110 @@
+"""``python -m thesislib chapter4``: its commands, runs, resume, failures, provenance and summaries (smoke scale)."""
+
+from __future__ import annotations
+
+import json
+import shlex
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from thesislib.cli import _config, build_parser, main
+from thesislib.qd.io import checkpoints
+from thesislib.qd.io import collections as ch4_files
+from thesislib.qd.io.precomputed import PrecomputedError
+from thesislib.qd.studies.batch import start_or_resume
+from thesislib.qd.studies.chapter4 import (chapter4_jobs, chapter4_plan, collection_budget, collection_run, model_jobs, run_collection,
+                                          select4, study_folder, study_jobs)
+
+SMOKE = ["--scale", "smoke", "--study", "thousand"]
+
+
+def _study():
+    return chapter4_plan("smoke").study("thousand")
+
+
+def test_chapter4_prints_one_run_command_per_collection_then_the_model_stage(capsys, tmp_path):
+    plan = chapter4_plan("smoke")
+    assert main(["chapter4", "--scale", "smoke", "--out", str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    jobs = chapter4_jobs(plan)
+    assert len(lines) == len(jobs) + 2  # the collections, then a comment and the model stage's command
+    for line, (study, config, loops) in zip(lines, jobs):
+        args = build_parser().parse_args(shlex.split(line)[3:])
+        assert _config(args) == (config, loops), line
+        assert Path(args.out) == tmp_path / study_folder(study, config)
+    assert lines[-1].endswith("--run --stage models") and f"({len(model_jobs(plan))} jobs)" in lines[-2]
+
+
+def test_a_command_line_collection_is_the_notebooks_collection(tmp_path):
+    """The notebook's run_collection and the checkpointed run in loops give the same archive."""
+    st = chapter4_plan("smoke").study("collections")
+    config, loops = study_jobs(st)[5]
+    archive, log = run_collection(st.env, config.add_condition, config.seed, collection_budget("smoke"))
+    run = start_or_resume(tmp_path / "c", config, loops, build=collection_run)
+    assert np.array_equal(run.archive.params, archive.params) and [e.size for e in run.log] == [e.size for e in log]
+
+
+def _run(tmp_path, *extra) -> int:
+    return main(["chapter4", *SMOKE, "--out", str(tmp_path), "--run", *extra])
+
+
+@pytest.mark.slow
+def test_run_resumes_continues_past_a_failure_records_provenance_and_summarises(tmp_path, capsys):
+    st = _study()
+    jobs = study_jobs(st)
+    # an unfinished collection (stopped after its first loop) and a damaged one
+    unfinished, loops = jobs[0]
+    start_or_resume(tmp_path / study_folder(st, unfinished), unfinished, 1, build=collection_run)
+    damaged = tmp_path / study_folder(st, jobs[1][0])
+    damaged.mkdir(parents=True)
+    (damaged / "state.json").write_text("{not json")
+    assert _run(tmp_path) == 1
+    err = capsys.readouterr().err
+    assert f"{study_folder(st, jobs[1][0])}: " in err
+    assert "damaged" in err and "jobs failed (the others are done)" in err
+    # the resumed collection equals an uninterrupted one
+    resumed = checkpoints.resume(tmp_path / study_folder(st, unfinished))
+    whole = start_or_resume(tmp_path / "whole", unfinished, loops, build=collection_run)
+    assert resumed.loop == loops and np.array_equal(resumed.archive.params, whole.archive.params)
+    # the model jobs of the damaged collection failed, the others are written
+    written = [j for j in model_jobs(select4(chapter4_plan("smoke"), ["thousand"])) if (tmp_path / j[2]).exists()]
+    assert len(written) == len(model_jobs(select4(chapter4_plan("smoke"), ["thousand"]))) - len(st.models)
+    with pytest.raises(PrecomputedError, match="missing"):
+        ch4_files.write(tmp_path, tmp_path / "ch4.json")
+    # repaired, a second call runs only what is left
+    for p in damaged.iterdir():
+        p.unlink()
+    damaged.rmdir()
+    assert _run(tmp_path) == 0
+    prov = json.loads((tmp_path / "provenance.json").read_text())
+    assert prov["kind"] == "chapter4" and prov["studies"] == ["thousand"] and len(prov["calls"]) == 2
+    call = prov["calls"][-1]
+    assert call["command"].startswith("python -m thesislib chapter4 --scale smoke") and call["runs_failed"] == 0
+    assert {"commit", "started", "finished", "wall_seconds", "machine"} <= set(call)
+    out = tmp_path / "ch4.json"
+    assert main(["summarise", "--runs", str(tmp_path), "--out", str(out)]) == 0
+    entries, provenance = ch4_files.read(out)
+    assert len(entries) == st.collections and provenance["calls"] == prov["calls"]
+    studied = [e for e in entries if e["condition"] in st.studied]
+    assert all(set(e["models"]) == set(st.models) for e in studied)
+    assert all(e["n_equal"] == min(x["size"] for x in entries) for e in entries)
+    assert out.stat().st_size < 200_000
+    assert "params" not in out.read_text()
+
+
+def test_a_summary_without_provenance_or_of_another_kind_is_refused(tmp_path):
+    with pytest.raises(PrecomputedError, match="provenance"):
+        ch4_files.write(tmp_path, tmp_path / "x.json")
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"format": "chapter4-1", "provenance": {"format": 1, "calls": []}, "collections": []}))
+    with pytest.raises(PrecomputedError, match="records no call"):
+        ch4_files.read(bad)
+
+
+def test_chapter4_options_are_checked(capsys, tmp_path):
+    assert main(["chapter4", "--scale", "smoke", "--study", "nope", "--out", str(tmp_path)]) == 2
+    assert "study 'nope' is not in chapter 4's smoke plan" in capsys.readouterr().err
+    assert main(["chapter4", "--scale", "smoke", "--budget-factor", "0", "--out", str(tmp_path)]) == 2
+    assert "--budget-factor must be a positive integer" in capsys.readouterr().err

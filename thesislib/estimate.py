@@ -1,0 +1,326 @@
+"""What a plan costs before it runs: ``python -m thesislib chapter4|chapter5 --estimate``.
+
+For the chosen scale, studies and budget factor it prints the evaluations per
+environment, the evaluations per core-second measured on this machine, the
+autoencoder training time, and the wall time on N local cores or N Dask workers.
+
+Every rate comes from a short calibration on this machine (:func:`calibration`),
+cached in ``$THESISLIB_CACHE`` (default ``~/.cache/thesislib``) under a key that
+names the CPU, the core count, the rollout engine that runs and the library
+versions, so a new machine or a rebuilt engine calibrates again:
+
+* **evaluations per core-second**, per environment: the policies a short MAPE-Iso
+  run evaluates (its random start and two batches of mutants), serial, timed
+  around :func:`~thesislib.evaluate.evaluate`;
+* **scaling**: one search batch (200 policies) on a process pool of 2 workers
+  against 1 (and, with ``dask=True``, on a 2-worker Dask LocalCluster); N workers
+  are assumed to keep the efficiency measured with 2 (one batch is split into
+  chunks, one round trip per iteration): a cluster's own network is not measured;
+* **training**: seconds per epoch per training policy of the environment's
+  autoencoder (batch 64), and one T(z) map.
+
+The estimate's own model of a run: evaluations at the calibrated rate, spread
+over the workers, plus (serially, in the main process) each retraining at the
+epoch cap, on the archive sizes given (chapter 4: the collections' final sizes
+from a committed study of the same budget if one exists, else every cell of the
+behaviour grid reached so far at most; chapter 5: the sizes its committed runs
+show at the same evaluation counts, else the same bound). Epoch caps are upper
+bounds: the slope rule usually stops earlier.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Estimate", "calibration", "estimate_chapter4", "estimate_chapter5", "cache_path"]
+
+CALIBRATION_VERSION = 1
+BATCH = 200
+
+
+def cache_path() -> Path:
+    base = os.environ.get("THESISLIB_CACHE", "").strip()
+    return (Path(base) if base else Path.home() / ".cache" / "thesislib") / "calibration.json"
+
+
+def machine_key() -> str:
+    """What the calibration depends on: CPU, cores, the engine that runs, library versions."""
+    from . import dispatch
+    from .envs import compiled_box2d
+
+    cpu = dispatch.cpu()
+    engine = "compiled" if compiled_box2d.available() else "lean"
+    return json.dumps({"cpu": cpu.get("model") or cpu.get("arch"), "cores": os.cpu_count(), "engine": engine,
+                       "python": platform.python_version(), "versions": dispatch.versions(),
+                       "v": CALIBRATION_VERSION}, sort_keys=True)
+
+
+def _load_cache() -> dict:
+    path = cache_path()
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _store(key: str, name: str, value) -> None:
+    from .files import atomic_write_text
+
+    data = _load_cache()
+    data.setdefault(key, {})[name] = value
+    path = cache_path()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, json.dumps(data, indent=1))
+
+
+def _cached(name: str, measure):
+    key = machine_key()
+    entry = _load_cache().get(key, {})
+    if name not in entry:
+        _store(key, name, measure())
+        entry = _load_cache().get(key, {})
+    return entry[name]
+
+
+def _policies(env: str, n: int = 40) -> np.ndarray:
+    """What a search evaluates early on: random policies and mutants of the elites they give."""
+    from .qd.methods.build import make_run
+    from .qd.methods.config import RunConfig
+
+    run = make_run(RunConfig(env=env, method="mape-iso", seed=12345, n_init=n, batch_size=n, iterations_per_loop=1))
+    run.run_loops(1)
+    params, _ = run.emitter.ask(run.archive, n, run.rng)
+    init = run.init_rng
+    from .policies import init_uniform
+
+    return np.concatenate([init_uniform(run.info.policy, n, init), params])
+
+
+def _rate(env: str) -> float:
+    """Evaluations per core-second on ``env`` (serial, the engine that runs here)."""
+    from .evaluate import evaluate
+
+    params = _policies(env)
+    evaluate(env, params[:4], trace=False)  # warm up
+    t = time.perf_counter()
+    evaluate(env, params, trace=False)
+    return len(params) / (time.perf_counter() - t)
+
+
+def _scaling(env: str, dask: bool) -> float:
+    """Speed-up of 2 workers over 1 on one search batch (process pool, or a Dask LocalCluster)."""
+    from .evaluate import evaluate
+    from .pool import process_pool
+
+    params = np.tile(_policies(env, 25), (BATCH // 50, 1))[:BATCH]
+    t = time.perf_counter()
+    evaluate(env, params, trace=False)
+    serial = time.perf_counter() - t
+    if dask:
+        from distributed import Client, LocalCluster
+
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+                Client(cluster) as client:
+            evaluate(env, params[:8], client, trace=False)
+            t = time.perf_counter()
+            evaluate(env, params, client, trace=False)
+            return serial / (time.perf_counter() - t)
+    with process_pool(2) as pool:
+        evaluate(env, params[:8], pool, trace=False)
+        t = time.perf_counter()
+        evaluate(env, params, pool, trace=False)
+        return serial / (time.perf_counter() - t)
+
+
+def _train_rate(env: str, model: str, latent: int) -> dict:
+    """Seconds per epoch per training policy (batch 64) of ``model`` on ``env``'s policies, one torch
+    thread, and seconds per T(z) point."""
+    import torch
+
+    from .envs.registry import env_info
+    from .manifold import TrainConfig, make_model, train, transformation_map
+    from .seeding import seeded_torch
+
+    spec = env_info(env).policy
+    rows = 700
+    X = np.random.default_rng(0).uniform(-1, 1, (int(rows / 0.7), spec.n_params))
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        with seeded_torch(0):
+            m = make_model(model, spec, latent)
+        epochs = 6
+        t = time.perf_counter()
+        train(m, X, TrainConfig(lr=1e-3, max_epochs=epochs, min_epochs=epochs, window=2))
+        per_epoch_row = (time.perf_counter() - t) / epochs / rows
+        t = time.perf_counter()
+        transformation_map(m, X[:200], n=9)
+        per_point = (time.perf_counter() - t) / 81
+    finally:
+        torch.set_num_threads(before)
+    return {"seconds_per_epoch_row": per_epoch_row, "seconds_per_tz_point": per_point}
+
+
+def calibration(env: str, dask: bool = False, model: str = "ae-fc", latent: int = 20) -> dict:
+    """This machine's rates for ``env`` (measured once, then read from :func:`cache_path`)."""
+    out = {"evaluations_per_core_second": _cached(f"rate/{env}", lambda: _rate(env)),
+           "scaling_2": _cached(f"scaling/{env}/{'dask' if dask else 'pool'}", lambda: _scaling(env, dask))}
+    out.update(_cached(f"train/{env}/{model}/{latent}", lambda: _train_rate(env, model, latent)))
+    return out
+
+
+def _speedup(workers: int, scaling_2: float) -> float:
+    """Speed-up of ``workers`` over one core, at the efficiency measured with 2."""
+    if workers <= 1:
+        return 1.0
+    return workers * min(1.0, scaling_2 / 2)
+
+
+def _hours(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    if seconds < 3 * 86400:
+        return f"{seconds / 3600:.1f} h"
+    return f"{seconds / 86400:.1f} days"
+
+
+@dataclass
+class Estimate:
+    """An estimate, by environment: evaluations, rate, evaluation and training seconds."""
+
+    title: str
+    workers: int
+    where: str
+    rows: list[dict] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def wall_seconds(self) -> float:
+        return sum(r["evaluation_seconds"] + r["training_seconds"] for r in self.rows)
+
+    def text(self) -> str:
+        lines = [self.title, f"on {self.workers} {self.where}:"]
+        for r in self.rows:
+            lines.append(f"  {r['env']}: {r['evaluations']:,} evaluations in {r['runs']} runs; "
+                         f"{r['rate']:.0f} evaluations per core-second here, x{r['speedup']:.2f} on {self.workers} -> "
+                         f"{_hours(r['evaluation_seconds'])}; training {_hours(r['training_seconds'])} "
+                         f"({r['trainings']} trainings, epoch cap {r['epochs']})")
+        lines.append(f"  wall time: about {_hours(self.wall_seconds)}")
+        lines += [f"  note: {n}" for n in self.notes]
+        return "\n".join(lines)
+
+
+def _where(dask: bool) -> str:
+    return "Dask workers" if dask else "local cores (process pool)"
+
+
+def estimate_chapter4(plan, workers: int = 1, dask: bool = False, sizes: dict | None = None) -> Estimate:
+    """The cost of a :class:`~thesislib.qd.studies.chapter4.Chapter4Plan` on ``workers`` workers.
+    ``sizes``: ``{study name: final collection size}`` (default: from a committed study of the same
+    budget under ``book/precomputed/``, else the cells of the grid at most)."""
+    from .envs.registry import env_class
+
+    est = Estimate(f"chapter 4 at {plan.scale} scale, studies {', '.join(s.name for s in plan.studies)}",
+                   max(1, int(workers)), _where(dask))
+    sizes = dict(sizes or {})
+    for st in plan.studies:
+        cal = calibration(st.env, dask, "ae-fc", st.budget.latent)
+        speed = _speedup(est.workers, cal["scaling_2"])
+        size = sizes.get(st.name) or _committed_size4(st) or min(env_class(st.env).descriptor.n_cells,
+                                                                 st.budget.evaluations)
+        trainings = len(st.studied) * st.seeds * len(st.models)
+        per_training = (st.budget.epochs * 0.7 * size * cal["seconds_per_epoch_row"]
+                        + st.budget.grid_points ** 2 * cal["seconds_per_tz_point"])
+        # the model jobs run one collection per worker, each on one torch thread
+        training = trainings * per_training / min(est.workers, max(1, len(st.studied) * st.seeds))
+        est.rows.append({"env": f"{st.env} ({st.name})", "evaluations": st.evaluations, "runs": st.collections,
+                         "rate": cal["evaluations_per_core_second"], "speedup": speed,
+                         "evaluation_seconds": st.evaluations / (cal["evaluations_per_core_second"] * speed),
+                         "training_seconds": training, "trainings": trainings, "epochs": st.budget.epochs})
+        est.notes.append(f"{st.name}: training assumed on collections of {size:,} elites at the epoch cap")
+    return est
+
+
+def _committed_size4(study) -> int | None:
+    from .paths import REPO_ROOT
+    from .qd.io import collections as files
+
+    for path in sorted((REPO_ROOT / "book" / "precomputed").glob("ch4-*.json")):
+        try:
+            entries, _ = files.read(path)
+        except ValueError:
+            continue
+        same = [e["size"] for e in entries if e["study"] == study.name and e["evaluations"] == study.budget.evaluations]
+        if same:
+            return int(np.median(same))
+    return None
+
+
+def estimate_chapter5(plan, workers: int = 1, dask: bool = False) -> Estimate:
+    """The cost of a :class:`~thesislib.qd.studies.chapter5.Chapter5Plan` on ``workers`` workers (the runs
+    one after another, each batch spread over the workers, the retrainings in the main process)."""
+    from .envs.registry import env_class
+    from .qd.methods.registry import METHODS, table_latent
+
+    est = Estimate(f"chapter 5 at {plan.scale} scale, studies {', '.join(s.name for s in plan.studies)}",
+                   max(1, int(workers)), _where(dask))
+    by_env: dict[str, dict] = {}
+    for st in plan.studies:
+        for env in st.envs:
+            base = env.replace("-mixed", "")
+            cal = calibration(env, dask, "ae-fc", table_latent(base) if st.budget.latent is None else st.budget.latent)
+            speed = _speedup(est.workers, cal["scaling_2"])
+            row = by_env.setdefault(env, {"env": env, "evaluations": 0, "runs": 0, "rate": cal["evaluations_per_core_second"],
+                                          "speedup": speed, "evaluation_seconds": 0.0, "training_seconds": 0.0,
+                                          "trainings": 0, "epochs": st.budget.epochs})
+            n_cells = env_class(env).descriptor.n_cells
+            per_loop = st.budget.batch_size * st.budget.iterations_per_loop
+            for method in st.methods:
+                runs = st.seeds * len(st.variants)
+                row["runs"] += runs
+                row["evaluations"] += runs * st.budget.evaluations
+                row["evaluation_seconds"] += runs * st.budget.evaluations / (row["rate"] * speed)
+                if METHODS[method].uses_model and METHODS[method].model != "pca":
+                    for loop in range(st.budget.loops):  # retrained before each loop, on the archive so far
+                        size = _size5(env, st.budget.n_init + loop * per_loop, n_cells)
+                        row["training_seconds"] += runs * st.budget.epochs * 0.7 * size * cal["seconds_per_epoch_row"]
+                        row["trainings"] += runs
+    est.rows = list(by_env.values())
+    est.notes.append("archive sizes at each retraining from the committed runs' logs where they reach that far, "
+                     "else the evaluations so far (an upper bound); training at the epoch cap")
+    return est
+
+
+def _size5(env: str, evaluations: int, n_cells: int) -> int:
+    """The archive size a chapter-5 run has after ``evaluations`` (the committed runs' median, or a bound)."""
+    from .paths import REPO_ROOT
+    from .qd.io.precomputed import read
+
+    key = (env, evaluations)
+    if key not in _SIZES:
+        found = []
+        for path in sorted((REPO_ROOT / "book" / "precomputed").glob("*.json")):
+            if path.name.startswith("ch4-"):
+                continue
+            try:
+                runs, _ = read(path)
+            except ValueError:
+                continue
+            for r in runs:
+                if r["env"] == env and r["log"][-1]["evaluations"] >= evaluations:
+                    found.append(next(e["size"] for e in r["log"] if e["evaluations"] >= evaluations))
+        _SIZES[key] = int(np.median(found)) if found else min(n_cells, evaluations)
+    return _SIZES[key]
+
+
+_SIZES: dict = {}
