@@ -11,7 +11,7 @@
     python -m thesislib summarise --runs runs/k5 --out book/precomputed/kicker-5x.json   # commit this file
     python -m thesislib chapter4 --scale book --study thousand --out runs/c4       # chapter 4's collections
     python -m thesislib chapter4 --scale book --study thousand --out runs/c4 --run --workers 2
-    python -m thesislib summarise --runs runs/c4 --out book/precomputed/ch4-thousand.json
+    python -m thesislib summarise --runs runs/c4 --out book/precomputed/chapter4/thousand.json
     python -m thesislib chapter5 --scale full --estimate --workers 16        # what a plan costs, before it runs
     THESISLIB_RUNS=runs/full make book                                   # notebook 04 plots those runs
 

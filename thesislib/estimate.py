@@ -255,7 +255,7 @@ def _committed_size4(study) -> int | None:
     from .paths import REPO_ROOT
     from .qd.io import collections as files
 
-    for path in sorted((REPO_ROOT / "book" / "precomputed").glob("ch4-*.json")):
+    for path in sorted((REPO_ROOT / "book" / "precomputed" / "chapter4").glob("*.json")):
         try:
             entries, _ = files.read(path)
         except ValueError:
@@ -303,24 +303,25 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False) -> Estimate:
 
 def _size5(env: str, evaluations: int, n_cells: int) -> int:
     """The archive size a chapter-5 run has after ``evaluations`` (the committed runs' median, or a bound)."""
-    from .paths import REPO_ROOT
-    from .qd.io.precomputed import read
+    found = [next(size for e, size in log if e >= evaluations) for run_env, log in _committed_logs()
+             if run_env == env and log[-1][0] >= evaluations]
+    return int(np.median(found)) if found else min(n_cells, evaluations)
 
-    key = (env, evaluations)
-    if key not in _SIZES:
-        found = []
+
+_LOGS: list = []
+
+
+def _committed_logs() -> list[tuple[str, list[tuple[int, int]]]]:
+    """``[(env, [(evaluations, size), ...]), ...]`` of every committed chapter-5 run (read once)."""
+    if not _LOGS:
+        from .paths import REPO_ROOT
+        from .qd.io.precomputed import read
+
         for path in sorted((REPO_ROOT / "book" / "precomputed").glob("*.json")):
-            if path.name.startswith("ch4-"):
-                continue
             try:
                 runs, _ = read(path)
             except ValueError:
                 continue
-            for r in runs:
-                if r["env"] == env and r["log"][-1]["evaluations"] >= evaluations:
-                    found.append(next(e["size"] for e in r["log"] if e["evaluations"] >= evaluations))
-        _SIZES[key] = int(np.median(found)) if found else min(n_cells, evaluations)
-    return _SIZES[key]
-
-
-_SIZES: dict = {}
+            _LOGS.extend((r["env"], [(e["evaluations"], e["size"]) for e in r["log"]]) for r in runs)
+        _LOGS.append(("", [(0, 0)]))  # read: not again
+    return _LOGS

@@ -9,7 +9,7 @@
   removed from the cell outputs (any other stderr output stays visible).
 * the ``build-info`` directive: the scale, machine and package versions of this build.
 * the MyST substitution ``{{ scale }}``: the scale this build ran at (figure captions name it), and the
-  budget phrases of :func:`caption_substitutions` (``{{ ch5_core }}`` ...): the budgets and seeds the
+  budget phrases of :func:`caption_substitutions` (``{{ ch5_core }}``, ``{{ ch4_precomputed }}`` ...): the budgets and seeds the
   captions state beside the thesis'.
 """
 
@@ -29,6 +29,7 @@ from thesislib.informed.experiment import budget as ch3_budget
 from thesislib.qd.studies.chapter4 import collection_budget
 from thesislib.qd.studies.chapter5 import chapter5_plan
 from thesislib.paths import REPO_ROOT as REPO
+from thesislib.qd.io.collections import read as read_ch4
 from thesislib.qd.io.precomputed import read as read_precomputed
 from thesislib.qd.studies.chapter5_report import THESIS_EVALUATIONS
 
@@ -162,6 +163,15 @@ def caption_substitutions(scale: str | None = None, runs: str = "") -> dict[str,
         "ch5_small": f"{_seeds(small.seeds)}, {_n(small.budget.evaluations)} evaluations per run ({thesis5})",
     }
     files = sorted((REPO / "book" / "precomputed").glob("*.json"))
+    ch4 = []
+    for f in sorted((REPO / "book" / "precomputed" / "chapter4").glob("*.json")):
+        entries, _ = read_ch4(f)
+        conditions = {e["condition"] for e in entries}
+        seeds = {e["seed"] for e in entries}
+        evals = sorted({e["evaluations"] for e in entries})
+        ch4.append(f"{f.name}: {len(conditions)} add conditions × {_seeds(len(seeds))}, "
+                   f"{' / '.join(map(_n, evals))} evaluations per collection")
+    subs["ch4_precomputed"] = ("; ".join(ch4) + " (thesis: 5 seeds, 2,000,000)") if ch4 else "none committed"
     pre = []
     for f in files:
         runs_f, prov = read_precomputed(f)

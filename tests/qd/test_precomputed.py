@@ -15,6 +15,8 @@ from thesislib.paths import REPO_ROOT
 
 REPO = REPO_ROOT
 COMMITTED = sorted((REPO / "book" / "precomputed").glob("*.json"))
+#: chapter 4's committed studies (thesislib.qd.io.collections)
+COMMITTED4 = sorted((REPO / "book" / "precomputed" / "chapter4").glob("*.json"))
 
 
 def test_a_run_records_its_provenance_and_summaries_round_trip(tmp_path, capsys):
@@ -113,3 +115,28 @@ def test_a_call_records_the_commit_its_runs_started_from(tmp_path):
     path = record_call(tmp_path, ["chapter5", "--run"], dt.datetime.now(dt.timezone.utc), 1.0, 1, 0,
                        code_commit="0123abc")
     assert json.loads(path.read_text())["calls"][0]["commit"] == "0123abc"
+
+
+@pytest.mark.parametrize("path", COMMITTED4 or [None], ids=[p.name for p in COMMITTED4] or ["none-committed"])
+def test_committed_chapter4_studies_match_their_provenance(path):
+    """Every chapter-4 file reads back and holds exactly its plan's collections, finished, with every
+    model of the conditions studied; the ``thousand`` study's collections hold 1,000 elites or more."""
+    if path is None:
+        pytest.skip("no chapter-4 study is committed yet")
+    from thesislib.qd.io import collections as ch4_files
+    from thesislib.qd.studies.chapter4 import study_folder, study_jobs
+
+    entries, prov = ch4_files.read(path)
+    plan = ch4_files.plan_of(prov)
+    expected = {(st.name, study_folder(st, c)): (st, c) for st in plan.studies for c, _ in study_jobs(st)}
+    assert sorted((e["study"], e["folder"]) for e in entries) == sorted(expected)
+    for e in entries:
+        st, config = expected[(e["study"], e["folder"])]
+        assert (e["condition"], e["seed"]) == (config.add_condition, config.seed)
+        assert e["evaluations"] == e["log"][-1][0] == st.budget.evaluations and e["log"][-1][1] == e["size"]
+        assert e["n_equal"] <= e["size"]
+        assert set(e["models"]) == (set(st.models) if e["condition"] in st.studied else set())
+        if st.name == "thousand":
+            assert e["size"] >= 1000, f"{e['folder']} holds {e['size']} elites"
+    note = settings_differ(prov)
+    assert note is None or "Rerunning it here gives other numbers" in note

@@ -12,6 +12,7 @@ each returning the matplotlib figure for the notebook to show:
 * :func:`pca_tsne_figure`            variance explained by principal components, and a t-SNE embedding
 * :func:`tmaps_figure`               Figs. 4.5-4.6: log10 T(z) (eq. 4.2) over the latent plane
 * :func:`training_figure`            Fig. 4.7: training and held-out reconstruction loss
+* :func:`precomputed_figure`         a committed study: size against evaluations, final sizes
 
 Nothing in the library imports this module; the chapter notebook does.
 """
@@ -24,7 +25,7 @@ import numpy as np
 from ...plotting import color, failed_cmap, figure
 
 __all__ = ["sizes_figure", "neighbour_distance_figure", "correlation_figure", "pca_tsne_figure", "tmaps_figure",
-           "training_figure"]
+           "training_figure", "precomputed_figure"]
 
 
 def sizes_figure(runs: dict, conditions, seeds):
@@ -168,4 +169,29 @@ def training_figure(histories: dict, collections, best_test: dict, model: str = 
         ax.set_yscale("log")
     axes[0, 0].set_ylabel("reconstruction loss (sum of squares)")
     axes[0, 0].legend()
+    return fig
+
+
+def precomputed_figure(entries: list[dict]):
+    """A committed study (``entries`` of :func:`thesislib.qd.io.collections.read`): collection size against
+    evaluations per add condition (median over seeds, the seeds' range shaded), and the final sizes of
+    every collection beside the thousand-elite mark."""
+    conditions = list(dict.fromkeys(e["condition"] for e in entries))
+    fig, axes = figure(1, 2, width=10, height=3.4)
+    ax, ax2 = axes[0]
+    for c in conditions:
+        runs = [np.array(e["log"]) for e in entries if e["condition"] == c]
+        n = min(len(r) for r in runs)
+        evals = runs[0][:n, 0]
+        sizes = np.array([r[:n, 1] for r in runs])
+        ax.plot(evals, np.median(sizes, axis=0), color=color(c), label=c)
+        ax.fill_between(evals, sizes.min(axis=0), sizes.max(axis=0), color=color(c), alpha=0.15, lw=0)
+    ax.set(xlabel="evaluations", ylabel="filled cells", title="size against evaluations (median, range)")
+    ax.legend(fontsize="small", ncol=2)
+    for k, c in enumerate(conditions):
+        finals = [e["size"] for e in entries if e["condition"] == c]
+        ax2.scatter([k] * len(finals), finals, color=color(c), s=18)
+    ax2.axhline(1000, color="0.4", ls=":", lw=1)
+    ax2.set_xticks(range(len(conditions)), conditions, rotation=35, ha="right")
+    ax2.set(ylabel="final size", title="every collection (dotted: 1,000)")
     return fig

@@ -1,0 +1,78 @@
+"""``--estimate``: a plan's cost from rates measured on this machine, cached by machine (thesislib.estimate)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from thesislib import estimate
+from thesislib.cli import main
+from thesislib.qd.studies.chapter4 import chapter4_plan, select4
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("THESISLIB_CACHE", str(tmp_path))
+    return tmp_path / "calibration.json"
+
+
+@pytest.mark.slow
+def test_the_calibration_is_measured_once_per_machine_and_then_read(cache, monkeypatch):
+    first = estimate.calibration("kicker-mixed")
+    assert first["evaluations_per_core_second"] > 0 and 0.5 < first["scaling_2"] < 2.5
+    assert first["seconds_per_epoch_row"] > 0 and first["seconds_per_tz_point"] > 0
+    stored = json.loads(cache.read_text())
+    assert list(stored) == [estimate.machine_key()]
+
+    def measured_again(*args):
+        raise AssertionError("calibrated twice on one machine")
+
+    monkeypatch.setattr(estimate, "_rate", measured_again)
+    monkeypatch.setattr(estimate, "_scaling", measured_again)
+    assert estimate.calibration("kicker-mixed") == first
+    # another machine (here: another key) calibrates again
+    monkeypatch.setattr(estimate, "machine_key", lambda: "another machine")
+    with pytest.raises(AssertionError, match="calibrated twice"):
+        estimate.calibration("kicker-mixed")
+
+
+def _fake_rates(monkeypatch, rate=100.0, scaling=1.8):
+    def fake(name, measure):
+        if name.startswith("rate/"):
+            return rate
+        if name.startswith("scaling/"):
+            return scaling
+        return {"seconds_per_epoch_row": 1e-4, "seconds_per_tz_point": 1e-3}
+
+    monkeypatch.setattr(estimate, "_cached", fake)
+
+
+def test_the_estimate_adds_evaluations_at_the_measured_rate_over_the_workers(monkeypatch):
+    _fake_rates(monkeypatch)
+    plan = select4(chapter4_plan("book"), ["thousand"])
+    st = plan.study("thousand")
+    one, two = (estimate.estimate_chapter4(plan, w, sizes={"thousand": 1200}) for w in (1, 2))
+    assert one.rows[0]["evaluations"] == st.evaluations
+    assert one.rows[0]["evaluation_seconds"] == pytest.approx(st.evaluations / 100.0)
+    assert two.rows[0]["evaluation_seconds"] == pytest.approx(st.evaluations / 180.0)  # 2 x 0.9 efficiency
+    trainings = len(st.studied) * st.seeds * len(st.models)
+    per = st.budget.epochs * 0.7 * 1200 * 1e-4 + st.budget.grid_points ** 2 * 1e-3
+    assert one.rows[0]["training_seconds"] == pytest.approx(trainings * per)
+    assert two.rows[0]["training_seconds"] == pytest.approx(trainings * per / 2)
+    assert "wall time: about" in two.text() and f"{st.evaluations:,} evaluations" in two.text()
+
+
+def test_chapter5_estimate_counts_every_run_of_the_plan(monkeypatch, capsys):
+    _fake_rates(monkeypatch)
+    from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan
+
+    plan = chapter5_plan("full")
+    est = estimate.estimate_chapter5(plan, 16, dask=True)
+    jobs = chapter5_jobs(plan)
+    assert sum(r["runs"] for r in est.rows) == len(jobs)
+    assert sum(r["evaluations"] for r in est.rows) == sum(c.n_init + c.batch_size * c.iterations_per_loop * n
+                                                         for c, n in jobs)
+    assert "16 Dask workers" in est.text()
+    assert main(["chapter5", "--scale", "full", "--estimate", "--workers", "16", "--out", "unused"]) == 0
+    assert "chapter 5 at full scale" in capsys.readouterr().out
