@@ -165,7 +165,7 @@ class Chapter4Plan:
 
 
 #: the committed study (issue 24): collections of at least 1,000 elites on the thesis' task, 3 seeds
-_THOUSAND = CollectionBudget(n_init=1000, batch_size=200, iterations=250, seeds=3, latent=20, epochs=300, lr=1e-3,
+_THOUSAND = CollectionBudget(n_init=1000, batch_size=200, iterations=300, seeds=3, latent=20, epochs=300, lr=1e-3,
                              grid_points=25)
 
 
@@ -173,7 +173,7 @@ def chapter4_plan(scale: str | None = None) -> Chapter4Plan:
     """Chapter 4's studies at ``scale``: ``collections``, the notebook's own (every add condition, the
     scale's budget and seeds, the autoencoders on seed 0's collections of :data:`CH4_STUDIED` in the
     notebook, on every seed's here); at ``book`` scale also ``thousand``, collections of 1,000 elites
-    and more (51,000 evaluations each, 3 seeds) for the committed results under ``book/precomputed/``.
+    and more (61,000 evaluations each, 3 seeds) for the committed results under ``book/precomputed/``.
     ``smoke`` has a tiny ``thousand`` of the same shape, for the tests."""
     scale = _scale.current() if scale is None else _scale.validate(scale)
     b = collection_budget(scale)
