@@ -50,9 +50,9 @@ def _fake_rates(monkeypatch, rate=100.0, scaling=1.8):
 
 def test_the_estimate_adds_evaluations_at_the_measured_rate_over_the_workers(monkeypatch):
     _fake_rates(monkeypatch)
-    plan = select4(chapter4_plan("book"), ["thousand"])
-    st = plan.study("thousand")
-    one, two = (estimate.estimate_chapter4(plan, w, sizes={"thousand": 1200}) for w in (1, 2))
+    plan = select4(chapter4_plan("book"), ["large"])
+    st = plan.study("large")
+    one, two = (estimate.estimate_chapter4(plan, w, sizes={"large": 1200}) for w in (1, 2))
     assert one.rows[0]["evaluations"] == st.evaluations
     assert one.rows[0]["evaluation_seconds"] == pytest.approx(st.evaluations / 100.0)
     assert two.rows[0]["evaluation_seconds"] == pytest.approx(st.evaluations / 180.0)  # 2 x 0.9 efficiency

@@ -9,9 +9,9 @@
     python -m thesislib chapter5 --scale full --out runs/full --run --workers 2   # or run them all here
     python -m thesislib chapter5 --scale book --study core-kicker --budget-factor 5 --out runs/k5 --run
     python -m thesislib summarise --runs runs/k5 --out book/precomputed/kicker-5x.json   # commit this file
-    python -m thesislib chapter4 --scale book --study thousand --out runs/c4       # chapter 4's collections
-    python -m thesislib chapter4 --scale book --study thousand --out runs/c4 --run --workers 2
-    python -m thesislib summarise --runs runs/c4 --out book/precomputed/chapter4/thousand.json
+    python -m thesislib chapter4 --scale book --study large --out runs/c4       # chapter 4's collections
+    python -m thesislib chapter4 --scale book --study large --out runs/c4 --run --workers 2
+    python -m thesislib summarise --runs runs/c4 --out book/precomputed/chapter4/large.json
     python -m thesislib chapter5 --scale full --estimate --workers 16        # what a plan costs, before it runs
     THESISLIB_RUNS=runs/full make book                                   # notebook 04 plots those runs
 
@@ -354,7 +354,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--stage", choices=("all", "collections", "models"), default="all",
                    help="with --run: the collections, the autoencoder studies on finished ones, or both (default)")
     g.add_argument("--study", action="append", default=None,
-                   help="only this study of the plan (repeatable; collections, thousand)")
+                   help="only this study of the plan (repeatable; collections, large)")
     g.add_argument("--budget-factor", type=int, default=1,
                    help="times as many MAP-Elites iterations per collection (the same initial policies)")
     g.add_argument("--estimate", action="store_true", help="print what the plan costs on this machine instead")

@@ -17,11 +17,11 @@ from thesislib.qd.studies.batch import start_or_resume
 from thesislib.qd.studies.chapter4 import (chapter4_jobs, chapter4_plan, collection_budget, collection_run, model_jobs, run_collection,
                                           select4, study_folder, study_jobs)
 
-SMOKE = ["--scale", "smoke", "--study", "thousand"]
+SMOKE = ["--scale", "smoke", "--study", "large"]
 
 
 def _study():
-    return chapter4_plan("smoke").study("thousand")
+    return chapter4_plan("smoke").study("large")
 
 
 def test_chapter4_prints_one_run_command_per_collection_then_the_model_stage(capsys, tmp_path):
@@ -69,8 +69,8 @@ def test_run_resumes_continues_past_a_failure_records_provenance_and_summarises(
     whole = start_or_resume(tmp_path / "whole", unfinished, loops, build=collection_run)
     assert resumed.loop == loops and np.array_equal(resumed.archive.params, whole.archive.params)
     # the model jobs of the damaged collection failed, the others are written
-    written = [j for j in model_jobs(select4(chapter4_plan("smoke"), ["thousand"])) if (tmp_path / j[2]).exists()]
-    assert len(written) == len(model_jobs(select4(chapter4_plan("smoke"), ["thousand"]))) - len(st.models)
+    written = [j for j in model_jobs(select4(chapter4_plan("smoke"), ["large"])) if (tmp_path / j[2]).exists()]
+    assert len(written) == len(model_jobs(select4(chapter4_plan("smoke"), ["large"]))) - len(st.models)
     with pytest.raises(PrecomputedError, match="missing"):
         ch4_files.write(tmp_path, tmp_path / "ch4.json")
     # repaired, a second call runs only what is left
@@ -79,7 +79,7 @@ def test_run_resumes_continues_past_a_failure_records_provenance_and_summarises(
     damaged.rmdir()
     assert _run(tmp_path) == 0
     prov = json.loads((tmp_path / "provenance.json").read_text())
-    assert prov["kind"] == "chapter4" and prov["studies"] == ["thousand"] and len(prov["calls"]) == 2
+    assert prov["kind"] == "chapter4" and prov["studies"] == ["large"] and len(prov["calls"]) == 2
     call = prov["calls"][-1]
     assert call["command"].startswith("python -m thesislib chapter4 --scale smoke") and call["runs_failed"] == 0
     assert {"commit", "started", "finished", "wall_seconds", "machine"} <= set(call)

@@ -120,7 +120,7 @@ def test_a_call_records_the_commit_its_runs_started_from(tmp_path):
 @pytest.mark.parametrize("path", COMMITTED4 or [None], ids=[p.name for p in COMMITTED4] or ["none-committed"])
 def test_committed_chapter4_studies_match_their_provenance(path):
     """Every chapter-4 file reads back and holds exactly its plan's collections, finished, with every
-    model of the conditions studied; the ``thousand`` study's collections hold 1,000 elites or more."""
+    model of the conditions studied."""
     if path is None:
         pytest.skip("no chapter-4 study is committed yet")
     from thesislib.qd.io import collections as ch4_files
@@ -136,7 +136,5 @@ def test_committed_chapter4_studies_match_their_provenance(path):
         assert e["evaluations"] == e["log"][-1][0] == st.budget.evaluations and e["log"][-1][1] == e["size"]
         assert e["n_equal"] <= e["size"]
         assert set(e["models"]) == (set(st.models) if e["condition"] in st.studied else set())
-        if st.name == "thousand":
-            assert e["size"] >= 1000, f"{e['folder']} holds {e['size']} elites"
     note = settings_differ(prov)
     assert note is None or "Rerunning it here gives other numbers" in note

@@ -164,24 +164,27 @@ class Chapter4Plan:
         raise ValueError(f"chapter 4's plan has no study {name!r}; it has {', '.join(s.name for s in self.studies)}")
 
 
-#: the committed study (issue 24): collections of at least 1,000 elites on the thesis' task, 3 seeds
-_THOUSAND = CollectionBudget(n_init=1000, batch_size=200, iterations=300, seeds=3, latent=20, epochs=300, lr=1e-3,
-                             grid_points=25)
+#: the committed study (issue 24): every add condition, 3 seeds, collections 14x the book's budget (41,000
+#: evaluations: a few hundred elites each on the original Kicker, which fills slowly: the first such
+#: collection held 337 elites after 61,000). 1,000 elites take about 300,000 evaluations per collection;
+#: ``--budget-factor 8`` continues the same checkpoints to 321,000.
+_LARGE = CollectionBudget(n_init=1000, batch_size=200, iterations=200, seeds=3, latent=20, epochs=300, lr=1e-3,
+                          grid_points=25)
 
 
 def chapter4_plan(scale: str | None = None) -> Chapter4Plan:
     """Chapter 4's studies at ``scale``: ``collections``, the notebook's own (every add condition, the
     scale's budget and seeds, the autoencoders on seed 0's collections of :data:`CH4_STUDIED` in the
-    notebook, on every seed's here); at ``book`` scale also ``thousand``, collections of 1,000 elites
-    and more (61,000 evaluations each, 3 seeds) for the committed results under ``book/precomputed/``.
-    ``smoke`` has a tiny ``thousand`` of the same shape, for the tests."""
+    notebook, on every seed's here); at ``book`` scale also ``large``, every add condition with 3 seeds at
+    41,000 evaluations per collection, for the committed results under ``book/precomputed/chapter4/``.
+    ``smoke`` has a tiny ``large`` of the same shape, for the tests."""
     scale = _scale.current() if scale is None else _scale.validate(scale)
     b = collection_budget(scale)
     studies = [Chapter4Study("collections", CH4_ENV, ADD_CONDITIONS, b.seeds, b, b.iterations)]
     if scale == "book":
-        studies.append(Chapter4Study("thousand", CH4_ENV, ADD_CONDITIONS, _THOUSAND.seeds, _THOUSAND, 25))
+        studies.append(Chapter4Study("large", CH4_ENV, ADD_CONDITIONS, _LARGE.seeds, _LARGE, 25))
     elif scale == "smoke":
-        studies.append(Chapter4Study("thousand", CH4_ENV, ADD_CONDITIONS[:2], 2, replace(b, seeds=2, iterations=4), 2,
+        studies.append(Chapter4Study("large", CH4_ENV, ADD_CONDITIONS[:2], 2, replace(b, seeds=2, iterations=4), 2,
                                      models=("ae-fc", "vae"), studied=ADD_CONDITIONS[:2]))
     return Chapter4Plan(scale, tuple(studies))
 
