@@ -291,7 +291,7 @@ def test_no_page_scrolls_sideways_on_a_phone(entry, server, browser):
 
 #: the narrowest a claims cell may be drawn (px): on a phone the rows become cards (issue 23: the
 #: "Measured" column had shrunk to 1-3 characters a line)
-MIN_CLAIMS_CELL_PX = {1280: 60, 390: 250}
+MIN_CLAIMS_CELL_PX = {1280: 60, 390: 250}  # cells and the tables' captions
 
 
 @pytest.mark.slow
@@ -300,8 +300,8 @@ MIN_CLAIMS_CELL_PX = {1280: 60, 390: 250}
 def test_claims_cells_keep_a_readable_width(entry, width, server, browser):
     visit = Visit(browser, server, entry, width=width)
     try:
-        cells = visit.page.locator("table.claims-table td").evaluate_all(
-            "tds => tds.filter(td => td.innerText.trim().length > 3).map(td => [Math.round(td.getBoundingClientRect().width), td.innerText.slice(0, 30)])")
+        cells = visit.page.locator("table.claims-table td, table.claims-table caption").evaluate_all(
+            "els => els.filter(e => e.innerText.trim().length > 3).map(e => [Math.round(e.getBoundingClientRect().width), e.innerText.slice(0, 30)])")
         assert cells, f"{entry}: no claims cells"
         narrow = [c for c in cells if c[0] < MIN_CLAIMS_CELL_PX[width]]
         assert not narrow, f"{entry} at {width} px: claims cells narrower than {MIN_CLAIMS_CELL_PX[width]} px: {narrow[:4]}"
