@@ -1,4 +1,4 @@
-"""``--estimate``: a plan's cost from rates measured on this machine, cached by machine (thesislib.estimate)."""
+"""``--estimate``: a plan's cost from rates measured on this machine, cached by machine (thesislib.qd.studies.estimate)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from thesislib import estimate
+from thesislib.qd.studies import estimate
 from thesislib.cli import main
 from thesislib.qd.studies.chapter4 import chapter4_plan, select4
 

@@ -44,7 +44,7 @@ checkpointed), then the autoencoder studies on the finished collections
 (:mod:`thesislib.qd.studies.chapter4_models`), which ``--run`` runs after the
 collections (``--stage`` picks one part); both resume and go on past failures.
 ``--estimate`` (both) prints what a plan costs on this machine
-(:mod:`thesislib.estimate`) instead of running it.
+(:mod:`thesislib.qd.studies.estimate`) instead of running it.
 
 ``chapter5`` lists the runs behind notebook 04
 (:func:`thesislib.qd.studies.chapter5.chapter5_jobs`) as ``run`` command lines,
@@ -76,8 +76,11 @@ from .qd.io.precomputed import PrecomputedError, commit, record_call, write
 from .qd.io.runs import RunsError, run_name
 from .qd.methods.config import RunConfig
 from .qd.studies.batch import Batch, start_or_resume
+from .qd.studies import chapter4_files as ch4_files
 from .qd.studies.chapter4 import chapter4_plan, collection_run, model_jobs, select4, study_folder, study_jobs
+from .qd.studies.chapter4_models import run_model_jobs
 from .qd.studies.chapter5 import chapter5_jobs, chapter5_plan, run_config, search_budget, select
+from .qd.studies.estimate import estimate_chapter4, estimate_chapter5
 
 _REQUIRED = {"env": "kicker", "method": "poms", "seed": 0}  # RunConfig fields run_config takes positionally
 _FROM_BUDGET = {"latent", "n_init", "batch_size", "iterations_per_loop", "train_lr", "train_max_epochs",
@@ -179,8 +182,6 @@ def cmd_chapter5(args) -> int:
     jobs = chapter5_jobs(plan)
     root = Path(args.out)
     if args.estimate:
-        from .estimate import estimate_chapter5
-
         print(estimate_chapter5(plan, args.workers, dask=bool(args.scheduler)).text())
         return 0
     if not args.run:
@@ -226,8 +227,6 @@ def cmd_chapter4(args) -> int:
         return 2
     root = Path(args.out)
     if args.estimate:
-        from .estimate import estimate_chapter4
-
         print(estimate_chapter4(plan, args.workers, dask=bool(args.scheduler)).text())
         return 0
     by_study = [(st, study_jobs(st)) for st in plan.studies]
@@ -260,8 +259,6 @@ def cmd_chapter4(args) -> int:
                     done += batch.done
                     failed += [f"{st.name}/{line}" for line in batch.failed]
             if args.stage in ("all", "models"):
-                from .qd.studies.chapter4_models import run_model_jobs
-
                 current = None
                 d, f = run_model_jobs(model_jobs(plan), root, executor, report=report)
                 done, failed = done + d, failed + f
@@ -291,8 +288,6 @@ def _plan_record(plan, args) -> dict:
 
 
 def cmd_summarise(args) -> int:
-    from .qd.io import collections as ch4_files
-
     try:
         prov = Path(args.runs) / "provenance.json"
         kind = json.loads(prov.read_text(encoding="utf-8")).get("kind") if prov.exists() else None

@@ -29,7 +29,7 @@ from thesislib.informed.experiment import budget as ch3_budget
 from thesislib.qd.studies.chapter4 import collection_budget
 from thesislib.qd.studies.chapter5 import chapter5_plan
 from thesislib.paths import REPO_ROOT as REPO
-from thesislib.qd.io.collections import read as read_ch4
+from thesislib.qd.studies.chapter4_files import read as read_ch4
 from thesislib.qd.io.precomputed import read as read_precomputed
 from thesislib.qd.studies.chapter5_report import THESIS_EVALUATIONS
 

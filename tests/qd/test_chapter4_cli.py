@@ -11,7 +11,7 @@ import pytest
 
 from thesislib.cli import _config, build_parser, main
 from thesislib.qd.io import checkpoints
-from thesislib.qd.io import collections as ch4_files
+from thesislib.qd.studies import chapter4_files as ch4_files
 from thesislib.qd.io.precomputed import PrecomputedError
 from thesislib.qd.studies.batch import start_or_resume
 from thesislib.qd.studies.chapter4 import (chapter4_jobs, chapter4_plan, collection_budget, collection_run, model_jobs, run_collection,

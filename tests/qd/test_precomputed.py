@@ -15,7 +15,7 @@ from thesislib.paths import REPO_ROOT
 
 REPO = REPO_ROOT
 COMMITTED = sorted((REPO / "book" / "precomputed").glob("*.json"))
-#: chapter 4's committed studies (thesislib.qd.io.collections)
+#: chapter 4's committed studies (thesislib.qd.studies.chapter4_files)
 COMMITTED4 = sorted((REPO / "book" / "precomputed" / "chapter4").glob("*.json"))
 
 
@@ -123,7 +123,7 @@ def test_committed_chapter4_studies_match_their_provenance(path):
     model of the conditions studied."""
     if path is None:
         pytest.skip("no chapter-4 study is committed yet")
-    from thesislib.qd.io import collections as ch4_files
+    from thesislib.qd.studies import chapter4_files as ch4_files
     from thesislib.qd.studies.chapter4 import study_folder, study_jobs
 
     entries, prov = ch4_files.read(path)

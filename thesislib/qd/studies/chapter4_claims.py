@@ -6,7 +6,7 @@ thesis numbers and rules whatever the data's origin; ``label`` is appended to
 each claim (e.g. " (precomputed, 51,000 evaluations per collection)"),
 ``precomputed`` and ``budget`` go to every row. The notebook calls each beside
 its evidence; :func:`precomputed_rows` calls them all on a file of
-:func:`thesislib.qd.io.collections.write`.
+:func:`thesislib.qd.studies.chapter4_files.write`.
 """
 
 from __future__ import annotations
@@ -106,7 +106,7 @@ def training_rows(table, relative_test: dict, label: str = "", **kw) -> None:
 
 def precomputed_rows(table, entries: list[dict], name: str) -> dict:
     """Every row of chapter 4 from the collections of a committed study (``entries`` of
-    :func:`thesislib.qd.io.collections.read`), marked as precomputed at its budget; returns the per-group
+    :func:`thesislib.qd.studies.chapter4_files.read`), marked as precomputed at its budget; returns the per-group
     numbers it judged (for the notebook's tables)."""
     evaluations = max(e["evaluations"] for e in entries)
     conditions = list(dict.fromkeys(e["condition"] for e in entries))

@@ -23,6 +23,7 @@ from typing import Callable
 
 import numpy as np
 
+from ...envs.registry import env_info
 from ...files import atomic_write_text, one_line
 from ...manifold import make_model, train, transformation_map
 from ...seeding import seeded_torch
@@ -40,8 +41,6 @@ def _round(values, digits: int = 6) -> list[float]:
 def model_study(archive, model_name: str, study: Chapter4Study) -> dict:
     """Train ``model_name`` on ``archive``'s elites at ``study``'s budget (torch's generator seeded 0 for
     the initial weights, as in the notebook); the losses per epoch and T(z) summarised."""
-    from ...envs.registry import env_info
-
     spec = env_info(study.env).policy
     t0 = time.perf_counter()
     with seeded_torch(0):

@@ -173,7 +173,7 @@ def training_figure(histories: dict, collections, best_test: dict, model: str = 
 
 
 def precomputed_figure(entries: list[dict]):
-    """A committed study (``entries`` of :func:`thesislib.qd.io.collections.read`): collection size against
+    """A committed study (``entries`` of :func:`thesislib.qd.studies.chapter4_files.read`): collection size against
     evaluations per add condition (median over seeds, the seeds' range shaded), and the final sizes of
     every collection beside the thousand-elite mark."""
     conditions = list(dict.fromkeys(e["condition"] for e in entries))

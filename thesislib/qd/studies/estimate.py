@@ -39,6 +39,22 @@ from pathlib import Path
 
 import numpy as np
 
+from ... import dispatch
+from ...envs import compiled_box2d
+from ...envs.registry import env_class, env_info
+from ...evaluate import evaluate
+from ...files import atomic_write_text
+from ...manifold import TrainConfig, make_model, train, transformation_map
+from ...paths import REPO_ROOT
+from ...policies import init_uniform
+from ...pool import process_pool
+from ...seeding import seeded_torch
+from ..io.precomputed import read as read_precomputed
+from ..methods.build import make_run
+from ..methods.config import RunConfig
+from ..methods.registry import METHODS, table_latent
+from . import chapter4_files
+
 __all__ = ["Estimate", "calibration", "estimate_chapter4", "estimate_chapter5", "cache_path"]
 
 CALIBRATION_VERSION = 1
@@ -52,9 +68,6 @@ def cache_path() -> Path:
 
 def machine_key() -> str:
     """What the calibration depends on: CPU, cores, the engine that runs, library versions."""
-    from . import dispatch
-    from .envs import compiled_box2d
-
     cpu = dispatch.cpu()
     engine = "compiled" if compiled_box2d.available() else "lean"
     return json.dumps({"cpu": cpu.get("model") or cpu.get("arch"), "cores": os.cpu_count(), "engine": engine,
@@ -72,7 +85,6 @@ def _load_cache() -> dict:
 
 
 def _store(key: str, name: str, value) -> None:
-    from .files import atomic_write_text
 
     data = _load_cache()
     data.setdefault(key, {})[name] = value
@@ -92,21 +104,17 @@ def _cached(name: str, measure):
 
 def _policies(env: str, n: int = 40) -> np.ndarray:
     """What a search evaluates early on: random policies and mutants of the elites they give."""
-    from .qd.methods.build import make_run
-    from .qd.methods.config import RunConfig
 
     run = make_run(RunConfig(env=env, method="mape-iso", seed=12345, n_init=n, batch_size=n, iterations_per_loop=1))
     run.run_loops(1)
     params, _ = run.emitter.ask(run.archive, n, run.rng)
     init = run.init_rng
-    from .policies import init_uniform
 
     return np.concatenate([init_uniform(run.info.policy, n, init), params])
 
 
 def _rate(env: str) -> float:
     """Evaluations per core-second on ``env`` (serial, the engine that runs here)."""
-    from .evaluate import evaluate
 
     params = _policies(env)
     evaluate(env, params[:4], trace=False)  # warm up
@@ -117,8 +125,6 @@ def _rate(env: str) -> float:
 
 def _scaling(env: str, dask: bool) -> float:
     """Speed-up of 2 workers over 1 on one search batch (process pool, or a Dask LocalCluster)."""
-    from .evaluate import evaluate
-    from .pool import process_pool
 
     params = np.tile(_policies(env, 25), (BATCH // 50, 1))[:BATCH]
     t = time.perf_counter()
@@ -145,9 +151,6 @@ def _train_rate(env: str, model: str, latent: int) -> dict:
     thread, and seconds per T(z) point."""
     import torch
 
-    from .envs.registry import env_info
-    from .manifold import TrainConfig, make_model, train, transformation_map
-    from .seeding import seeded_torch
 
     spec = env_info(env).policy
     rows = 700
@@ -228,7 +231,6 @@ def estimate_chapter4(plan, workers: int = 1, dask: bool = False, sizes: dict | 
     """The cost of a :class:`~thesislib.qd.studies.chapter4.Chapter4Plan` on ``workers`` workers.
     ``sizes``: ``{study name: final collection size}`` (default: from a committed study of the same
     budget under ``book/precomputed/``, else the cells of the grid at most)."""
-    from .envs.registry import env_class
 
     est = Estimate(f"chapter 4 at {plan.scale} scale, studies {', '.join(s.name for s in plan.studies)}",
                    max(1, int(workers)), _where(dask))
@@ -247,30 +249,38 @@ def estimate_chapter4(plan, workers: int = 1, dask: bool = False, sizes: dict | 
                          "rate": cal["evaluations_per_core_second"], "speedup": speed,
                          "evaluation_seconds": st.evaluations / (cal["evaluations_per_core_second"] * speed),
                          "training_seconds": training, "trainings": trainings, "epochs": st.budget.epochs})
-        est.notes.append(f"{st.name}: training assumed on collections of {size:,} elites at the epoch cap")
+        est.notes.append(f"{st.name}: training assumed on collections of {size:,} elites at the epoch cap"
+                         + ("" if _committed_size4(st) else " (no committed chapter-4 study to read sizes from: "
+                            "a bound)"))
     return est
 
 
 def _committed_size4(study) -> int | None:
-    from .paths import REPO_ROOT
-    from .qd.io import collections as files
+    """The median size the committed chapter-4 collections on ``study``'s task have after its evaluations
+    (their logs; past a log's end, its last fifth's growth rate continued), or None without such files."""
 
+    target, found = study.budget.evaluations, []
     for path in sorted((REPO_ROOT / "book" / "precomputed" / "chapter4").glob("*.json")):
         try:
-            entries, _ = files.read(path)
+            entries, _ = chapter4_files.read(path)
         except ValueError:
             continue
-        same = [e["size"] for e in entries if e["study"] == study.name and e["evaluations"] == study.budget.evaluations]
-        if same:
-            return int(np.median(same))
-    return None
+        for e in entries:
+            if e["env"] != study.env:
+                continue
+            log = np.asarray(e["log"], dtype=float)
+            if log[-1, 0] >= target:
+                found.append(float(np.interp(target, log[:, 0], log[:, 1])))
+            else:
+                k = int(0.8 * (len(log) - 1))
+                rate = (log[-1, 1] - log[k, 1]) / max(log[-1, 0] - log[k, 0], 1.0)
+                found.append(float(log[-1, 1] + rate * (target - log[-1, 0])))
+    return int(round(np.median(found))) if found else None
 
 
 def estimate_chapter5(plan, workers: int = 1, dask: bool = False) -> Estimate:
     """The cost of a :class:`~thesislib.qd.studies.chapter5.Chapter5Plan` on ``workers`` workers (the runs
     one after another, each batch spread over the workers, the retrainings in the main process)."""
-    from .envs.registry import env_class
-    from .qd.methods.registry import METHODS, table_latent
 
     est = Estimate(f"chapter 5 at {plan.scale} scale, studies {', '.join(s.name for s in plan.studies)}",
                    max(1, int(workers)), _where(dask))
@@ -314,12 +324,9 @@ _LOGS: list = []
 def _committed_logs() -> list[tuple[str, list[tuple[int, int]]]]:
     """``[(env, [(evaluations, size), ...]), ...]`` of every committed chapter-5 run (read once)."""
     if not _LOGS:
-        from .paths import REPO_ROOT
-        from .qd.io.precomputed import read
-
         for path in sorted((REPO_ROOT / "book" / "precomputed").glob("*.json")):
             try:
-                runs, _ = read(path)
+                runs, _ = read_precomputed(path)
             except ValueError:
                 continue
             _LOGS.extend((r["env"], [(e["evaluations"], e["size"]) for e in r["log"]]) for r in runs)

@@ -19,8 +19,10 @@ import json
 from pathlib import Path
 
 from ...files import atomic_write_text
-from .checkpoints import CheckpointError, resume
-from .precomputed import PROVENANCE, PrecomputedError, _check_provenance
+from ..io.checkpoints import CheckpointError, resume
+from ..io.precomputed import PROVENANCE, PrecomputedError, _check_provenance
+from .chapter4 import chapter4_plan, collection_config, select4, study_folder
+from .chapter4_models import collection_diagnostics
 
 __all__ = ["FORMAT4", "write", "read", "plan_of"]
 
@@ -29,8 +31,6 @@ FORMAT4 = "chapter4-1"
 
 def plan_of(provenance: dict):
     """The :class:`~thesislib.qd.studies.chapter4.Chapter4Plan` a runs folder was made with."""
-    from ..studies.chapter4 import chapter4_plan, select4
-
     try:
         return select4(chapter4_plan(provenance["scale"]), provenance["studies"], int(provenance["budget_factor"]))
     except (KeyError, TypeError, ValueError) as err:
@@ -40,9 +40,6 @@ def plan_of(provenance: dict):
 def write(runs_folder, out) -> Path:
     """Summarise the chapter-4 runs folder ``runs_folder`` into the JSON file ``out``; every collection
     of the plan must be finished (a missing one is named)."""
-    from ..studies.chapter4 import collection_config, study_folder
-    from ..studies.chapter4_models import collection_diagnostics
-
     runs_folder = Path(runs_folder)
     prov_path = runs_folder / PROVENANCE
     if not prov_path.exists():
