@@ -60,7 +60,7 @@ def test_the_estimate_adds_evaluations_at_the_measured_rate_over_the_workers(mon
     per = st.budget.epochs * 0.7 * 1200 * 1e-4 + st.budget.grid_points ** 2 * 1e-3
     assert one.rows[0]["training_seconds"] == pytest.approx(trainings * per)
     assert two.rows[0]["training_seconds"] == pytest.approx(trainings * per / 2)
-    assert "wall time: about" in two.text() and f"{st.evaluations:,} evaluations" in two.text()
+    assert "of evaluations, plus at most" in two.text() and f"{st.evaluations:,} evaluations" in two.text()
 
 
 def test_chapter5_estimate_counts_every_run_of_the_plan(monkeypatch, capsys):

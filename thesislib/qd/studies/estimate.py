@@ -218,7 +218,10 @@ class Estimate:
                          f"{r['rate']:.0f} evaluations per core-second here, x{r['speedup']:.2f} on {self.workers} -> "
                          f"{_hours(r['evaluation_seconds'])}; training {_hours(r['training_seconds'])} "
                          f"({r['trainings']} trainings, epoch cap {r['epochs']})")
-        lines.append(f"  wall time: about {_hours(self.wall_seconds)}")
+        evals = sum(r["evaluation_seconds"] for r in self.rows)
+        trains = sum(r["training_seconds"] for r in self.rows)
+        lines.append(f"  wall time: about {_hours(evals)} of evaluations, plus at most {_hours(trains)} of training "
+                     f"(epoch caps, archive sizes bounded as noted): {_hours(evals)} to {_hours(evals + trains)}")
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
