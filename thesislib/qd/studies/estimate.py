@@ -278,7 +278,7 @@ def _committed_size4(study) -> int | None:
                 k = int(0.8 * (len(log) - 1))
                 rate = (log[-1, 1] - log[k, 1]) / max(log[-1, 0] - log[k, 0], 1.0)
                 found.append(float(log[-1, 1] + rate * (target - log[-1, 0])))
-    return int(round(np.median(found))) if found else None
+    return min(int(round(np.median(found))), env_class(study.env).descriptor.n_cells) if found else None
 
 
 def estimate_chapter5(plan, workers: int = 1, dask: bool = False) -> Estimate:
