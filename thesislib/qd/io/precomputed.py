@@ -31,7 +31,7 @@ from ...paths import REPO_ROOT
 from .runs import load_runs
 
 __all__ = ["PROVENANCE", "FORMAT", "PrecomputedError", "machine", "settings_differ", "commit", "record_call", "write",
-           "read"]
+           "read", "load_checked"]
 
 PROVENANCE = "provenance.json"
 FORMAT = 1
@@ -153,18 +153,25 @@ def _check_provenance(provenance, where, command: str = "chapter5") -> None:
             raise PrecomputedError(f"{where}: call {i} ran {call['command']!r}, not `python -m thesislib {command}`")
 
 
-def read(path) -> tuple[list[dict], dict]:
-    """``(runs, provenance)`` from a file of :func:`write`; each run as :func:`~thesislib.qd.io.runs.load_runs`
-    gives it (``cells``, ``values``, ``fitness`` as arrays)."""
-    path = Path(path)
+def load_checked(path: Path, fmt, command: str) -> dict:
+    """A committed results file as a dict, after checking its format (``fmt``) and that its provenance
+    records calls of ``python -m thesislib <command>``; a :class:`PrecomputedError` names what is wrong."""
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
         raise PrecomputedError(f"{path} cannot be read ({type(err).__name__}: {err})") from None
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
+    if not isinstance(data, dict) or data.get("format") != fmt:
         raise PrecomputedError(f"{path}: format {data.get('format') if isinstance(data, dict) else None!r}, "
-                               f"expected {FORMAT}")
-    _check_provenance(data.get("provenance"), path)
+                               f"expected {fmt!r}")
+    _check_provenance(data.get("provenance"), path, command=command)
+    return data
+
+
+def read(path) -> tuple[list[dict], dict]:
+    """``(runs, provenance)`` from a file of :func:`write`; each run as :func:`~thesislib.qd.io.runs.load_runs`
+    gives it (``cells``, ``values``, ``fitness`` as arrays)."""
+    path = Path(path)
+    data = load_checked(path, FORMAT, "chapter5")
     runs = data.get("runs")
     if not isinstance(runs, list) or not runs:
         raise PrecomputedError(f"{path} holds no runs")

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from ...files import atomic_write_text
 from ..io.checkpoints import CheckpointError, resume
-from ..io.precomputed import PROVENANCE, PrecomputedError, _check_provenance
+from ..io.precomputed import PROVENANCE, PrecomputedError, _check_provenance, load_checked
 from .chapter4 import chapter4_plan, collection_config, select4, study_folder
 from .chapter4_models import collection_diagnostics
 
@@ -91,14 +91,7 @@ _ENTRY_KEYS = {"study": str, "condition": str, "seed": int, "evaluations": int, 
 def read(path) -> tuple[list[dict], dict]:
     """``(collections, provenance)`` from a file of :func:`write`."""
     path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise PrecomputedError(f"{path} cannot be read ({type(err).__name__}: {err})") from None
-    if not isinstance(data, dict) or data.get("format") != FORMAT4:
-        raise PrecomputedError(f"{path}: format {data.get('format') if isinstance(data, dict) else None!r}, "
-                               f"expected {FORMAT4!r}")
-    _check_provenance(data.get("provenance"), path, command="chapter4")
+    data = load_checked(path, FORMAT4, "chapter4")
     collections = data.get("collections")
     if not isinstance(collections, list) or not collections:
         raise PrecomputedError(f"{path} holds no collections")
