@@ -39,8 +39,9 @@ seconds. ``chapter5 --run`` goes on past a run that fails, lists the failures
 at the end (exit code 1), and a second call retries them.
 
 ``chapter4`` does the same for notebook 03 (:mod:`thesislib.qd.studies.chapter4`): one
-``run`` command per collection (add condition x seed; MAPE-Iso on the core loop,
-checkpointed), then the autoencoder studies on the finished collections
+``chapter4 --collection CONDITION/SEED --run`` command per collection (add condition x seed;
+MAPE-Iso on the core loop with chapter 4's random streams, checkpointed; a study with a stop size
+runs each collection until it holds that many elites), then the autoencoder studies on the finished collections
 (:mod:`thesislib.qd.studies.chapter4_models`), which ``--run`` runs after the
 collections (``--stage`` picks one part); both resume and go on past failures.
 ``--estimate`` (both) prints what a plan costs on this machine
@@ -229,14 +230,21 @@ def cmd_chapter4(args) -> int:
     if args.estimate:
         print(estimate_chapter4(plan, args.workers, dask=bool(args.scheduler)).text())
         return 0
-    by_study = [(st, study_jobs(st)) for st in plan.studies]
+    try:
+        by_study = _chapter4_jobs(plan, args.collection)
+    except ValueError as err:
+        print(f"thesislib: {err}", file=sys.stderr)
+        return 2
+    folders = {study_folder(st, config) for st, jobs in by_study for config, _ in jobs}
+    models = [job for job in model_jobs(plan) if job[0] in folders]
+    factor = f" --budget-factor {args.budget_factor}" if args.budget_factor != 1 else ""
     if not args.run:
         for st, jobs in by_study:
-            for config, loops in jobs:
-                print(_command_line(config, loops, scale, root / study_folder(st, config)))
+            for config, _ in jobs:
+                print(f"python -m thesislib chapter4 --scale {scale} --study {st.name}{factor} "
+                      f"--collection {config.add_condition}/{config.seed} --out {root} --run --stage collections")
         studies = "".join(f" --study {st.name}" for st in plan.studies)
-        factor = f" --budget-factor {args.budget_factor}" if args.budget_factor != 1 else ""
-        print(f"# then, on the finished collections, the autoencoder studies ({len(model_jobs(plan))} jobs):\n"
+        print(f"# then, on the finished collections, the autoencoder studies ({len(models)} jobs):\n"
               f"python -m thesislib chapter4 --scale {scale}{studies}{factor} --out {root} --run --stage models")
         return 0
     report = lambda line, ok: print(line, file=sys.stdout if ok else sys.stderr, flush=True)  # noqa: E731
@@ -253,14 +261,15 @@ def cmd_chapter4(args) -> int:
         with stop_on_signals(), _executor(args) as executor:
             if args.stage in ("all", "collections"):
                 for st, jobs in by_study:
-                    batch = Batch(jobs, root / st.name, scale, report=report, build=collection_run)
+                    batch = Batch(jobs, root / st.name, scale, report=report, build=collection_run,
+                                  stop_size=st.stop_size)
                     current = batch
                     batch.run(executor)
                     done += batch.done
                     failed += [f"{st.name}/{line}" for line in batch.failed]
             if args.stage in ("all", "models"):
                 current = None
-                d, f = run_model_jobs(model_jobs(plan), root, executor, report=report)
+                d, f = run_model_jobs(models, root, executor, report=report)
                 done, failed = done + d, failed + f
     except Interrupted as stop:
         record()
@@ -279,6 +288,24 @@ def cmd_chapter4(args) -> int:
               f"them:\n  " + "\n  ".join(failed), file=sys.stderr)
         return 1
     return 0
+
+
+def _chapter4_jobs(plan, wanted=None) -> list:
+    """``[(study, [(RunConfig, loops), ...]), ...]`` of ``plan``; with ``wanted`` (``--collection`` values,
+    ``CONDITION/SEED``), only those collections."""
+    by_study = [(st, study_jobs(st)) for st in plan.studies]
+    if not wanted:
+        return by_study
+    chosen = set()
+    for value in wanted:
+        condition, _, seed = value.partition("/")
+        ok = [st for st in plan.studies if condition in st.conditions and seed.isdigit() and int(seed) < st.seeds]
+        if not ok:
+            known = "; ".join(f"{st.name}: {', '.join(st.conditions)} with seeds 0-{st.seeds - 1}"
+                              for st in plan.studies)
+            raise ValueError(f"--collection must be CONDITION/SEED of the chosen studies ({known}); got {value!r}")
+        chosen.add((condition, int(seed)))
+    return [(st, [(c, n) for c, n in jobs if (c.add_condition, c.seed) in chosen]) for st, jobs in by_study]
 
 
 def _plan_record(plan, args) -> dict:
@@ -349,9 +376,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--stage", choices=("all", "collections", "models"), default="all",
                    help="with --run: the collections, the autoencoder studies on finished ones, or both (default)")
     g.add_argument("--study", action="append", default=None,
-                   help="only this study of the plan (repeatable; collections, large)")
+                   help="only this study of the plan (repeatable; collections, large, thousand)")
     g.add_argument("--budget-factor", type=int, default=1,
                    help="times as many MAP-Elites iterations per collection (the same initial policies)")
+    g.add_argument("--collection", action="append", default=None, metavar="CONDITION/SEED",
+                   help="only this collection (repeatable; e.g. neighbour-different/2) and its autoencoder studies")
     g.add_argument("--estimate", action="store_true", help="print what the plan costs on this machine instead")
     _add_executor_args(g)
     s = sub.add_parser("summarise", help="write the summaries of a runs folder, with its provenance, to one JSON file")

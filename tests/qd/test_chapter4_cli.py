@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from thesislib.cli import _config, build_parser, main
+from thesislib.cli import _chapter4_jobs, build_parser, main
 from thesislib.qd.io import checkpoints
 from thesislib.qd.studies import chapter4_files as ch4_files
 from thesislib.qd.io.precomputed import PrecomputedError
-from thesislib.qd.studies.batch import start_or_resume
+from thesislib.qd.studies.batch import Batch, start_or_resume
 from thesislib.qd.studies.chapter4 import (chapter4_jobs, chapter4_plan, collection_budget, collection_run, model_jobs, run_collection,
                                           select4, study_folder, study_jobs)
 
@@ -24,7 +24,9 @@ def _study():
     return chapter4_plan("smoke").study("large")
 
 
-def test_chapter4_prints_one_run_command_per_collection_then_the_model_stage(capsys, tmp_path):
+def test_chapter4_prints_one_command_per_collection_then_the_model_stage(capsys, tmp_path):
+    """Each printed line runs exactly its collection (through the same Batch as ``--run``), the last the
+    model stage."""
     plan = chapter4_plan("smoke")
     assert main(["chapter4", "--scale", "smoke", "--out", str(tmp_path)]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
@@ -32,9 +34,17 @@ def test_chapter4_prints_one_run_command_per_collection_then_the_model_stage(cap
     assert len(lines) == len(jobs) + 2  # the collections, then a comment and the model stage's command
     for line, (study, config, loops) in zip(lines, jobs):
         args = build_parser().parse_args(shlex.split(line)[3:])
-        assert _config(args) == (config, loops), line
-        assert Path(args.out) == tmp_path / study_folder(study, config)
+        assert args.run and args.study == [study.name] and Path(args.out) == tmp_path, line
+        chosen = _chapter4_jobs(select4(plan, args.study), args.collection)
+        assert [(st.name, job) for st, js in chosen for job in js] == [(study.name, (config, loops))], line
     assert lines[-1].endswith("--run --stage models") and f"({len(model_jobs(plan))} jobs)" in lines[-2]
+
+
+def test_a_collection_option_is_checked(capsys, tmp_path):
+    for bad in ("fitness", "fitness/9", "nope/0", "fitness/x"):
+        assert main(["chapter4", *SMOKE, "--collection", bad, "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err
+        assert "--collection must be CONDITION/SEED" in err and repr(bad) in err
 
 
 def test_a_command_line_collection_is_the_notebooks_collection(tmp_path):
@@ -108,3 +118,46 @@ def test_chapter4_options_are_checked(capsys, tmp_path):
     assert "study 'nope' is not in chapter 4's smoke plan" in capsys.readouterr().err
     assert main(["chapter4", "--scale", "smoke", "--budget-factor", "0", "--out", str(tmp_path)]) == 2
     assert "--budget-factor must be a positive integer" in capsys.readouterr().err
+
+
+def test_a_stop_size_collection_is_the_fixed_budget_run_cut_where_it_first_held_that_many(tmp_path):
+    st = chapter4_plan("smoke").study("thousand")
+    config, loops = study_jobs(st)[0]
+    Batch([(config, loops)], tmp_path / "thousand", "smoke", build=collection_run, stop_size=st.stop_size).run()
+    stopped = checkpoints.resume(tmp_path / study_folder(st, config))
+    assert stopped.finished and stopped.stop_size == st.stop_size and stopped.loop < loops
+    sizes = [e.size for e in stopped.log]  # the initial batch, then one entry per iteration
+    per_loop = config.iterations_per_loop
+    assert sizes[-1] >= st.stop_size and sizes[-1 - per_loop] < st.stop_size  # the first checkpoint that held it
+    whole = start_or_resume(tmp_path / "whole", config, stopped.loop, build=collection_run)
+    assert np.array_equal(whole.archive.params, stopped.archive.params)
+    # a collection checkpointed without a stop size (the `large` study's) continues and stops at the same loop
+    old = tmp_path / "old" / "thousand"
+    start_or_resume(old / study_folder(st, config).split("/", 1)[1], config, 1, build=collection_run)
+    Batch([(config, loops)], old, "smoke", build=collection_run, stop_size=st.stop_size).run()
+    again = checkpoints.resume(old / study_folder(st, config).split("/", 1)[1])
+    assert again.loop == stopped.loop and np.array_equal(again.archive.params, stopped.archive.params)
+
+
+def test_a_checkpoint_with_a_bad_stop_size_is_refused(tmp_path):
+    st = chapter4_plan("smoke").study("thousand")
+    config, _ = study_jobs(st)[0]
+    start_or_resume(tmp_path, config, 1, build=collection_run, stop_size=st.stop_size)
+    assert checkpoints.resume(tmp_path).stop_size == st.stop_size
+    state = json.loads((tmp_path / "state.json").read_text())
+    state["stop_size"] = "many"
+    (tmp_path / "state.json").write_text(json.dumps(state))
+    with pytest.raises(checkpoints.CheckpointError, match="stop_size"):
+        checkpoints.resume(tmp_path)
+
+
+@pytest.mark.slow
+def test_a_stop_size_study_runs_trains_and_summarises(tmp_path):
+    st = chapter4_plan("smoke").study("thousand")
+    assert main(["chapter4", "--scale", "smoke", "--study", "thousand", "--out", str(tmp_path), "--run"]) == 0
+    out = tmp_path / "ch4.json"
+    assert main(["summarise", "--runs", str(tmp_path), "--out", str(out)]) == 0
+    entries, provenance = ch4_files.read(out)
+    assert provenance["studies"] == ["thousand"] and len(entries) == st.collections
+    assert all(e["size"] >= st.stop_size and e["evaluations"] < st.budget.evaluations for e in entries)
+    assert all(set(e["models"]) == set(st.models) for e in entries if e["condition"] in st.studied)

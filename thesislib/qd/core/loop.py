@@ -100,6 +100,9 @@ class MapElites:
         self.config = None  # the RunConfig of make_run (what a checkpoint stores)
         self.loop = 0
         self.target_loops = 0
+        #: stop before ``target_loops`` once the archive holds at least this many elites (checked after the
+        #: initial batch and after every loop; ``None``: run every loop). A checkpoint keeps it.
+        self.stop_size: int | None = None
         self.iteration = 0
         self.evaluations = 0
         self.log: list[LogEntry] = []
@@ -187,10 +190,20 @@ class MapElites:
             self.retraining.fit(self.archive, self.loop)
             self.timing["other"] += time.perf_counter() - t
 
+    @property
+    def reached_stop_size(self) -> bool:
+        """Whether the archive holds at least :attr:`stop_size` elites (never, without a stop size)."""
+        return self.stop_size is not None and self.archive.size >= self.stop_size
+
+    @property
+    def finished(self) -> bool:
+        """Whether the run is done: its ``target_loops`` loops, or its stop size reached."""
+        return self.loop >= self.target_loops or self.reached_stop_size
+
     def run_loops(self, loops: int, after_each: Callable[["MapElites"], None] | None = None,
                   progress: bool = False) -> "MapElites":
-        """Run until ``loops`` loops are done (counting loops already done), with ``torch_threads``
-        torch threads. ``after_each(self)`` runs after the initial batch (if this call makes it) and
+        """Run until ``loops`` loops are done (counting loops already done), or until the archive holds
+        :attr:`stop_size` elites, with ``torch_threads`` torch threads. ``after_each(self)`` runs after the initial batch (if this call makes it) and
         after every loop: :func:`thesislib.qd.io.checkpoints.run_loops` writes a checkpoint there."""
         before = torch.get_num_threads()
         torch.set_num_threads(self.torch_threads)
@@ -206,7 +219,7 @@ class MapElites:
             if after_each is not None:
                 after_each(self)
         bar = _progress_bar(loops, self.loop, f"{self.method} on {self.info.name}") if progress else None
-        while self.loop < loops:
+        while self.loop < loops and not self.reached_stop_size:
             self.run_loop()
             if after_each is not None:
                 after_each(self)

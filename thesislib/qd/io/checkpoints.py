@@ -118,7 +118,7 @@ def _state(run, tag: str) -> dict:
     return {
         "version": CHECKPOINT_VERSION, "method": run.config.method, "env": run.config.env,
         "config": run.config.to_dict(), "tag": tag, "loop": run.loop, "target_loops": run.target_loops,
-        "iteration": run.iteration, "evaluations": run.evaluations, "rng": _rng_state(run.rng),
+        "stop_size": run.stop_size, "iteration": run.iteration, "evaluations": run.evaluations, "rng": _rng_state(run.rng),
         "archive_rng": _rng_state(run.archive.rng), "emitter": run.emitter.state_dict(),
         "retraining": None if run.retraining is None else run.retraining.state_dict(),
         "log": [e.to_dict() for e in run.log], "timing": run.timing, "meta": run.meta,
@@ -176,6 +176,9 @@ def _restore(folder: Path, path: Path, state: dict, executor, expect) -> MapElit
     run.emitter.load_state_dict(state["emitter"])
     run.loop, run.iteration, run.evaluations = state["loop"], state["iteration"], state["evaluations"]
     run.target_loops = state["target_loops"]
+    run.stop_size = state.get("stop_size")  # absent in checkpoints written before stop sizes existed
+    if run.stop_size is not None and (isinstance(run.stop_size, bool) or not isinstance(run.stop_size, int)):
+        raise TypeError(f"stop_size must be an integer or null; got {run.stop_size!r}")
     run.log = [LogEntry(**e) for e in state["log"]]
     run.timing = dict(state.get("timing", run.timing))
     run.meta = dict(state.get("meta", {}))

@@ -26,11 +26,12 @@ __all__ = ["start_or_resume", "Batch"]
 
 
 def start_or_resume(folder, config: RunConfig | None, loops: int | None, executor=None, scale: str | None = None,
-                    progress: bool = False, build: Callable = make_run) -> MapElites:
+                    progress: bool = False, build: Callable = make_run, stop_size: int | None = None) -> MapElites:
     """Run ``config`` for ``loops`` loops in ``folder``, checkpointing after each; with ``config=None``,
     continue the checkpoint in ``folder`` up to ``loops`` (default: the loops it was started for).
     ``build(config, executor)`` makes a new run (default :func:`~thesislib.qd.methods.build.make_run`;
-    chapter 4's collections name their random streams their own way).
+    chapter 4's collections name their random streams their own way). ``stop_size``: a new run stops
+    early once its archive holds that many elites (:attr:`MapElites.stop_size`); a resumed one keeps its own.
 
     A new run refuses a folder that already holds a checkpoint (:class:`CheckpointError`).
     """
@@ -43,6 +44,7 @@ def start_or_resume(folder, config: RunConfig | None, loops: int | None, executo
             raise CheckpointError(f"{folder} already holds a checkpoint; use --resume to continue it")
         run = build(config, executor)
         run.meta["scale"] = scale
+        run.stop_size = stop_size
     return checkpoints.run_loops(run, int(loops), folder, progress=progress)
 
 
@@ -50,14 +52,16 @@ class Batch:
     """Jobs ``[(config, loops), ...]`` run one after another into ``root`` (see the module docstring).
 
     ``report(line, ok)`` hears one line per finished or failed run; ``build`` makes a new run (see
-    :func:`start_or_resume`). After :meth:`run`: ``done`` counts
+    :func:`start_or_resume`); ``stop_size``: every run stops once its archive holds that many elites
+    (also a resumed run, whatever it was started with). After :meth:`run`: ``done`` counts
     the runs completed, ``failed`` lists ``"<run name>: <error>"`` lines, ``current`` is the folder of
     the run in progress (for an interrupt's message).
     """
 
     def __init__(self, jobs, root, scale: str, report: Callable[[str, bool], None] | None = None,
-                 progress: bool = True, build: Callable = make_run):
+                 progress: bool = True, build: Callable = make_run, stop_size: int | None = None):
         self.jobs, self.root, self.scale, self.build = list(jobs), Path(root), scale, build
+        self.stop_size = stop_size
         self.report = report or (lambda line, ok: None)
         self.progress = progress
         self.done = 0
@@ -67,12 +71,16 @@ class Batch:
     def _one(self, config: RunConfig, loops: int, executor) -> MapElites:
         folder = self.current = self.root / run_name(config)
         if not (folder / "state.json").exists():
-            return start_or_resume(folder, config, loops, executor, self.scale, self.progress, self.build)
+            return start_or_resume(folder, config, loops, executor, self.scale, self.progress, self.build,
+                                   self.stop_size)
         run = checkpoints.resume(folder, executor, expect=config)
         if run.config != config:
-            raise CheckpointError(f"{folder} holds a run with another configuration than chapter 5's at "
+            raise CheckpointError(f"{folder} holds a run with another configuration than the plan's at "
                                   f"{self.scale} scale; move it away or use another --out")
-        return checkpoints.run_loops(run, loops, folder, progress=self.progress) if run.loop < loops else run
+        run.stop_size = self.stop_size
+        if run.loop < loops and not run.reached_stop_size:
+            return checkpoints.run_loops(run, loops, folder, progress=self.progress)
+        return run
 
     def run(self, executor=None) -> "Batch":
         n = len(self.jobs)

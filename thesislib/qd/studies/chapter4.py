@@ -132,7 +132,8 @@ def train_config(budget: CollectionBudget) -> TrainConfig:
 class Chapter4Study:
     """Collections of every add condition in ``conditions`` on ``env``, ``seeds`` seeds each, at
     ``budget``, checkpointed every ``checkpoint_every`` iterations; then each of ``models`` trained on
-    the collections of ``studied`` (every seed)."""
+    the collections of ``studied`` (every seed). With ``stop_size``, a collection stops at the first
+    checkpoint where it holds at least that many elites (``budget`` is then the most it may spend)."""
 
     name: str
     env: str
@@ -142,6 +143,7 @@ class Chapter4Study:
     checkpoint_every: int
     models: tuple[str, ...] = CH4_MODELS
     studied: tuple[str, ...] = CH4_STUDIED
+    stop_size: int | None = None
 
     @property
     def collections(self) -> int:
@@ -170,22 +172,35 @@ class Chapter4Plan:
 #: ``--budget-factor 8`` continues the same checkpoints to 321,000.
 _LARGE = CollectionBudget(n_init=1000, batch_size=200, iterations=200, seeds=3, latent=20, epochs=300, lr=1e-3,
                           grid_points=25)
+#: the study of 1,000-elite collections (issue 24): ``large``'s collections (the same configurations, so
+#: the same runs), each run until it holds 1,000 elites, at most 16x ``large``'s iterations (641,000
+#: evaluations); the evaluations each took are what the study measures.
+THOUSAND = 1000
+#: its smoke-scale stand-in (the tests): a size the tiny collections reach after a few iterations
+THOUSAND_SMOKE = 34
+_THOUSAND = replace(_LARGE, iterations=_LARGE.iterations * 16)
 
 
 def chapter4_plan(scale: str | None = None) -> Chapter4Plan:
     """Chapter 4's studies at ``scale``: ``collections``, the notebook's own (every add condition, the
     scale's budget and seeds, the autoencoders on seed 0's collections of :data:`CH4_STUDIED` in the
     notebook, on every seed's here); at ``book`` scale also ``large``, every add condition with 3 seeds at
-    41,000 evaluations per collection, for the committed results under ``book/precomputed/chapter4/``.
-    ``smoke`` has a tiny ``large`` of the same shape, for the tests."""
+    41,000 evaluations per collection, for the committed results under ``book/precomputed/chapter4/``, and
+    ``thousand``, the same collections run on until each holds 1,000 elites. ``smoke`` has tiny ``large``
+    and ``thousand`` studies of the same shapes, for the tests."""
     scale = _scale.current() if scale is None else _scale.validate(scale)
     b = collection_budget(scale)
     studies = [Chapter4Study("collections", CH4_ENV, ADD_CONDITIONS, b.seeds, b, b.iterations)]
     if scale == "book":
         studies.append(Chapter4Study("large", CH4_ENV, ADD_CONDITIONS, _LARGE.seeds, _LARGE, 25))
+        studies.append(Chapter4Study("thousand", CH4_ENV, ADD_CONDITIONS, _THOUSAND.seeds, _THOUSAND, 25,
+                                     stop_size=THOUSAND))
     elif scale == "smoke":
-        studies.append(Chapter4Study("large", CH4_ENV, ADD_CONDITIONS[:2], 2, replace(b, seeds=2, iterations=4), 2,
+        tiny = replace(b, seeds=2, iterations=4)
+        studies.append(Chapter4Study("large", CH4_ENV, ADD_CONDITIONS[:2], 2, tiny, 2,
                                      models=("ae-fc", "vae"), studied=ADD_CONDITIONS[:2]))
+        studies.append(Chapter4Study("thousand", CH4_ENV, ADD_CONDITIONS[:2], 2, replace(tiny, iterations=8), 2,
+                                     models=("ae-fc", "vae"), studied=ADD_CONDITIONS[:2], stop_size=THOUSAND_SMOKE))
     return Chapter4Plan(scale, tuple(studies))
 
 

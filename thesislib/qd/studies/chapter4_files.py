@@ -59,7 +59,7 @@ def write(runs_folder, out) -> Path:
                     run = resume(runs_folder / folder)
                 except CheckpointError as err:
                     raise PrecomputedError(f"collection {folder} of study {st.name} is missing: {err}") from None
-                if run.loop < run.target_loops:
+                if not run.finished:
                     raise PrecomputedError(f"collection {folder} is unfinished (loop {run.loop} of "
                                            f"{run.target_loops}): run the same chapter4 command again")
                 archives[(condition, seed)] = (folder, run)

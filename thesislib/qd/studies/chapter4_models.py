@@ -64,7 +64,7 @@ def _collection_jobs(args) -> list[tuple[str, bool, dict | None]]:
     torch.set_num_threads(1)
     try:
         run = checkpoints.resume(Path(root) / folder)
-        if run.loop < run.target_loops:
+        if not run.finished:
             raise ValueError(f"the collection is unfinished (loop {run.loop} of {run.target_loops}): "
                              "run its collection job first")
     except Exception as err:
