@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from thesislib.qd.studies import estimate
@@ -76,3 +77,23 @@ def test_chapter5_estimate_counts_every_run_of_the_plan(monkeypatch, capsys):
     assert "16 Dask workers" in est.text()
     assert main(["chapter5", "--scale", "full", "--estimate", "--workers", "16", "--out", "unused"]) == 0
     assert "chapter 5 at full scale" in capsys.readouterr().out
+
+
+def test_a_stop_size_study_is_estimated_from_the_committed_logs_to_that_size(monkeypatch):
+    """Each collection costs the evaluations the committed logs take to hold the stop size, rounded up to
+    the study's checkpoints, never more than its budget."""
+    _fake_rates(monkeypatch)
+    st = chapter4_plan("book").study("thousand")
+    per_loop = st.checkpoint_every * st.budget.batch_size
+    log = [[1000, 50], [11000, 300], [21000, 500]]  # its last fifth grows 2 elites per 100 evaluations
+    monkeypatch.setattr(estimate, "_committed_logs4", lambda env: [np.array(log, float)])
+    at = estimate._committed_evaluations4(st)  # 1,000 after 21,000 + 500 / 0.02 = 46,000: on a checkpoint
+    assert at == 46_000 and (at - st.budget.n_init) % per_loop == 0
+    small = type(st)(**{**st.__dict__, "stop_size": 400})
+    assert estimate._committed_evaluations4(small) == 21_000  # reached inside the log: its first entry there
+    flat = [[1000, 50], [11000, 50], [21000, 50]]
+    monkeypatch.setattr(estimate, "_committed_logs4", lambda env: [np.array(flat, float)])
+    assert estimate._committed_evaluations4(st) == st.budget.evaluations  # never grows: the budget bounds it
+    est = estimate.estimate_chapter4(select4(chapter4_plan("book"), ["thousand"]), 1)
+    assert est.rows[0]["evaluations"] == st.collections * st.budget.evaluations
+    assert "bounded by its budget" in est.text()

@@ -161,3 +161,16 @@ def test_a_stop_size_study_runs_trains_and_summarises(tmp_path):
     assert provenance["studies"] == ["thousand"] and len(entries) == st.collections
     assert all(e["size"] >= st.stop_size and e["evaluations"] < st.budget.evaluations for e in entries)
     assert all(set(e["models"]) == set(st.models) for e in entries if e["condition"] in st.studied)
+    # its rows compare sizes after the fewest evaluations any collection ran, and give each one's evaluations
+    # to the stop size
+    from thesislib.claims import ClaimsTable
+    from thesislib.qd.studies.chapter4_claims import evaluations_to, precomputed_rows, size_after
+
+    nums = precomputed_rows(ClaimsTable("ch3_test", scale="smoke"), entries, "ch4.json")
+    common = min(e["evaluations"] for e in entries)
+    assert nums["evaluations"] == common and nums["stop_size"] == st.stop_size
+    for e in entries:
+        assert size_after(e["log"], common) in nums["sizes"][e["condition"]]
+        reached = evaluations_to(e["log"], st.stop_size)
+        assert reached in nums["to_stop"][e["condition"]] and reached <= e["evaluations"]
+        assert size_after(e["log"], reached - 1) < st.stop_size <= size_after(e["log"], reached)

@@ -44,6 +44,15 @@ def test_a_run_records_its_provenance_and_summaries_round_trip(tmp_path, capsys)
         for key in ("cells", "values", "fitness"):
             np.testing.assert_array_equal(a[key], b[key])
         assert a["log"] == b["log"]
+    # the first summary format (log as rows, values as doubles) reads back the same
+    old = tmp_path / "format1.json"
+    old.write_text(json.dumps({"format": 1, "provenance": prov, "runs": [
+        {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in r.items() if k not in ("params", "folder")}
+        for r in direct]}))
+    (first,), _ = read(old)
+    for key in ("cells", "values", "fitness"):
+        np.testing.assert_array_equal(first[key], got[0][key])
+    assert first["log"] == got[0]["log"] and json.loads(out.read_text())["format"] == 2
     (config, loops), = chapter5_jobs(select(chapter5_plan("smoke"), ["param-noise"], 2))
     assert got[0]["log"][-1]["evaluations"] == config.n_init + config.batch_size * config.iterations_per_loop * loops
 

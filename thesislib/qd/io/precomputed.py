@@ -30,11 +30,16 @@ from ...files import atomic_write_text
 from ...paths import REPO_ROOT
 from .runs import load_runs
 
-__all__ = ["PROVENANCE", "FORMAT", "PrecomputedError", "machine", "settings_differ", "commit", "record_call", "write",
+__all__ = ["PROVENANCE", "FORMAT", "SUMMARY_FORMAT", "PrecomputedError", "machine", "settings_differ", "commit", "record_call", "write",
            "read", "load_checked"]
 
 PROVENANCE = "provenance.json"
+#: the format of a ``provenance.json`` (and of the first chapter-5 summary files)
 FORMAT = 1
+#: chapter-5 summary files: 2 stores each run's log by column and the behaviour values at their float32
+#: precision (what the simulator gives: exact), a third of format 1's size; :func:`read` reads both
+SUMMARY_FORMAT = 2
+_SUMMARY_READS = (FORMAT, SUMMARY_FORMAT)
 _CALL_KEYS = {"command": str, "commit": str, "started": str, "finished": str, "wall_seconds": float,
               "machine": dict, "runs_done": int, "runs_failed": int}
 
@@ -110,13 +115,41 @@ def record_call(folder, argv: list[str], started: _dt.datetime, wall_seconds: fl
     return path
 
 
+def _short_float32(values: np.ndarray) -> list:
+    """``values`` (float32-exact doubles) as the shortest decimals that give back the same float32s."""
+    v32 = np.asarray(values, dtype=np.float64).astype(np.float32)
+    if not np.array_equal(v32.astype(np.float64), np.asarray(values, dtype=np.float64), equal_nan=True):
+        raise PrecomputedError("behaviour values are not float32-exact: they cannot be stored at float32 precision")
+    return np.vectorize(lambda x: float(str(x)), otypes=[object])(v32).tolist() if v32.size else v32.tolist()
+
+
 def _jsonable(summary: dict) -> dict:
+    """One run's summary as format 2 stores it (see :data:`SUMMARY_FORMAT`)."""
     out = {}
     for k, v in summary.items():
         if k in ("params", "folder"):
             continue
-        out[k] = v.tolist() if isinstance(v, np.ndarray) else v
+        if k == "values":
+            out[k] = _short_float32(v)
+        elif k == "log":  # by column: the field names once, not once per iteration
+            keys = list(v[0]) if v else []
+            out[k] = {"columns": keys, "data": [[e[key] for e in v] for key in keys]}
+        else:
+            out[k] = v.tolist() if isinstance(v, np.ndarray) else v
     return out
+
+
+def _expanded(run: dict, fmt: int) -> dict:
+    """A run of a summary file back as :func:`~thesislib.qd.io.runs.load_runs` gives it."""
+    if fmt >= 2:
+        log = run["log"]
+        run["log"] = [dict(zip(log["columns"], row)) for row in zip(*log["data"])]
+    for key in ("cells", "values", "fitness"):
+        run[key] = np.asarray(run[key], dtype=np.int64 if key == "cells" else np.float64)
+    if fmt >= 2:  # the shortest decimals of float32s: back to the same float32s, then to the doubles they were
+        run["values"] = run["values"].astype(np.float32).astype(np.float64)
+    run["folder"] = None
+    return run
 
 
 def write(runs_folder, out) -> Path:
@@ -129,7 +162,7 @@ def write(runs_folder, out) -> Path:
     provenance = json.loads(prov_path.read_text(encoding="utf-8"))
     _check_provenance(provenance, prov_path)
     runs = load_runs(runs_folder)
-    data = {"format": FORMAT, "provenance": provenance,
+    data = {"format": SUMMARY_FORMAT, "provenance": provenance,
             "written": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
             "runs": [_jsonable(r) for r in runs]}
     out = Path(out)
@@ -160,9 +193,10 @@ def load_checked(path: Path, fmt, command: str) -> dict:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
         raise PrecomputedError(f"{path} cannot be read ({type(err).__name__}: {err})") from None
-    if not isinstance(data, dict) or data.get("format") != fmt:
+    allowed = fmt if isinstance(fmt, tuple) else (fmt,)
+    if not isinstance(data, dict) or data.get("format") not in allowed:
         raise PrecomputedError(f"{path}: format {data.get('format') if isinstance(data, dict) else None!r}, "
-                               f"expected {fmt!r}")
+                               f"expected {' or '.join(map(repr, allowed))}")
     _check_provenance(data.get("provenance"), path, command=command)
     return data
 
@@ -171,12 +205,12 @@ def read(path) -> tuple[list[dict], dict]:
     """``(runs, provenance)`` from a file of :func:`write`; each run as :func:`~thesislib.qd.io.runs.load_runs`
     gives it (``cells``, ``values``, ``fitness`` as arrays)."""
     path = Path(path)
-    data = load_checked(path, FORMAT, "chapter5")
+    data = load_checked(path, _SUMMARY_READS, "chapter5")
     runs = data.get("runs")
     if not isinstance(runs, list) or not runs:
         raise PrecomputedError(f"{path} holds no runs")
-    for r in runs:
-        for key in ("cells", "values", "fitness"):
-            r[key] = np.asarray(r[key], dtype=np.int64 if key == "cells" else np.float64)
-        r["folder"] = None
+    try:
+        runs = [_expanded(r, data["format"]) for r in runs]
+    except (KeyError, TypeError, ValueError) as err:
+        raise PrecomputedError(f"{path}: a run lacks a field or has one of the wrong kind ({err!r})") from None
     return runs, data["provenance"]

@@ -16,7 +16,7 @@ import numpy as np
 from ... import claims
 from .chapter4 import CH4_STUDIED
 
-__all__ = ["EXPECTED_TOP", "size_rows", "correlation_rows", "tz_rows", "training_rows", "precomputed_rows",
+__all__ = ["EXPECTED_TOP", "size_after", "evaluations_to", "size_rows", "correlation_rows", "tz_rows", "training_rows", "precomputed_rows",
            "THESIS_EVALUATIONS"]
 
 #: the thesis' evaluations per collection (§4.3.2)
@@ -30,9 +30,12 @@ def _row(table, claim, thesis, evidence, label="", **kw):
 
 
 def size_rows(table, sizes: dict, evaluations: int, label: str = "", **kw) -> None:
-    """Figs. 4.2-4.3: ``sizes`` ``{condition: [filled cells per seed]}`` after ``evaluations``."""
+    """Figs. 4.2-4.3: ``sizes`` ``{condition: [filled cells per seed]}`` after ``evaluations`` (the
+    comparisons only for the conditions present)."""
     rest = [c for c in sizes if c not in EXPECTED_TOP]
     for c in EXPECTED_TOP:  # against each condition outside the top three (an intersection-union test)
+        if c not in sizes or not rest:  # a study without the conditions the claim names
+            continue
         _row(table, f"{c} discovers more behaviours than every condition outside the top three",
              "Figs. 4.2–4.3: sizes after 2e6 evaluations 4593, 4058, 4195 (others 3751–3895)",
              claims.all_of({r: claims.compare(sizes[c], sizes[r], ">", names=(c, r), fmt=".0f") for r in rest},
@@ -49,7 +52,10 @@ def size_rows(table, sizes: dict, evaluations: int, label: str = "", **kw) -> No
 
 
 def correlation_rows(table, sigma_seeds: dict, n_equal: int, label: str = "", **kw) -> None:
-    """Fig. 4.4: ``sigma_seeds`` ``{condition: [σ per seed]}``, each over ``n_equal`` elites."""
+    """Fig. 4.4: ``sigma_seeds`` ``{condition: [σ per seed]}``, each over ``n_equal`` elites (no rows for a
+    study without the neighbour conditions)."""
+    if not {"neighbour-similar", "neighbour-different"} <= set(sigma_seeds):
+        return
     _row(table, "neighbour-similar gives the most correlated parameters", "Fig. 4.4: σ = 0.56; the others 0.20–0.41",
          claims.best(sigma_seeds, "neighbour-similar", fmt=".2f"), label,
          measured=f"σ of the parameter correlations over {n_equal} elites of each collection", **kw)
@@ -104,23 +110,43 @@ def training_rows(table, relative_test: dict, label: str = "", **kw) -> None:
          + ", ".join(f"{c} {np.median(v):.3f}" for c, v in relative_test.items()), **kw)
 
 
+def size_after(log, evaluations: int) -> int:
+    """The size a collection's ``log`` (``[(evaluations, size), ...]``, one entry per iteration) records after
+    ``evaluations`` (the last entry at or before it)."""
+    return int(max((size for e, size in log if e <= evaluations), default=0))
+
+
+def evaluations_to(log, size: int) -> int | None:
+    """The evaluations after which a collection's ``log`` first records at least ``size`` elites (None: never)."""
+    return next((int(e) for e, s in log if s >= size), None)
+
+
 def precomputed_rows(table, entries: list[dict], name: str) -> dict:
     """Every row of chapter 4 from the collections of a committed study (``entries`` of
     :func:`thesislib.qd.studies.chapter4_files.read`), marked as precomputed at its budget; returns the per-group
     numbers it judged (for the notebook's tables)."""
-    evaluations = max(e["evaluations"] for e in entries)
     conditions = list(dict.fromkeys(e["condition"] for e in entries))
     by = {c: sorted((e for e in entries if e["condition"] == c), key=lambda e: e["seed"]) for c in conditions}
-    label = f" (precomputed, {evaluations:,} evaluations per collection)"
+    stop = entries[0].get("stop_size")
+    # sizes are compared after the same evaluations: for collections that stopped at a size, the fewest any ran
+    evaluations = min(e["evaluations"] for e in entries)
+    if stop is None:
+        label = f" (precomputed, {evaluations:,} evaluations per collection)"
+    else:
+        label = (f" (precomputed, collections run until {stop:,} elites; sizes compared at {evaluations:,} "
+                 "evaluations)")
     kw = dict(precomputed=True, budget=(evaluations, THESIS_EVALUATIONS, "evaluations per collection"))
-    sizes = {c: [e["size"] for e in by[c]] for c in conditions}
+    sizes = {c: [size_after(e["log"], evaluations) for e in by[c]] for c in conditions}
     size_rows(table, sizes, evaluations, label, **kw)
     n_equal = min(e["n_equal"] for e in entries)
     sigma = {c: [e["sigma_equal"] for e in by[c]] for c in conditions}
     correlation_rows(table, sigma, n_equal, label, **kw)
     studied = [c for c in CH4_STUDIED if c in by and all(e["models"] for e in by[c])]
     models = sorted({m for c in studied for e in by[c] for m in e["models"]})
-    out = {"sizes": sizes, "sigma": sigma, "n_equal": n_equal, "evaluations": evaluations, "studied": studied}
+    out = {"sizes": sizes, "sigma": sigma, "n_equal": n_equal, "evaluations": evaluations, "studied": studied,
+           "stop_size": stop}
+    if stop is not None:  # what the study measures: the evaluations each collection took to hold stop elites
+        out["to_stop"] = {c: [evaluations_to(e["log"], stop) for e in by[c]] for c in conditions}
     if set(("ae-fc", "ae-cnn", "vae", "ae-lipschitz")) <= set(models) and set(studied) == set(CH4_STUDIED):
         medT = {m: {c: [e["models"][m]["median_T"] for e in by[c]] for c in studied} for m in models}
         seeds = len(by[studied[0]])

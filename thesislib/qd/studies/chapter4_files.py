@@ -66,7 +66,7 @@ def write(runs_folder, out) -> Path:
         n_equal = min(run.archive.size for _, run in archives.values())
         for (condition, seed), (folder, run) in archives.items():
             entry = {"study": st.name, "env": st.env, "condition": condition, "seed": seed, "folder": folder,
-                     "evaluations": int(run.evaluations),
+                     "evaluations": int(run.evaluations), "stop_size": st.stop_size,
                      **collection_diagnostics(run.archive, run.log, n_equal, seed), "models": {}}
             if condition in st.studied:
                 for model in st.models:

@@ -241,21 +241,51 @@ def estimate_chapter4(plan, workers: int = 1, dask: bool = False, sizes: dict | 
     for st in plan.studies:
         cal = calibration(st.env, dask, "ae-fc", st.budget.latent)
         speed = _speedup(est.workers, cal["scaling_2"])
-        size = sizes.get(st.name) or _committed_size4(st) or min(env_class(st.env).descriptor.n_cells,
-                                                                 st.budget.evaluations)
+        per_collection = st.budget.evaluations
+        if st.stop_size is not None:  # a collection stops once it holds stop_size elites
+            per_collection = _committed_evaluations4(st) or per_collection
+            size = st.stop_size
+        else:
+            size = sizes.get(st.name) or _committed_size4(st) or min(env_class(st.env).descriptor.n_cells,
+                                                                     st.budget.evaluations)
+        evaluations = st.collections * per_collection
         trainings = len(st.studied) * st.seeds * len(st.models)
         per_training = (st.budget.epochs * 0.7 * size * cal["seconds_per_epoch_row"]
                         + st.budget.grid_points ** 2 * cal["seconds_per_tz_point"])
         # the model jobs run one collection per worker, each on one torch thread
         training = trainings * per_training / min(est.workers, max(1, len(st.studied) * st.seeds))
-        est.rows.append({"env": f"{st.env} ({st.name})", "evaluations": st.evaluations, "runs": st.collections,
+        est.rows.append({"env": f"{st.env} ({st.name})", "evaluations": evaluations, "runs": st.collections,
                          "rate": cal["evaluations_per_core_second"], "speedup": speed,
-                         "evaluation_seconds": st.evaluations / (cal["evaluations_per_core_second"] * speed),
+                         "evaluation_seconds": evaluations / (cal["evaluations_per_core_second"] * speed),
                          "training_seconds": training, "trainings": trainings, "epochs": st.budget.epochs})
+        if st.stop_size is not None:
+            est.notes.append(f"{st.name}: each collection stops once it holds {st.stop_size:,} elites; "
+                             + (f"{per_collection:,} evaluations each, the median the committed collections' logs "
+                                "give (continued at their last fifth's rate past their ends)"
+                                if per_collection < st.budget.evaluations else
+                                f"bounded by its budget of {st.budget.evaluations:,} evaluations"))
         est.notes.append(f"{st.name}: training assumed on collections of {size:,} elites at the epoch cap"
-                         + ("" if _committed_size4(st) else " (no committed chapter-4 study to read sizes from: "
-                            "a bound)"))
+                         + ("" if st.stop_size is not None or _committed_size4(st) else
+                            " (no committed chapter-4 study to read sizes from: a bound)"))
     return est
+
+
+def _committed_logs4(env: str) -> list[np.ndarray]:
+    """``(k, 2)`` logs (evaluations, size) of every committed chapter-4 collection on ``env``."""
+    logs = []
+    for path in sorted((REPO_ROOT / "book" / "precomputed" / "chapter4").glob("*.json")):
+        try:
+            entries, _ = chapter4_files.read(path)
+        except ValueError:
+            continue
+        logs += [np.asarray(e["log"], dtype=float) for e in entries if e["env"] == env]
+    return logs
+
+
+def _tail_rate(log: np.ndarray) -> float:
+    """Elites per evaluation over the last fifth of ``log`` (how the estimate continues it)."""
+    k = int(0.8 * (len(log) - 1))
+    return (log[-1, 1] - log[k, 1]) / max(log[-1, 0] - log[k, 0], 1.0)
 
 
 def _committed_size4(study) -> int | None:
@@ -263,22 +293,29 @@ def _committed_size4(study) -> int | None:
     (their logs; past a log's end, its last fifth's growth rate continued), or None without such files."""
 
     target, found = study.budget.evaluations, []
-    for path in sorted((REPO_ROOT / "book" / "precomputed" / "chapter4").glob("*.json")):
-        try:
-            entries, _ = chapter4_files.read(path)
-        except ValueError:
-            continue
-        for e in entries:
-            if e["env"] != study.env:
-                continue
-            log = np.asarray(e["log"], dtype=float)
-            if log[-1, 0] >= target:
-                found.append(float(np.interp(target, log[:, 0], log[:, 1])))
-            else:
-                k = int(0.8 * (len(log) - 1))
-                rate = (log[-1, 1] - log[k, 1]) / max(log[-1, 0] - log[k, 0], 1.0)
-                found.append(float(log[-1, 1] + rate * (target - log[-1, 0])))
+    for log in _committed_logs4(study.env):
+        if log[-1, 0] >= target:
+            found.append(float(np.interp(target, log[:, 0], log[:, 1])))
+        else:
+            found.append(float(log[-1, 1] + _tail_rate(log) * (target - log[-1, 0])))
     return min(int(round(np.median(found))), env_class(study.env).descriptor.n_cells) if found else None
+
+
+def _committed_evaluations4(study) -> int | None:
+    """For a study with a stop size: the median evaluations a committed collection on its task took (or,
+    past its log's end, would take at its last fifth's rate) to hold that many elites, rounded up to the
+    study's checkpoints and capped at its budget; None without committed files."""
+    per_loop = study.checkpoint_every * study.budget.batch_size
+    found = []
+    for log in _committed_logs4(study.env):
+        if log[-1, 1] >= study.stop_size:
+            e = float(log[np.argmax(log[:, 1] >= study.stop_size), 0])
+        else:
+            rate = _tail_rate(log)
+            e = float("inf") if rate <= 0 else log[-1, 0] + (study.stop_size - log[-1, 1]) / rate
+        loops = np.ceil(max(e - study.budget.n_init, 0.0) / per_loop)
+        found.append(min(study.budget.n_init + loops * per_loop, study.budget.evaluations))
+    return int(np.median(found)) if found else None
 
 
 def estimate_chapter5(plan, workers: int = 1, dask: bool = False) -> Estimate:
