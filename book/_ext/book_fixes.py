@@ -169,8 +169,10 @@ def caption_substitutions(scale: str | None = None, runs: str = "") -> dict[str,
         conditions = {e["condition"] for e in entries}
         seeds = {e["seed"] for e in entries}
         evals = sorted({e["evaluations"] for e in entries})
-        ch4.append(f"{f.name}: {len(conditions)} add conditions × {_seeds(len(seeds))}, "
-                   f"{' / '.join(map(_n, evals))} evaluations per collection")
+        stop = entries[0].get("stop_size")
+        spent = (f"{' / '.join(map(_n, evals))} evaluations per collection" if stop is None else
+                 f"each run until {_n(stop)} elites ({_n(evals[0])}–{_n(evals[-1])} evaluations)")
+        ch4.append(f"{f.name}: {len(conditions)} add conditions × {_seeds(len(seeds))}, {spent}")
     subs["ch4_precomputed"] = ("; ".join(ch4) + " (thesis: 5 seeds, 2,000,000)") if ch4 else "none committed"
     pre = []
     for f in files:

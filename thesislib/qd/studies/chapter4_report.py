@@ -172,26 +172,36 @@ def training_figure(histories: dict, collections, best_test: dict, model: str = 
     return fig
 
 
-def precomputed_figure(entries: list[dict]):
-    """A committed study (``entries`` of :func:`thesislib.qd.studies.chapter4_files.read`): collection size against
-    evaluations per add condition (median over seeds, the seeds' range shaded), and the final sizes of
-    every collection beside the thousand-elite mark."""
-    conditions = list(dict.fromkeys(e["condition"] for e in entries))
-    fig, axes = figure(1, 2, width=10, height=3.4)
-    ax, ax2 = axes[0]
-    for c in conditions:
-        runs = [np.array(e["log"]) for e in entries if e["condition"] == c]
-        n = min(len(r) for r in runs)
-        evals = runs[0][:n, 0]
-        sizes = np.array([r[:n, 1] for r in runs])
-        ax.plot(evals, np.median(sizes, axis=0), color=color(c), label=c)
-        ax.fill_between(evals, sizes.min(axis=0), sizes.max(axis=0), color=color(c), alpha=0.15, lw=0)
-    ax.set(xlabel="evaluations", ylabel="filled cells", title="size against evaluations (median, range)")
-    ax.legend(fontsize="small", ncol=2)
-    for k, c in enumerate(conditions):
-        finals = [e["size"] for e in entries if e["condition"] == c]
-        ax2.scatter([k] * len(finals), finals, color=color(c), s=18)
-    ax2.axhline(1000, color="0.4", ls=":", lw=1)
-    ax2.set_xticks(range(len(conditions)), conditions, rotation=35, ha="right")
-    ax2.set(ylabel="final size", title="every collection (dotted: 1,000)")
+def precomputed_figure(studies: dict):
+    """The committed studies ``{file name: entries of :func:`thesislib.qd.studies.chapter4_files.read`}``,
+    one row each: collection size against evaluations per add condition (median over seeds, drawn as far
+    as every seed ran, the seeds' range shaded), and the final size of every collection beside the
+    thousand-elite mark (for collections that ran until a size: the evaluations each took to reach it)."""
+    fig, axes = figure(len(studies), 2, width=10, height=3.4 * len(studies))
+    for (name, entries), (ax, ax2) in zip(studies.items(), axes):
+        conditions = list(dict.fromkeys(e["condition"] for e in entries))
+        for c in conditions:
+            runs = [np.array(e["log"]) for e in entries if e["condition"] == c]
+            n = min(len(r) for r in runs)
+            evals = runs[0][:n, 0]
+            sizes = np.array([r[:n, 1] for r in runs])
+            ax.plot(evals, np.median(sizes, axis=0), color=color(c), label=c)
+            ax.fill_between(evals, sizes.min(axis=0), sizes.max(axis=0), color=color(c), alpha=0.15, lw=0)
+        ax.set(xlabel="evaluations", ylabel="filled cells", title=f"{name}: size against evaluations")
+        ax.legend(fontsize="small", ncol=2)
+        stop = entries[0].get("stop_size")
+        for k, c in enumerate(conditions):
+            if stop is None:
+                finals = [e["size"] for e in entries if e["condition"] == c]
+            else:  # collections that ran until they held `stop` elites: what each took
+                finals = [next(ev for ev, size in e["log"] if size >= stop) if e["size"] >= stop else np.nan
+                          for e in entries if e["condition"] == c]
+            ax2.scatter([k] * len(finals), finals, color=color(c), s=18)
+        ax2.set_xticks(range(len(conditions)), conditions, rotation=35, ha="right")
+        if stop is None:
+            ax2.axhline(1000, color="0.4", ls=":", lw=1)
+            ax2.set(ylabel="final size", title=f"{name}: every collection (dotted: 1,000)")
+        else:
+            ax.axhline(stop, color="0.4", ls=":", lw=1)
+            ax2.set(ylabel="evaluations", title=f"{name}: evaluations to {stop:,} elites")
     return fig
