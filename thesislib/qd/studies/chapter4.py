@@ -27,6 +27,7 @@ from ..core.emitters import IsoEmitter
 from ..core.loop import LogEntry, MapElites
 from ..io.runs import run_name
 from ..methods.config import RunConfig
+from .plans import check_budget_factor, chosen_names, study_named
 
 __all__ = ["CollectionBudget", "collection_budget", "collection_config", "collection_run", "run_collection", "run_collections",
            "CH4_ENV", "CH4_MODELS", "CH4_STUDIED", "Chapter4Study", "Chapter4Plan", "chapter4_plan", "select4",
@@ -160,10 +161,7 @@ class Chapter4Plan:
     studies: tuple[Chapter4Study, ...]
 
     def study(self, name: str) -> Chapter4Study:
-        for s in self.studies:
-            if s.name == name:
-                return s
-        raise ValueError(f"chapter 4's plan has no study {name!r}; it has {', '.join(s.name for s in self.studies)}")
+        return study_named(self.studies, name, 4)
 
 
 #: the committed study (issue 24): every add condition, 3 seeds, collections 14x the book's budget (41,000
@@ -207,13 +205,8 @@ def chapter4_plan(scale: str | None = None) -> Chapter4Plan:
 def select4(plan: Chapter4Plan, studies=None, budget_factor: int = 1) -> Chapter4Plan:
     """A plan with only the ``studies`` named (all if ``None``), each collection ``budget_factor`` times
     as many iterations (the same initial policies)."""
-    if isinstance(budget_factor, bool) or not isinstance(budget_factor, int) or budget_factor < 1:
-        raise ValueError(f"budget_factor must be a positive integer; got {budget_factor!r}")
-    names = [s.name for s in plan.studies]
-    chosen = names if studies is None else list(studies)
-    unknown = [n for n in chosen if n not in names]
-    if unknown:
-        raise ValueError(f"study {unknown[0]!r} is not in chapter 4's {plan.scale} plan; it has {', '.join(names)}")
+    check_budget_factor(budget_factor)
+    chosen = chosen_names(plan.studies, studies, 4, plan.scale)
     kept = tuple(replace(s, budget=replace(s.budget, iterations=s.budget.iterations * budget_factor))
                  for s in plan.studies if s.name in chosen)
     return Chapter4Plan(plan.scale, kept)

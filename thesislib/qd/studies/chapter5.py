@@ -17,6 +17,7 @@ from ..io.runs import run_name, summarise
 from ..methods.build import make_run
 from ..methods.config import RunConfig
 from ..methods.registry import METHODS, TABLE_5_1
+from .plans import check_budget_factor, chosen_names, study_named
 
 __all__ = ["SearchBudget", "search_budget", "run_config", "run_search", "run_searches", "Study", "Chapter5Plan",
            "chapter5_plan", "select", "chapter5_jobs", "CH5_CORE_METHODS", "CH5_OTHER_METHODS", "CH5_ALL_METHODS",
@@ -129,10 +130,7 @@ class Chapter5Plan:
     studies: tuple[Study, ...]
 
     def study(self, name: str) -> Study:
-        for s in self.studies:
-            if s.name == name:
-                return s
-        raise ValueError(f"chapter 5's plan has no study {name!r}; it has {', '.join(s.name for s in self.studies)}")
+        return study_named(self.studies, name, 5)
 
     @property
     def core(self) -> Study:
@@ -203,13 +201,8 @@ def select(plan: Chapter5Plan, studies=None, budget_factor: int = 1, multiplies:
     (provenance without ``budget_factor_multiplies``), whose factor lengthened each loop instead."""
     if multiplies not in ("loops", "iterations"):
         raise ValueError(f"multiplies must be 'loops' or 'iterations'; got {multiplies!r}")
-    if isinstance(budget_factor, bool) or not isinstance(budget_factor, int) or budget_factor < 1:
-        raise ValueError(f"budget_factor must be a positive integer; got {budget_factor!r}")
-    names = [s.name for s in plan.studies]
-    chosen = names if studies is None else list(studies)
-    unknown = [n for n in chosen if n not in names]
-    if unknown:
-        raise ValueError(f"study {unknown[0]!r} is not in chapter 5's {plan.scale} plan; it has {', '.join(names)}")
+    check_budget_factor(budget_factor)
+    chosen = chosen_names(plan.studies, studies, 5, plan.scale)
     field = "loops" if multiplies == "loops" else "iterations_per_loop"
     kept = tuple(replace(s, budget=replace(s.budget, **{field: getattr(s.budget, field) * budget_factor}))
                  for s in plan.studies if s.name in chosen)
