@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -80,20 +81,25 @@ def test_chapter5_estimate_counts_every_run_of_the_plan(monkeypatch, capsys):
 
 
 def test_a_stop_size_study_is_estimated_from_the_committed_logs_to_that_size(monkeypatch):
-    """Each collection costs the evaluations the committed logs take to hold the stop size, rounded up to
-    the study's checkpoints, never more than its budget."""
+    """Each collection costs the evaluations the committed logs take to hold the stop size (past their
+    end: between the last fifth's rate and a power law fitted to the second half), rounded up to the
+    study's checkpoints, never more than its budget."""
     _fake_rates(monkeypatch)
     st = chapter4_plan("book").study("thousand")
     per_loop = st.checkpoint_every * st.budget.batch_size
-    log = [[1000, 50], [11000, 300], [21000, 500]]  # its last fifth grows 2 elites per 100 evaluations
-    monkeypatch.setattr(estimate, "_committed_logs4", lambda env: [np.array(log, float)])
-    at = estimate._committed_evaluations4(st)  # 1,000 after 21,000 + 500 / 0.02 = 46,000: on a checkpoint
-    assert at == 46_000 and (at - st.budget.n_init) % per_loop == 0
-    small = type(st)(**{**st.__dict__, "stop_size": 400})
-    assert estimate._committed_evaluations4(small) == 21_000  # reached inside the log: its first entry there
-    flat = [[1000, 50], [11000, 50], [21000, 50]]
-    monkeypatch.setattr(estimate, "_committed_logs4", lambda env: [np.array(flat, float)])
-    assert estimate._committed_evaluations4(st) == st.budget.evaluations  # never grows: the budget bounds it
+    evals = np.arange(1000, 41_001, 200.0)
+    log = np.column_stack([evals, 50 * (evals / 1000) ** 0.5])  # grows as the square root: 316 at 40,000
+    monkeypatch.setattr(estimate, "_committed_logs4", lambda env: [log])
+    low, high = estimate._committed_evaluations4(st)
+    assert (low - st.budget.n_init) % per_loop == 0 and (high - st.budget.n_init) % per_loop == 0
+    assert high == 401_000  # the power law: 400,000, rounded up to a checkpoint...
+    assert low < high / 1.5  # ... while the last fifth's rate, continued, gets there far sooner
+    small = replace(st, stop_size=200)
+    assert estimate._committed_evaluations4(small) == (16_000, 16_000)  # inside the log: its first entry there (200 at 16,000)
+    assert estimate._committed_evaluations4(replace(st, stop_size=2000))[1] == st.budget.evaluations  # the cap
+    flat = np.array([[1000, 50], [11000, 50], [21000, 50]], float)
+    monkeypatch.setattr(estimate, "_committed_logs4", lambda env: [flat])
+    assert estimate._committed_evaluations4(st) == (st.budget.evaluations,) * 2  # never grows: the budget
     est = estimate.estimate_chapter4(select4(chapter4_plan("book"), ["thousand"]), 1)
     assert est.rows[0]["evaluations"] == st.collections * st.budget.evaluations
     assert "bounded by its budget" in est.text()

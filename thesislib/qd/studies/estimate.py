@@ -241,9 +241,9 @@ def estimate_chapter4(plan, workers: int = 1, dask: bool = False, sizes: dict | 
     for st in plan.studies:
         cal = calibration(st.env, dask, "ae-fc", st.budget.latent)
         speed = _speedup(est.workers, cal["scaling_2"])
-        per_collection = st.budget.evaluations
+        per_collection = low = st.budget.evaluations
         if st.stop_size is not None:  # a collection stops once it holds stop_size elites
-            per_collection = _committed_evaluations4(st) or per_collection
+            low, per_collection = _committed_evaluations4(st) or (low, per_collection)
             size = st.stop_size
         else:
             size = sizes.get(st.name) or _committed_size4(st) or min(env_class(st.env).descriptor.n_cells,
@@ -260,10 +260,12 @@ def estimate_chapter4(plan, workers: int = 1, dask: bool = False, sizes: dict | 
                          "training_seconds": training, "trainings": trainings, "epochs": st.budget.epochs})
         if st.stop_size is not None:
             est.notes.append(f"{st.name}: each collection stops once it holds {st.stop_size:,} elites; "
-                             + (f"{per_collection:,} evaluations each, the median the committed collections' logs "
-                                "give (continued at their last fifth's rate past their ends)"
+                             + (f"{per_collection:,} evaluations each (at least {low:,}): the median the committed "
+                                "collections' logs give, continued past their ends by a power law fitted to their "
+                                "second half (at least: their last fifth's rate)"
                                 if per_collection < st.budget.evaluations else
-                                f"bounded by its budget of {st.budget.evaluations:,} evaluations"))
+                                f"bounded by its budget of {st.budget.evaluations:,} evaluations"
+                                + (f" (at least {low:,} each)" if low < per_collection else "")))
         est.notes.append(f"{st.name}: training assumed on collections of {size:,} elites at the epoch cap"
                          + ("" if st.stop_size is not None or _committed_size4(st) else
                             " (no committed chapter-4 study to read sizes from: a bound)"))
@@ -301,21 +303,38 @@ def _committed_size4(study) -> int | None:
     return min(int(round(np.median(found))), env_class(study.env).descriptor.n_cells) if found else None
 
 
-def _committed_evaluations4(study) -> int | None:
+def _to_size(log: np.ndarray, size: int) -> tuple[float, float]:
+    """Evaluations after which a collection with ``log`` holds ``size`` elites: where the log reaches it,
+    that entry (twice); past its end, ``(linear, power)``: its last fifth's growth rate continued (growth
+    slows down, so this is too early) and a power law ``size ~ evaluations^b`` fitted to its second half
+    (too late on this project's collections: checked on one continued from 41,000 to 361,000 evaluations,
+    which held 809 elites where the two gave 1,435 and 679)."""
+    if log[-1, 1] >= size:
+        e = float(log[np.argmax(log[:, 1] >= size), 0])
+        return e, e
+    rate = _tail_rate(log)
+    linear = float("inf") if rate <= 0 else log[-1, 0] + (size - log[-1, 1]) / rate
+    half = log[len(log) // 2:]
+    b = np.polyfit(np.log(half[:, 0]), np.log(np.maximum(half[:, 1], 1.0)), 1)[0] if len(half) > 1 else 0.0
+    power = float("inf") if b <= 0 else log[-1, 0] * (size / log[-1, 1]) ** (1.0 / b)
+    return linear, power
+
+
+def _committed_evaluations4(study) -> tuple[int, int] | None:
     """For a study with a stop size: the median evaluations a committed collection on its task took (or,
-    past its log's end, would take at its last fifth's rate) to hold that many elites, rounded up to the
-    study's checkpoints and capped at its budget; None without committed files."""
+    past its log's end, would take: :func:`_to_size`'s two extrapolations) to hold that many elites,
+    ``(low, high)``, each rounded up to the study's checkpoints and capped at its budget; None without
+    committed files."""
     per_loop = study.checkpoint_every * study.budget.batch_size
-    found = []
-    for log in _committed_logs4(study.env):
-        if log[-1, 1] >= study.stop_size:
-            e = float(log[np.argmax(log[:, 1] >= study.stop_size), 0])
-        else:
-            rate = _tail_rate(log)
-            e = float("inf") if rate <= 0 else log[-1, 0] + (study.stop_size - log[-1, 1]) / rate
+
+    def at_checkpoint(e: float) -> int:
         loops = np.ceil(max(e - study.budget.n_init, 0.0) / per_loop)
-        found.append(min(study.budget.n_init + loops * per_loop, study.budget.evaluations))
-    return int(np.median(found)) if found else None
+        return int(min(study.budget.n_init + loops * per_loop, study.budget.evaluations))
+
+    found = [tuple(at_checkpoint(e) for e in _to_size(log, study.stop_size)) for log in _committed_logs4(study.env)]
+    if not found:
+        return None
+    return int(np.median([f[0] for f in found])), int(np.median([f[1] for f in found]))
 
 
 def estimate_chapter5(plan, workers: int = 1, dask: bool = False) -> Estimate:
