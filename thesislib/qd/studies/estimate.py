@@ -316,7 +316,8 @@ def _to_size(log: np.ndarray, size: int) -> tuple[float, float]:
     linear = float("inf") if rate <= 0 else log[-1, 0] + (size - log[-1, 1]) / rate
     half = log[len(log) // 2:]
     b = np.polyfit(np.log(half[:, 0]), np.log(np.maximum(half[:, 1], 1.0)), 1)[0] if len(half) > 1 else 0.0
-    power = float("inf") if b <= 0 else log[-1, 0] * (size / log[-1, 1]) ** (1.0 / b)
+    exponent = np.log(size / log[-1, 1]) / b if b > 0 else np.inf  # size ~ e^b: e grows by (ratio)^(1/b)
+    power = float("inf") if exponent > 700 else float(log[-1, 0] * np.exp(exponent))
     return linear, power
 
 
