@@ -142,7 +142,15 @@ def test_committed_chapter4_studies_match_their_provenance(path):
     for e in entries:
         st, config = expected[(e["study"], e["folder"])]
         assert (e["condition"], e["seed"]) == (config.add_condition, config.seed)
-        assert e["evaluations"] == e["log"][-1][0] == st.budget.evaluations and e["log"][-1][1] == e["size"]
+        assert e["evaluations"] == e["log"][-1][0] and e["log"][-1][1] == e["size"]
+        if st.stop_size is None:
+            assert e["evaluations"] == st.budget.evaluations
+        else:  # run until it held stop_size elites, at the first checkpoint that did (or to the budget's end)
+            per_loop = st.checkpoint_every * st.budget.batch_size
+            assert (e["evaluations"] - st.budget.n_init) % per_loop == 0 and e["evaluations"] <= st.budget.evaluations
+            assert e["size"] >= st.stop_size or e["evaluations"] == st.budget.evaluations
+            before = [size for ev, size in e["log"] if ev == e["evaluations"] - per_loop]
+            assert e["evaluations"] == st.budget.n_init or before[0] < st.stop_size
         assert e["n_equal"] <= e["size"]
         assert set(e["models"]) == (set(st.models) if e["condition"] in st.studied else set())
     note = settings_differ(prov)
