@@ -103,3 +103,16 @@ def test_a_stop_size_study_is_estimated_from_the_committed_logs_to_that_size(mon
     est = estimate.estimate_chapter4(select4(chapter4_plan("book"), ["thousand"]), 1)
     assert est.rows[0]["evaluations"] == st.collections * st.budget.evaluations
     assert "bounded by its budget" in est.text()
+
+
+def test_chapter5_retrainings_take_the_epochs_the_committed_runs_stopped_at():
+    """Where committed runs of the same scale, method and task exist, a retraining is counted at the epochs
+    their slope rule stopped at; otherwise at the cap."""
+    recorded = [r for r in estimate._committed_trainings() if r[:3] == ("kicker", "poms", "book")]
+    if not recorded:
+        pytest.skip("no committed book-scale PoMS runs on the Kicker")
+    later = sorted(r[3][1] for r in recorded if len(r[3]) > 1)
+    assert estimate._epochs5("kicker", "poms", 1, "book", 300) == min(int(np.median(later)), 300) < 300
+    assert estimate._epochs5("kicker", "poms", 1, "full", 20_000) == 20_000  # no committed full-scale runs
+    assert estimate._epochs5("striker2d", "poms", 1, "book", 300) == 300 or any(
+        r[:3] == ("striker2d", "poms", "book") for r in estimate._committed_trainings())

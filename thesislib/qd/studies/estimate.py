@@ -24,8 +24,12 @@ over the workers, plus (serially, in the main process) each retraining at the
 epoch cap, on the archive sizes given (chapter 4: the collections' final sizes
 from a committed study of the same budget if one exists, else every cell of the
 behaviour grid reached so far at most; chapter 5: the sizes its committed runs
-show at the same evaluation counts, else the same bound). Epoch caps are upper
-bounds: the slope rule usually stops earlier.
+show at the same evaluation counts, else the same bound). Chapter 5's retrainings
+take the epochs its committed runs of the same scale, method and task stopped at
+(the slope rule), else the cap; chapter 4's are counted at the cap, an upper bound.
+A chapter-4 study with a stop size costs each collection the evaluations its
+committed logs take to reach that size (past their end, extrapolated; see
+:func:`_to_size`).
 """
 
 from __future__ import annotations
@@ -363,12 +367,23 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False) -> Estimate:
                 if METHODS[method].uses_model and METHODS[method].model != "pca":
                     for loop in range(st.budget.loops):  # retrained before each loop, on the archive so far
                         size = _size5(env, st.budget.n_init + loop * per_loop, n_cells)
-                        row["training_seconds"] += runs * st.budget.epochs * 0.7 * size * cal["seconds_per_epoch_row"]
+                        epochs = _epochs5(env, method, loop, plan.scale, st.budget.epochs)
+                        row["training_seconds"] += runs * epochs * 0.7 * size * cal["seconds_per_epoch_row"]
                         row["trainings"] += runs
     est.rows = list(by_env.values())
     est.notes.append("archive sizes at each retraining from the committed runs' logs where they reach that far, "
-                     "else the evaluations so far (an upper bound); training at the epoch cap")
+                     "else the evaluations so far (an upper bound); epochs per retraining as many as the committed "
+                     "runs of the same scale, method and task stopped at (the slope rule), else the epoch cap")
     return est
+
+
+def _epochs5(env: str, method: str, loop: int, scale: str, cap: int) -> int:
+    """The epochs the ``loop``-th retraining of a ``method`` run on ``env`` takes: the median the committed
+    runs of the same scale (hence the same training settings) record there, else ``cap``."""
+    found = [epochs for r_env, r_method, r_scale, recorded in _committed_trainings()
+             if (r_env, r_method, r_scale) == (env, method, scale) and len(recorded) > loop
+             for epochs in [recorded[loop]]]
+    return min(int(np.median(found)), cap) if found else cap
 
 
 def _size5(env: str, evaluations: int, n_cells: int) -> int:
@@ -379,6 +394,21 @@ def _size5(env: str, evaluations: int, n_cells: int) -> int:
 
 
 _LOGS: list = []
+_TRAININGS: list = []
+
+
+def _committed_trainings() -> list[tuple[str, str, str, list[int]]]:
+    """``[(env, method, scale, [epochs of each retraining]), ...]`` of every committed chapter-5 run (read once)."""
+    if not _TRAININGS:
+        for path in sorted((REPO_ROOT / "book" / "precomputed").glob("*.json")):
+            try:
+                runs, _ = read_precomputed(path)
+            except ValueError:
+                continue
+            _TRAININGS.extend((r["env"], r["method"], r["scale"], [int(t["epochs"]) for t in r["reconstruction"]])
+                              for r in runs if r.get("reconstruction"))
+        _TRAININGS.append(("", "", "", []))  # read: not again
+    return _TRAININGS
 
 
 def _committed_logs() -> list[tuple[str, list[tuple[int, int]]]]:
