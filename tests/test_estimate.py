@@ -105,6 +105,18 @@ def test_a_stop_size_study_is_estimated_from_the_committed_logs_to_that_size(mon
     assert "bounded by its budget" in est.text()
 
 
+@pytest.mark.parametrize("shape", ["saturating", "plateau"])
+def test_the_range_to_a_stop_size_is_ordered_and_a_log_that_stopped_growing_costs_the_budget(monkeypatch, shape):
+    st = chapter4_plan("book").study("thousand")
+    evals = np.arange(1000, 41_001, 200.0)
+    sizes = 900 * (1 - np.exp(-evals / 8000)) + 10 if shape == "saturating" else np.minimum(evals / 40, 700)
+    monkeypatch.setattr(estimate, "_committed_logs4", lambda env: [np.column_stack([evals, sizes])] * 2)
+    low, high = estimate._committed_evaluations4(st)
+    assert low <= high <= st.budget.evaluations
+    if shape == "plateau":  # flat for its last half: its last fifth's rate never gets there
+        assert high == st.budget.evaluations
+
+
 def test_chapter5_retrainings_take_the_epochs_the_committed_runs_stopped_at():
     """Where committed runs of the same scale, method and task exist, a retraining is counted at the epochs
     their slope rule stopped at; otherwise at the cap."""
@@ -114,5 +126,5 @@ def test_chapter5_retrainings_take_the_epochs_the_committed_runs_stopped_at():
     later = sorted(r[3][1] for r in recorded if len(r[3]) > 1)
     assert estimate._epochs5("kicker", "poms", 1, "book", 300) == min(int(np.median(later)), 300) < 300
     assert estimate._epochs5("kicker", "poms", 1, "full", 20_000) == 20_000  # no committed full-scale runs
-    assert estimate._epochs5("striker2d", "poms", 1, "book", 300) == 300 or any(
-        r[:3] == ("striker2d", "poms", "book") for r in estimate._committed_trainings())
+    if not any(r[:3] == ("striker2d", "poms", "book") for r in estimate._committed_trainings()):
+        assert estimate._epochs5("striker2d", "poms", 1, "book", 300) == 300  # none committed: the cap

@@ -61,6 +61,7 @@ import argparse
 import dataclasses
 import datetime as dt
 import json
+import re
 import sys
 import time
 import typing
@@ -227,14 +228,16 @@ def cmd_chapter4(args) -> int:
         print(f"thesislib: {str(err).replace('budget_factor', '--budget-factor')}", file=sys.stderr)
         return 2
     root = Path(args.out)
-    if args.estimate:
-        print(estimate_chapter4(plan, args.workers, dask=bool(args.scheduler)).text())
-        return 0
     try:
         by_study = _chapter4_jobs(plan, args.collection)
     except ValueError as err:
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
+    if args.estimate:
+        if args.collection:
+            print("thesislib: --estimate prices whole studies; --collection is not used for it", file=sys.stderr)
+        print(estimate_chapter4(plan, args.workers, dask=bool(args.scheduler)).text())
+        return 0
     folders = {study_folder(st, config) for st, jobs in by_study for config, _ in jobs}
     models = [job for job in model_jobs(plan) if job[0] in folders]
     factor = f" --budget-factor {args.budget_factor}" if args.budget_factor != 1 else ""
@@ -244,8 +247,9 @@ def cmd_chapter4(args) -> int:
                 print(f"python -m thesislib chapter4 --scale {scale} --study {st.name}{factor} "
                       f"--collection {config.add_condition}/{config.seed} --out {root} --run --stage collections")
         studies = "".join(f" --study {st.name}" for st in plan.studies)
+        only = "".join(f" --collection {c}" for c in args.collection or ())
         print(f"# then, on the finished collections, the autoencoder studies ({len(models)} jobs):\n"
-              f"python -m thesislib chapter4 --scale {scale}{studies}{factor} --out {root} --run --stage models")
+              f"python -m thesislib chapter4 --scale {scale}{studies}{factor} --out {root}{only} --run --stage models")
         return 0
     report = lambda line, ok: print(line, file=sys.stdout if ok else sys.stderr, flush=True)  # noqa: E731
     started, t0 = dt.datetime.now(dt.timezone.utc), time.perf_counter()
@@ -299,7 +303,8 @@ def _chapter4_jobs(plan, wanted=None) -> list:
     chosen = set()
     for value in wanted:
         condition, _, seed = value.partition("/")
-        ok = [st for st in plan.studies if condition in st.conditions and seed.isdigit() and int(seed) < st.seeds]
+        seed_ok = re.fullmatch(r"[0-9]+", seed) is not None
+        ok = [st for st in plan.studies if condition in st.conditions and seed_ok and int(seed) < st.seeds]
         if not ok:
             known = "; ".join(f"{st.name}: {', '.join(st.conditions)} with seeds 0-{st.seeds - 1}"
                               for st in plan.studies)

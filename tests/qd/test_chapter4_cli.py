@@ -41,7 +41,7 @@ def test_chapter4_prints_one_command_per_collection_then_the_model_stage(capsys,
 
 
 def test_a_collection_option_is_checked(capsys, tmp_path):
-    for bad in ("fitness", "fitness/9", "nope/0", "fitness/x"):
+    for bad in ("fitness", "fitness/9", "nope/0", "fitness/x", "fitness/²"):
         assert main(["chapter4", *SMOKE, "--collection", bad, "--out", str(tmp_path)]) == 2
         err = capsys.readouterr().err
         assert "--collection must be CONDITION/SEED" in err and repr(bad) in err
@@ -174,3 +174,44 @@ def test_a_stop_size_study_runs_trains_and_summarises(tmp_path):
         reached = evaluations_to(e["log"], st.stop_size)
         assert reached in nums["to_stop"][e["condition"]] and reached <= e["evaluations"]
         assert size_after(e["log"], reached - 1) < st.stop_size <= size_after(e["log"], reached)
+
+
+def test_a_resumed_collection_gets_the_plans_stop_size_in_its_checkpoint(tmp_path):
+    """A collection checkpointed without a stop size exactly where it first held that many elites is
+    finished once a stop-size study resumes it (the checkpoint says so afterwards); one checkpointed past
+    that point is refused, since a stop-size run would have ended earlier."""
+    st = chapter4_plan("smoke").study("thousand")
+    config, loops = study_jobs(st)[0]
+    stopped = start_or_resume(tmp_path / "ref", config, loops, build=collection_run, stop_size=st.stop_size)
+    at = tmp_path / "at" / "thousand"
+    folder = at / study_folder(st, config).split("/", 1)[1]
+    # no stop size, stopped by an interrupt where the stop-size run ended (the state an interrupted run leaves)
+    cut = start_or_resume(folder, config, stopped.loop, build=collection_run)
+    cut.target_loops = loops
+    checkpoints.save(cut, folder)
+    assert stopped.loop < loops and not checkpoints.resume(folder).finished
+    batch = Batch([(config, loops)], at, "smoke", build=collection_run, stop_size=st.stop_size).run()
+    again = checkpoints.resume(folder)
+    assert batch.done == 1 and again.finished and again.stop_size == st.stop_size and again.loop == stopped.loop
+    past = tmp_path / "past" / "thousand"
+    start_or_resume(past / study_folder(st, config).split("/", 1)[1], config, loops, build=collection_run)
+    batch = Batch([(config, loops)], past, "smoke", build=collection_run, stop_size=st.stop_size).run()
+    assert batch.done == 0 and "would have stopped there" in batch.failed[0]
+    with pytest.raises(ValueError, match="stop_size must be a positive integer"):
+        Batch([], past, "smoke", stop_size=0)
+
+
+def test_one_printed_collection_command_runs_that_collection_and_its_models_only(tmp_path, capsys):
+    plan = chapter4_plan("smoke")
+    st = plan.study("large")
+    assert main(["chapter4", *SMOKE, "--out", str(tmp_path)]) == 0
+    line = next(l for l in capsys.readouterr().out.splitlines() if "--collection random/1" in l)
+    assert main(shlex.split(line)[3:]) == 0
+    made = sorted(p.parent.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("state.json"))
+    assert made == ["large/kicker-mixed/mape-iso/seed-1"]
+    assert main(["chapter4", *SMOKE, "--collection", "random/1", "--out", str(tmp_path), "--run",
+                 "--stage", "models"]) == 0
+    models = sorted(p.stem for p in tmp_path.rglob("models/*.json"))
+    assert models == sorted(st.models)
+    assert main(["chapter4", *SMOKE, "--collection", "random/1", "--out", str(tmp_path)]) == 0
+    assert capsys.readouterr().out.strip().splitlines()[-1].endswith("--collection random/1 --run --stage models")

@@ -155,3 +155,35 @@ def test_committed_chapter4_studies_match_their_provenance(path):
         assert set(e["models"]) == (set(st.models) if e["condition"] in st.studied else set())
     note = settings_differ(prov)
     assert note is None or "Rerunning it here gives other numbers" in note
+
+
+@pytest.mark.slow
+def test_runs_whose_behaviour_values_are_not_float32s_round_trip_exactly(tmp_path):
+    """The Walker's descriptor (means of float32 positions) and the Panda's are doubles: format 2 stores
+    them as they are, and every field of every run reads back as load_runs gives it."""
+    import math
+
+    runs = tmp_path / "runs"
+    assert main(["chapter5", "--scale", "smoke", "--study", "pairs", "--out", str(runs), "--run"]) == 0
+    out = tmp_path / "pairs.json"
+    assert main(["summarise", "--runs", str(runs), "--out", str(out)]) == 0
+    stored = {(r["env"], r["method"]): "values_float32" in r for r in json.loads(out.read_text())["runs"]}
+    assert stored[("walker", "mape-iso")] is False  # the Walker's values are doubles, stored as such
+    got, _ = read(out)
+    direct = {(r["env"], r["method"]): r for r in load_runs(runs)}
+
+    def same(x, y):
+        if isinstance(x, float) and math.isnan(x):
+            return isinstance(y, float) and math.isnan(y)
+        if isinstance(x, dict):
+            return x.keys() == y.keys() and all(same(x[k], y[k]) for k in x)
+        if isinstance(x, list):
+            return len(x) == len(y) and all(same(u, v) for u, v in zip(x, y))
+        return x == y
+
+    for r in got:
+        d = direct[(r["env"], r["method"])]
+        for key in ("cells", "values", "fitness"):
+            assert r[key].dtype == np.asarray(d[key]).dtype and r[key].shape == np.shape(d[key]), (r["env"], key)
+            np.testing.assert_array_equal(r[key], d[key])
+        assert same(r["log"], d["log"]), r["env"]

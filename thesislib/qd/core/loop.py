@@ -195,6 +195,14 @@ class MapElites:
         """Whether the archive holds at least :attr:`stop_size` elites (never, without a stop size)."""
         return self.stop_size is not None and self.archive.size >= self.stop_size
 
+    def checkpoint_sizes(self) -> list[int]:
+        """The archive's size at each checkpoint so far: after the initial batch (index 0) and after each
+        loop (index k: loop k done), read from the log."""
+        per_loop = self.batch_size * self.iterations_per_loop
+        by_evaluations = {e.evaluations: e.size for e in self.log}
+        return [by_evaluations[self.n_init + k * per_loop] for k in range(self.loop + 1)
+                if self.n_init + k * per_loop in by_evaluations]
+
     @property
     def finished(self) -> bool:
         """Whether the run is done: its ``target_loops`` loops, or its stop size reached."""

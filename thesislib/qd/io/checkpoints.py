@@ -177,8 +177,9 @@ def _restore(folder: Path, path: Path, state: dict, executor, expect) -> MapElit
     run.loop, run.iteration, run.evaluations = state["loop"], state["iteration"], state["evaluations"]
     run.target_loops = state["target_loops"]
     run.stop_size = state.get("stop_size")  # absent in checkpoints written before stop sizes existed
-    if run.stop_size is not None and (isinstance(run.stop_size, bool) or not isinstance(run.stop_size, int)):
-        raise TypeError(f"stop_size must be an integer or null; got {run.stop_size!r}")
+    if run.stop_size is not None and (isinstance(run.stop_size, bool) or not isinstance(run.stop_size, int)
+                                      or run.stop_size < 1):
+        raise TypeError(f"stop_size must be a positive integer or null; got {run.stop_size!r}")
     run.log = [LogEntry(**e) for e in state["log"]]
     run.timing = dict(state.get("timing", run.timing))
     run.meta = dict(state.get("meta", {}))

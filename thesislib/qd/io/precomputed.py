@@ -15,6 +15,7 @@ provenance; the book shows such files labelled as precomputed.
 from __future__ import annotations
 
 import datetime as _dt
+import fcntl
 import json
 import os
 import platform
@@ -36,8 +37,9 @@ __all__ = ["PROVENANCE", "FORMAT", "SUMMARY_FORMAT", "PrecomputedError", "machin
 PROVENANCE = "provenance.json"
 #: the format of a ``provenance.json`` (and of the first chapter-5 summary files)
 FORMAT = 1
-#: chapter-5 summary files: 2 stores each run's log by column and the behaviour values at their float32
-#: precision (what the simulator gives: exact), a third of format 1's size; :func:`read` reads both
+#: chapter-5 summary files: 2 stores each run's log by column and, where every behaviour value is a
+#: float32 (the Box2D tasks' positions), those values as the shortest decimals of their float32s (exact;
+#: flagged per run), a quarter smaller than format 1; :func:`read` reads both
 SUMMARY_FORMAT = 2
 _SUMMARY_READS = (FORMAT, SUMMARY_FORMAT)
 _CALL_KEYS = {"command": str, "commit": str, "started": str, "finished": str, "wall_seconds": float,
@@ -102,6 +104,13 @@ def record_call(folder, argv: list[str], started: _dt.datetime, wall_seconds: fl
     ``code_commit``: :func:`commit` when the call started (the code its runs imported); default: now."""
     folder = Path(folder)
     path = folder / PROVENANCE
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / (PROVENANCE + ".lock"), "w") as lock:  # calls ending at once into one folder: one at a time
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        return _append_call(path, argv, started, wall_seconds, runs_done, runs_failed, extra, code_commit)
+
+
+def _append_call(path: Path, argv, started, wall_seconds, runs_done, runs_failed, extra, code_commit) -> Path:
     record = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {"format": FORMAT, "calls": []}
     record.update(extra or {})
     record["calls"].append({"command": "python -m thesislib " + shlex.join(argv),
@@ -110,29 +119,30 @@ def record_call(folder, argv: list[str], started: _dt.datetime, wall_seconds: fl
                             "finished": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                             "wall_seconds": round(float(wall_seconds), 1), "machine": machine(),
                             "runs_done": int(runs_done), "runs_failed": int(runs_failed)})
-    folder.mkdir(parents=True, exist_ok=True)
     atomic_write_text(path, json.dumps(record, indent=1))
     return path
 
 
-def _short_float32(values: np.ndarray) -> list:
-    """``values`` (float32-exact doubles) as the shortest decimals that give back the same float32s."""
-    v32 = np.asarray(values, dtype=np.float64).astype(np.float32)
-    if not np.array_equal(v32.astype(np.float64), np.asarray(values, dtype=np.float64), equal_nan=True):
-        raise PrecomputedError("behaviour values are not float32-exact: they cannot be stored at float32 precision")
-    return np.vectorize(lambda x: float(str(x)), otypes=[object])(v32).tolist() if v32.size else v32.tolist()
+def _float32_exact(values: np.ndarray) -> bool:
+    """Whether every value is a float32 (the Box2D tasks' descriptors are; the Walker's means are not)."""
+    v = np.asarray(values, dtype=np.float64)
+    return bool(np.array_equal(v.astype(np.float32).astype(np.float64), v, equal_nan=True))
 
 
 def _jsonable(summary: dict) -> dict:
     """One run's summary as format 2 stores it (see :data:`SUMMARY_FORMAT`)."""
     out = {}
+    where = f"run {summary.get('env')}/{summary.get('method')}/seed-{summary.get('seed')}"
     for k, v in summary.items():
         if k in ("params", "folder"):
             continue
-        if k == "values":
-            out[k] = _short_float32(v)
+        if k == "values" and _float32_exact(v):  # the shortest decimals that give back the same float32s
+            out[k] = [float(str(x)) for x in np.asarray(v, dtype=np.float32).ravel()]
+            out["values_float32"] = list(np.shape(v))  # the shape, and that they are float32s
         elif k == "log":  # by column: the field names once, not once per iteration
             keys = list(v[0]) if v else []
+            if any(list(e) != keys for e in v):
+                raise PrecomputedError(f"{where}: its log entries do not all have the fields {keys}")
             out[k] = {"columns": keys, "data": [[e[key] for e in v] for key in keys]}
         else:
             out[k] = v.tolist() if isinstance(v, np.ndarray) else v
@@ -143,11 +153,14 @@ def _expanded(run: dict, fmt: int) -> dict:
     """A run of a summary file back as :func:`~thesislib.qd.io.runs.load_runs` gives it."""
     if fmt >= 2:
         log = run["log"]
+        if len({len(column) for column in log["data"]}) > 1 or len(log["data"]) != len(log["columns"]):
+            raise ValueError(f"its log has columns {log['columns']} of unequal lengths")
         run["log"] = [dict(zip(log["columns"], row)) for row in zip(*log["data"])]
     for key in ("cells", "values", "fitness"):
         run[key] = np.asarray(run[key], dtype=np.int64 if key == "cells" else np.float64)
-    if fmt >= 2:  # the shortest decimals of float32s: back to the same float32s, then to the doubles they were
-        run["values"] = run["values"].astype(np.float32).astype(np.float64)
+    shape = run.pop("values_float32", None)
+    if shape is not None:  # shortest decimals of float32s: back to the same float32s, then the doubles they were
+        run["values"] = run["values"].astype(np.float32).astype(np.float64).reshape(shape)
     run["folder"] = None
     return run
 

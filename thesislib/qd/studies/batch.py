@@ -22,7 +22,14 @@ from ..io.runs import run_name
 from ..methods.build import make_run
 from ..methods.config import RunConfig
 
-__all__ = ["start_or_resume", "Batch"]
+__all__ = ["start_or_resume", "Batch", "check_stop_size"]
+
+
+def check_stop_size(stop_size):
+    """``stop_size`` if it is ``None`` or a positive integer (a ValueError naming it otherwise)."""
+    if stop_size is not None and (isinstance(stop_size, bool) or not isinstance(stop_size, int) or stop_size < 1):
+        raise ValueError(f"stop_size must be a positive integer of elites or None; got {stop_size!r}")
+    return stop_size
 
 
 def start_or_resume(folder, config: RunConfig | None, loops: int | None, executor=None, scale: str | None = None,
@@ -44,7 +51,7 @@ def start_or_resume(folder, config: RunConfig | None, loops: int | None, executo
             raise CheckpointError(f"{folder} already holds a checkpoint; use --resume to continue it")
         run = build(config, executor)
         run.meta["scale"] = scale
-        run.stop_size = stop_size
+        run.stop_size = check_stop_size(stop_size)
     return checkpoints.run_loops(run, int(loops), folder, progress=progress)
 
 
@@ -53,7 +60,9 @@ class Batch:
 
     ``report(line, ok)`` hears one line per finished or failed run; ``build`` makes a new run (see
     :func:`start_or_resume`); ``stop_size``: every run stops once its archive holds that many elites
-    (also a resumed run, whatever it was started with). After :meth:`run`: ``done`` counts
+    (also a resumed run, whatever it was started with: the plan's stop size is written into its
+    checkpoint first; a checkpoint past the first one that held that many is refused, since a run with
+    that stop size would have ended there). After :meth:`run`: ``done`` counts
     the runs completed, ``failed`` lists ``"<run name>: <error>"`` lines, ``current`` is the folder of
     the run in progress (for an interrupt's message).
     """
@@ -61,7 +70,7 @@ class Batch:
     def __init__(self, jobs, root, scale: str, report: Callable[[str, bool], None] | None = None,
                  progress: bool = True, build: Callable = make_run, stop_size: int | None = None):
         self.jobs, self.root, self.scale, self.build = list(jobs), Path(root), scale, build
-        self.stop_size = stop_size
+        self.stop_size = check_stop_size(stop_size)
         self.report = report or (lambda line, ok: None)
         self.progress = progress
         self.done = 0
@@ -77,7 +86,15 @@ class Batch:
         if run.config != config:
             raise CheckpointError(f"{folder} holds a run with another configuration than the plan's at "
                                   f"{self.scale} scale; move it away or use another --out")
-        run.stop_size = self.stop_size
+        if self.stop_size is not None:
+            first = next((k for k, size in enumerate(run.checkpoint_sizes()) if size >= self.stop_size), None)
+            if first is not None and first < run.loop:
+                raise CheckpointError(f"{folder}: its archive held {self.stop_size} elites at the checkpoint of loop "
+                                      f"{first}, before this one of loop {run.loop}; a run that stops at that size "
+                                      "would have stopped there: start it anew in another folder")
+        if run.stop_size != self.stop_size:  # the plan's stop size, written down before the run goes on
+            run.stop_size = self.stop_size
+            checkpoints.save(run, folder)
         if run.loop < loops and not run.reached_stop_size:
             return checkpoints.run_loops(run, loops, folder, progress=self.progress)
         return run

@@ -12,7 +12,7 @@ each returning the matplotlib figure for the notebook to show:
 * :func:`pca_tsne_figure`            variance explained by principal components, and a t-SNE embedding
 * :func:`tmaps_figure`               Figs. 4.5-4.6: log10 T(z) (eq. 4.2) over the latent plane
 * :func:`training_figure`            Fig. 4.7: training and held-out reconstruction loss
-* :func:`precomputed_figure`         a committed study: size against evaluations, final sizes
+* :func:`precomputed_figure`         the committed studies, a row each: size against evaluations, final sizes
 
 Nothing in the library imports this module; the chapter notebook does.
 """

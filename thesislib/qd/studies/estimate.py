@@ -225,7 +225,7 @@ class Estimate:
         evals = sum(r["evaluation_seconds"] for r in self.rows)
         trains = sum(r["training_seconds"] for r in self.rows)
         lines.append(f"  wall time: about {_hours(evals)} of evaluations, plus at most {_hours(trains)} of training "
-                     f"(epoch caps, archive sizes bounded as noted): {_hours(evals)} to {_hours(evals + trains)}")
+                     f"(epochs and archive sizes as noted): {_hours(evals)} to {_hours(evals + trains)}")
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -237,7 +237,8 @@ def _where(dask: bool) -> str:
 def estimate_chapter4(plan, workers: int = 1, dask: bool = False, sizes: dict | None = None) -> Estimate:
     """The cost of a :class:`~thesislib.qd.studies.chapter4.Chapter4Plan` on ``workers`` workers.
     ``sizes``: ``{study name: final collection size}`` (default: from a committed study of the same
-    budget under ``book/precomputed/``, else the cells of the grid at most)."""
+    budget under ``book/precomputed/``, else the cells of the grid at most); a study with a stop size
+    trains on collections of that size, whatever ``sizes`` says."""
 
     est = Estimate(f"chapter 4 at {plan.scale} scale, studies {', '.join(s.name for s in plan.studies)}",
                    max(1, int(workers)), _where(dask))
@@ -312,7 +313,8 @@ def _to_size(log: np.ndarray, size: int) -> tuple[float, float]:
     that entry (twice); past its end, ``(linear, power)``: its last fifth's growth rate continued (growth
     slows down, so this is too early) and a power law ``size ~ evaluations^b`` fitted to its second half
     (too late on this project's collections: checked on one continued from 41,000 to 361,000 evaluations,
-    which held 809 elites where the two gave 1,435 and 679)."""
+    which held 809 elites where the two gave 1,435 and 679). Either is ``inf`` where its model never gets
+    there (a log that stopped growing); the caller orders the two."""
     if log[-1, 1] >= size:
         e = float(log[np.argmax(log[:, 1] >= size), 0])
         return e, e
@@ -333,13 +335,15 @@ def _committed_evaluations4(study) -> tuple[int, int] | None:
     per_loop = study.checkpoint_every * study.budget.batch_size
 
     def at_checkpoint(e: float) -> int:
+        if not np.isfinite(e):
+            return study.budget.evaluations
         loops = np.ceil(max(e - study.budget.n_init, 0.0) / per_loop)
         return int(min(study.budget.n_init + loops * per_loop, study.budget.evaluations))
 
-    found = [tuple(at_checkpoint(e) for e in _to_size(log, study.stop_size)) for log in _committed_logs4(study.env)]
+    found = [sorted(_to_size(log, study.stop_size)) for log in _committed_logs4(study.env)]  # (earlier, later)
     if not found:
         return None
-    return int(np.median([f[0] for f in found])), int(np.median([f[1] for f in found]))
+    return at_checkpoint(np.median([f[0] for f in found])), at_checkpoint(np.median([f[1] for f in found]))
 
 
 def estimate_chapter5(plan, workers: int = 1, dask: bool = False) -> Estimate:
