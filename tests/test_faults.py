@@ -201,6 +201,23 @@ def test_an_interrupted_cli_run_resumes_to_the_uninterrupted_result(tmp_path, mo
     assert [e.size for e in a.log] == [e.size for e in b.log]
 
 
+def test_an_interrupted_chapter4_call_records_the_collections_it_finished(tmp_path, monkeypatch, capsys,
+                                                                          default_signals):
+    """A signal in the second collection: the call's provenance counts the first as done; the next call
+    finishes the rest."""
+    args = ["chapter4", "--scale", "smoke", "--study", "large", "--out", str(tmp_path), "--run",
+            "--stage", "collections"]
+    _interrupt_at(monkeypatch, signal.SIGTERM, call=8)  # smoke: 5 evaluations per collection
+    assert cli.main(args) == 128 + signal.SIGTERM
+    assert "stopped by SIGTERM during" in capsys.readouterr().err
+    calls = json.loads((tmp_path / "provenance.json").read_text())["calls"]
+    assert [(c["runs_done"], c["runs_failed"]) for c in calls] == [(1, 0)]
+    monkeypatch.undo()
+    assert cli.main(args) == 0
+    calls = json.loads((tmp_path / "provenance.json").read_text())["calls"]
+    assert [c["runs_done"] for c in calls] == [1, 4]  # the second call: all four finished (one already was)
+
+
 def test_an_interrupted_run_on_a_dask_cluster_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch, capsys,
                                                                                    default_signals):
     from distributed import LocalCluster

@@ -276,6 +276,9 @@ def cmd_chapter4(args) -> int:
                 d, f = run_model_jobs(models, root, executor, report=report)
                 done, failed = done + d, failed + f
     except Interrupted as stop:
+        if current is not None:  # the collections this call finished before the signal count too
+            done += current.done
+            failed += [f"{current.root.name}/{line}" for line in current.failed]
         record()
         folder = current.current if current is not None else None
         print(f"\nthesislib: stopped by {stop}"
