@@ -171,12 +171,13 @@ class Chapter4Plan:
 _LARGE = CollectionBudget(n_init=1000, batch_size=200, iterations=200, seeds=3, latent=20, epochs=300, lr=1e-3,
                           grid_points=25)
 #: the study of 1,000-elite collections (issue 24): ``large``'s collections (the same configurations, so
-#: the same runs), each run until it holds 1,000 elites, at most 16x ``large``'s iterations (641,000
-#: evaluations); the evaluations each took are what the study measures.
+#: the same runs), each run until it holds 1,000 elites, at most 32x ``large``'s iterations (1,281,000
+#: evaluations: the slowest collection seen held 953 elites after 641,000); the evaluations each took are
+#: what the study measures.
 THOUSAND = 1000
 #: its smoke-scale stand-in (the tests): a size the tiny collections reach after a few iterations
 THOUSAND_SMOKE = 34
-_THOUSAND = replace(_LARGE, iterations=_LARGE.iterations * 16)
+_THOUSAND = replace(_LARGE, iterations=_LARGE.iterations * 32)
 
 
 def chapter4_plan(scale: str | None = None) -> Chapter4Plan:
