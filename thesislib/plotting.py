@@ -18,7 +18,8 @@ import numpy as np
 import matplotlib.pyplot as plt
 
 __all__ = ["PALETTE", "EXTENDED", "COLUMN_WIDTH", "MIN_FONT_PT", "apply_style", "color", "linestyle", "figure",
-           "plot_posterior", "draw_to_array", "failed_cmap", "FigureLayoutWarning", "title_overlaps", "watch_layout"]
+           "plot_posterior", "draw_to_array", "failed_cmap", "FigureLayoutWarning", "title_overlaps", "watch_layout",
+           "live_sliders"]
 
 #: Colour-blind-safe palette (Okabe & Ito 2008), in the order colours are handed out.
 PALETTE = ("#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#F0E442", "#000000")
@@ -330,3 +331,22 @@ class FrameSlider:
             f'<div class="frame-slider-controls">{"".join(sliders)}</div>'
             f"<script>{script}</script></div>"
         )
+
+
+def live_sliders(function, **controls):
+    """ipywidgets controls for ``function`` (``ipywidgets.interactive``'s arguments) that draw nothing
+    until they are used: a "Draw" button draws with the shown values, and after that every change
+    redraws, as ``interactive`` does.
+
+    Why not ``interactive`` itself: it calls ``function`` inside its Output widget as soon as it is
+    displayed, and a notebook executed without a browser (the book build, nbmake) can then wait forever
+    for the cell to finish (nbclient's handling of an Output widget's messages; jupyter/nbclient#312,
+    jupyter/nbconvert#2029). Drawing nothing until a control is used sends no such message while a
+    notebook is executed; in a live notebook it costs one click.
+    """
+    import ipywidgets as widgets  # optional for the library (environment.txt has it)
+
+    box = widgets.interactive(function, {"manual": True, "manual_name": "Draw"}, **controls)
+    for control in box.kwargs_widgets:
+        control.observe(box.update, names="value")
+    return box
