@@ -397,32 +397,30 @@ def _size5(env: str, evaluations: int, n_cells: int) -> int:
     return int(np.median(found)) if found else min(n_cells, evaluations)
 
 
-_LOGS: list = []
-_TRAININGS: list = []
+_RUNS: list = []
+
+
+def _committed_runs5() -> list[dict]:
+    """What the estimate reads of every committed chapter-5 run, read once: ``env``, ``method``, ``scale``,
+    ``log`` ``[(evaluations, size), ...]`` and ``epochs`` (of each retraining)."""
+    if not _RUNS:
+        for path in sorted((REPO_ROOT / "book" / "precomputed").glob("*.json")):
+            try:
+                runs, _ = read_precomputed(path)
+            except ValueError:
+                continue
+            _RUNS.extend({"env": r["env"], "method": r["method"], "scale": r["scale"],
+                          "log": [(e["evaluations"], e["size"]) for e in r["log"]],
+                          "epochs": [int(t["epochs"]) for t in r.get("reconstruction") or []]} for r in runs)
+        _RUNS.append({"env": "", "method": "", "scale": "", "log": [(0, 0)], "epochs": []})  # read: not again
+    return _RUNS
 
 
 def _committed_trainings() -> list[tuple[str, str, str, list[int]]]:
-    """``[(env, method, scale, [epochs of each retraining]), ...]`` of every committed chapter-5 run (read once)."""
-    if not _TRAININGS:
-        for path in sorted((REPO_ROOT / "book" / "precomputed").glob("*.json")):
-            try:
-                runs, _ = read_precomputed(path)
-            except ValueError:
-                continue
-            _TRAININGS.extend((r["env"], r["method"], r["scale"], [int(t["epochs"]) for t in r["reconstruction"]])
-                              for r in runs if r.get("reconstruction"))
-        _TRAININGS.append(("", "", "", []))  # read: not again
-    return _TRAININGS
+    """``[(env, method, scale, [epochs of each retraining]), ...]`` of every committed chapter-5 run with a model."""
+    return [(r["env"], r["method"], r["scale"], r["epochs"]) for r in _committed_runs5() if r["epochs"]]
 
 
 def _committed_logs() -> list[tuple[str, list[tuple[int, int]]]]:
-    """``[(env, [(evaluations, size), ...]), ...]`` of every committed chapter-5 run (read once)."""
-    if not _LOGS:
-        for path in sorted((REPO_ROOT / "book" / "precomputed").glob("*.json")):
-            try:
-                runs, _ = read_precomputed(path)
-            except ValueError:
-                continue
-            _LOGS.extend((r["env"], [(e["evaluations"], e["size"]) for e in r["log"]]) for r in runs)
-        _LOGS.append(("", [(0, 0)]))  # read: not again
-    return _LOGS
+    """``[(env, [(evaluations, size), ...]), ...]`` of every committed chapter-5 run."""
+    return [(r["env"], r["log"]) for r in _committed_runs5()]
