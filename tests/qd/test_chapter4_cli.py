@@ -215,3 +215,19 @@ def test_one_printed_collection_command_runs_that_collection_and_its_models_only
     assert models == sorted(st.models)
     assert main(["chapter4", *SMOKE, "--collection", "random/1", "--out", str(tmp_path)]) == 0
     assert capsys.readouterr().out.strip().splitlines()[-1].endswith("--collection random/1 --run --stage models")
+
+
+def test_a_collection_copied_from_another_study_is_not_finished_for_this_one(tmp_path):
+    """``large``'s finished collection, copied into a ``thousand`` folder before the collections stage has
+    run there, is refused by the model stage and by summarise (the plan decides, not the checkpoint)."""
+    plan = chapter4_plan("smoke")
+    large, thousand = plan.study("large"), plan.study("thousand")
+    config, loops = study_jobs(large)[0]
+    folder = tmp_path / study_folder(thousand, config)
+    short = start_or_resume(folder, config, 1, build=collection_run)  # its own plan: 1 loop, then finished
+    assert short.finished and short.archive.size < thousand.stop_size
+    from thesislib.qd.studies.chapter4_models import run_model_jobs
+
+    jobs = [j for j in model_jobs(select4(plan, ["thousand"])) if j[0] == study_folder(thousand, config)]
+    done, failed = run_model_jobs(jobs, tmp_path)
+    assert done == 0 and all("unfinished for study thousand" in line for line in failed)

@@ -31,7 +31,7 @@ from .plans import check_budget_factor, chosen_names, study_named
 
 __all__ = ["CollectionBudget", "collection_budget", "collection_config", "collection_run", "run_collection", "run_collections",
            "CH4_ENV", "CH4_MODELS", "CH4_STUDIED", "Chapter4Study", "Chapter4Plan", "chapter4_plan", "select4",
-           "chapter4_jobs", "study_jobs", "study_folder", "model_jobs", "train_config"]
+           "chapter4_jobs", "study_jobs", "study_folder", "model_jobs", "train_config", "collection_finished"]
 
 #: the task of chapter 4: the original Bipedal-Kicker, raw positions as observations (what §5.4.1
 #: later calls the mixed-scale Kicker; chapter 4 ran before the rescaled task existed)
@@ -224,6 +224,14 @@ def study_jobs(study: Chapter4Study) -> list[tuple[RunConfig, int]]:
 def chapter4_jobs(plan: Chapter4Plan) -> list[tuple[Chapter4Study, RunConfig, int]]:
     """Every collection of ``plan``: ``[(study, RunConfig, loops), ...]``."""
     return [(st, config, loops) for st in plan.studies for config, loops in study_jobs(st)]
+
+
+def collection_finished(run: MapElites, study: Chapter4Study) -> bool:
+    """Whether ``run`` is a finished collection of ``study``: all the study's loops done, or (a study with
+    a stop size) its archive holds that many elites. Judged by the plan, not by what the checkpoint says:
+    a collection copied from another study (``large``'s into ``thousand``) is not finished for this one."""
+    loops = study.budget.iterations // study.checkpoint_every
+    return run.loop >= loops or (study.stop_size is not None and run.archive.size >= study.stop_size)
 
 
 def study_folder(study: Chapter4Study, config: RunConfig) -> str:

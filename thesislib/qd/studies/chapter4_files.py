@@ -21,7 +21,7 @@ from pathlib import Path
 from ...files import atomic_write_text
 from ..io.checkpoints import CheckpointError, resume
 from ..io.precomputed import PROVENANCE, PrecomputedError, _check_provenance, load_checked
-from .chapter4 import chapter4_plan, collection_config, select4, study_folder
+from .chapter4 import chapter4_plan, collection_config, collection_finished, select4, study_folder
 from .chapter4_models import collection_diagnostics
 
 __all__ = ["FORMAT4", "write", "read", "plan_of"]
@@ -59,9 +59,10 @@ def write(runs_folder, out) -> Path:
                     run = resume(runs_folder / folder)
                 except CheckpointError as err:
                     raise PrecomputedError(f"collection {folder} of study {st.name} is missing: {err}") from None
-                if not run.finished:
-                    raise PrecomputedError(f"collection {folder} is unfinished (loop {run.loop} of "
-                                           f"{run.target_loops}): run the same chapter4 command again")
+                if not collection_finished(run, st):
+                    raise PrecomputedError(f"collection {folder} is unfinished for study {st.name} (loop "
+                                           f"{run.loop}, {run.archive.size} elites): run the same chapter4 "
+                                           "command again")
                 archives[(condition, seed)] = (folder, run)
         n_equal = min(run.archive.size for _, run in archives.values())
         for (condition, seed), (folder, run) in archives.items():

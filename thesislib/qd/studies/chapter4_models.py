@@ -29,7 +29,7 @@ from ...manifold import make_model, train, transformation_map
 from ...seeding import seeded_torch
 from ..core.metrics import correlation_spread, neighbour_distance_map, parameter_correlation
 from ..io import checkpoints
-from .chapter4 import Chapter4Study, train_config
+from .chapter4 import Chapter4Study, collection_finished, train_config
 
 __all__ = ["model_study", "run_model_jobs", "collection_diagnostics"]
 
@@ -64,8 +64,9 @@ def _collection_jobs(args) -> list[tuple[str, bool, dict | None]]:
     torch.set_num_threads(1)
     try:
         run = checkpoints.resume(Path(root) / folder)
-        if not run.finished:
-            raise ValueError(f"the collection is unfinished (loop {run.loop} of {run.target_loops}): "
+        if not collection_finished(run, study):
+            raise ValueError(f"the collection is unfinished for study {study.name} (loop {run.loop}, "
+                             f"{run.archive.size} elites): "
                              "run its collection job first")
     except Exception as err:
         return [(f"{folder} {m}", False, {"error": one_line(err)}) for m, _ in todo]
