@@ -100,6 +100,8 @@ def test_run_resumes_continues_past_a_failure_records_provenance_and_summarises(
     studied = [e for e in entries if e["condition"] in st.studied]
     assert all(set(e["models"]) == set(st.models) for e in studied)
     assert all(e["n_equal"] == min(x["size"] for x in entries) for e in entries)
+    # each collection's own seconds, as its checkpoint summed them over both calls
+    assert all(set(e["timing"]) == {"rollouts", "other"} and e["timing"]["rollouts"] > 0 for e in entries)
     assert out.stat().st_size < 200_000
     assert "params" not in out.read_text()
 

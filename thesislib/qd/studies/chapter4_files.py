@@ -8,7 +8,9 @@ time). :func:`write` turns such a folder into one JSON file small enough to
 commit: per collection its size curve and diagnostics
 (:func:`~thesislib.qd.studies.chapter4_models.collection_diagnostics`, the
 correlation spread also over the same number of elites in every collection of
-a study), per autoencoder its losses and T(z) summary. No parameters, no
+a study) and its seconds in rollouts and in everything else (wall time, as the
+collection's checkpoints summed it over every call: pauses of the process
+included), per autoencoder its losses and T(z) summary. No parameters, no
 weights. :func:`read` gives it back after checking it.
 """
 
@@ -68,6 +70,7 @@ def write(runs_folder, out) -> Path:
         for (condition, seed), (folder, run) in archives.items():
             entry = {"study": st.name, "env": st.env, "condition": condition, "seed": seed, "folder": folder,
                      "evaluations": int(run.evaluations), "stop_size": st.stop_size,
+                     "timing": {k: round(float(v), 3) for k, v in run.timing.items()},
                      **collection_diagnostics(run.archive, run.log, n_equal, seed), "models": {}}
             if condition in st.studied:
                 for model in st.models:
