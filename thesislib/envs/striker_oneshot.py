@@ -213,6 +213,19 @@ class StrikerOneShot:
         self.trials_run = 0
         self.sim_errors = 0
 
+    # -- pickling (a search sent to a worker process takes its simulator along) ------------
+    def __getstate__(self) -> dict:
+        """The constructor's arguments and the counters: the MuJoCo model is rebuilt from them (each
+        trial resets the simulation, so nothing else carries over)."""
+        return {"n_links": self.n_links, "puck": self.puck, "outcome": self.outcome,
+                "fail_on_wall": self.fail_on_wall, "rest_speed": self.rest_speed,
+                "max_rest_time": self.max_rest_time, "trials_run": self.trials_run, "sim_errors": self.sim_errors}
+
+    def __setstate__(self, state: dict) -> None:
+        counters = {k: state[k] for k in ("trials_run", "sim_errors")}
+        self.__init__(**{k: v for k, v in state.items() if k not in counters})
+        self.trials_run, self.sim_errors = counters["trials_run"], counters["sim_errors"]
+
     @property
     def n_params(self) -> int:
         return self.n_links

@@ -3,11 +3,13 @@
 :class:`Budget` holds the sizes of every experiment in the chapter, with the
 thesis' own values at ``full`` scale; :func:`budget` returns the preset of a
 scale. :func:`learning_curve` runs one search and tests its models on the 140
-targets at chosen trial counts, which is what Figs. 3.6 and 3.8 plot.
+targets at chosen trial counts, which is what Figs. 3.6 and 3.8 plot;
+:func:`learning_curves` runs several, side by side on an executor if given.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +19,8 @@ from .grid import ParameterGrid
 from .search import Search, SearchConfig
 from .testing import TestResult, assess_models
 
-__all__ = ["Budget", "budget", "eval_points", "LearningCurve", "learning_curve", "first_useful_trial"]
+__all__ = ["Budget", "budget", "eval_points", "LearningCurve", "learning_curve", "learning_curves",
+           "first_useful_trial"]
 
 
 @dataclass(frozen=True)
@@ -110,6 +113,33 @@ def learning_curve(simulator, grid: ParameterGrid, config: SearchConfig, at: lis
             break
         results.append(assess_models(search, targets=targets))
     return LearningCurve(config, search, results)
+
+
+def learning_curves(simulator, grid: ParameterGrid, configs, at: list[int], targets=None,
+                    executor=None) -> list[LearningCurve]:
+    """:func:`learning_curve` for each of ``configs``, in their order: one after another in this
+    process, or side by side on ``executor`` (e.g. :func:`thesislib.pool.process_pool`), each search in
+    one worker with a copy of ``simulator`` and one BLAS thread (two workers with the default thread
+    per core would share the cores and be no faster than one process). Searches are deterministic and
+    their results do not depend on BLAS' thread count, so both give the same curves
+    (``tests/informed/test_learning_curves.py``). Each returned search holds ``simulator`` itself again;
+    its trial counters do not include the trials the workers ran."""
+    configs = list(configs)
+    if executor is None:
+        return [learning_curve(simulator, grid, c, at, targets) for c in configs]
+    run = functools.partial(_one_thread_curve, simulator, grid, at=at, targets=targets)
+    curves = list(executor.map(run, configs))
+    for curve in curves:
+        curve.search.sim = simulator
+    return curves
+
+
+def _one_thread_curve(simulator, grid, config, at, targets):
+    """:func:`learning_curve` in a worker, on one BLAS thread."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        return learning_curve(simulator, grid, config, at, targets)
 
 
 def first_useful_trial(curve: LearningCurve, max_error: float = 15.0, max_failed: int = 14) -> float:
