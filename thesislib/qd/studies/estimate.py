@@ -34,6 +34,7 @@ committed logs take to reach that size (past their end, extrapolated; see
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import platform
@@ -397,23 +398,20 @@ def _size5(env: str, evaluations: int, n_cells: int) -> int:
     return int(np.median(found)) if found else min(n_cells, evaluations)
 
 
-_RUNS: list = []
-
-
-def _committed_runs5() -> list[dict]:
+@functools.cache
+def _committed_runs5() -> tuple[dict, ...]:
     """What the estimate reads of every committed chapter-5 run, read once: ``env``, ``method``, ``scale``,
     ``log`` ``[(evaluations, size), ...]`` and ``epochs`` (of each retraining)."""
-    if not _RUNS:
-        for path in sorted((REPO_ROOT / "book" / "precomputed").glob("*.json")):
-            try:
-                runs, _ = read_precomputed(path)
-            except ValueError:
-                continue
-            _RUNS.extend({"env": r["env"], "method": r["method"], "scale": r["scale"],
-                          "log": [(e["evaluations"], e["size"]) for e in r["log"]],
-                          "epochs": [int(t["epochs"]) for t in r.get("reconstruction") or []]} for r in runs)
-        _RUNS.append({"env": "", "method": "", "scale": "", "log": [(0, 0)], "epochs": []})  # read: not again
-    return _RUNS
+    runs5 = []
+    for path in sorted((REPO_ROOT / "book" / "precomputed").glob("*.json")):
+        try:
+            runs, _ = read_precomputed(path)
+        except ValueError:
+            continue
+        runs5.extend({"env": r["env"], "method": r["method"], "scale": r["scale"],
+                      "log": [(e["evaluations"], e["size"]) for e in r["log"]],
+                      "epochs": [int(t["epochs"]) for t in r.get("reconstruction") or []]} for r in runs)
+    return tuple(runs5)
 
 
 def _committed_trainings() -> list[tuple[str, str, str, list[int]]]:
