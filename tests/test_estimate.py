@@ -105,6 +105,46 @@ def test_a_stop_size_study_is_estimated_from_the_committed_logs_to_that_size(mon
     assert "bounded by its budget" in est.text()
 
 
+def _reaching(st, evals, at):
+    """A log over ``evals`` that holds ``st``'s stop size from ``at`` evaluations on."""
+    return np.column_stack([evals, np.where(evals >= at, st.stop_size, st.stop_size * evals / (2 * at))])
+
+
+def test_a_stop_size_study_costs_the_mean_of_its_collections(monkeypatch):
+    """The study costs the sum of its collections, so the per-collection figure is their mean (one slow
+    collection moves it; the median would not)."""
+    st = chapter4_plan("book").study("thousand")
+    per_loop = st.checkpoint_every * st.budget.batch_size
+    evals = np.arange(1000, 601_001, 5000.0)
+    fast, slow = _reaching(st, evals, 101_000), _reaching(st, evals, 401_000)
+    monkeypatch.setattr(estimate, "_committed_logs4", lambda env: [fast, fast, slow])
+    low, high = estimate._committed_evaluations4(st)
+    mean = (2 * 101_000 + 401_000) / 3
+    assert low == high == st.budget.n_init + per_loop * np.ceil((mean - st.budget.n_init) / per_loop)
+
+
+def test_a_collection_two_committed_studies_hold_is_read_once(monkeypatch, tmp_path):
+    """A committed log that another committed log continues (the same collection in a shorter study, as
+    ``large``'s 41,000 evaluations in ``thousand``) counts once, as the longer; equal logs of two
+    collections that are not continuations of each other both count."""
+    st = chapter4_plan("book").study("thousand")
+    evals = np.arange(1000, 601_001, 5000.0)
+    fast, slow = _reaching(st, evals, 101_000), _reaching(st, evals, 401_000)
+    files = {"large.json": [slow[evals <= 41_000], fast[evals <= 41_000] + [0, 1]],
+             "thousand.json": [slow, fast]}
+    monkeypatch.setattr(estimate.chapter4_files, "read",
+                        lambda path: ([{"env": "kicker-mixed", "log": log.tolist()} for log in files[path.name]], {}))
+    folder = tmp_path / "book" / "precomputed" / "chapter4"
+    folder.mkdir(parents=True)
+    for name in files:
+        (folder / name).touch()
+    monkeypatch.setattr(estimate, "REPO_ROOT", tmp_path)
+    got = estimate._committed_logs4("kicker-mixed")
+    assert len(got) == 3  # slow once; fast; and the short log that fast does not continue (one elite more)
+    assert sum(np.array_equal(g, slow) for g in got) == 1 and sum(np.array_equal(g, fast) for g in got) == 1
+    assert estimate._committed_logs4("walker") == []
+
+
 @pytest.mark.parametrize("shape", ["saturating", "plateau"])
 def test_the_range_to_a_stop_size_is_ordered_and_a_log_that_stopped_growing_costs_the_budget(monkeypatch, shape):
     st = chapter4_plan("book").study("thousand")

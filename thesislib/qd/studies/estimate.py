@@ -27,9 +27,9 @@ behaviour grid reached so far at most; chapter 5: the sizes its committed runs
 show at the same evaluation counts, else the same bound). Chapter 5's retrainings
 take the epochs its committed runs of the same scale, method and task stopped at
 (the slope rule), else the cap; chapter 4's are counted at the cap, an upper bound.
-A chapter-4 study with a stop size costs each collection the evaluations its
-committed logs take to reach that size (past their end, extrapolated; see
-:func:`_to_size`).
+A chapter-4 study with a stop size costs each collection the mean of the evaluations
+its committed logs take to reach that size (past their end, extrapolated; see
+:func:`_to_size`), each committed collection counted once.
 """
 
 from __future__ import annotations
@@ -266,7 +266,7 @@ def estimate_chapter4(plan, workers: int = 1, dask: bool = False, sizes: dict | 
                          "training_seconds": training, "trainings": trainings, "epochs": st.budget.epochs})
         if st.stop_size is not None:
             est.notes.append(f"{st.name}: each collection stops once it holds {st.stop_size:,} elites; "
-                             + (f"{per_collection:,} evaluations each (at least {low:,}): the median the committed "
+                             + (f"{per_collection:,} evaluations each (at least {low:,}): the mean the committed "
                                 "collections' logs give, continued past their ends by a power law fitted to their "
                                 "second half (at least: their last fifth's rate)"
                                 if per_collection < st.budget.evaluations else
@@ -279,7 +279,10 @@ def estimate_chapter4(plan, workers: int = 1, dask: bool = False, sizes: dict | 
 
 
 def _committed_logs4(env: str) -> list[np.ndarray]:
-    """``(k, 2)`` logs (evaluations, size) of every committed chapter-4 collection on ``env``."""
+    """``(k, 2)`` logs (evaluations, size) of every committed chapter-4 collection on ``env``, each
+    collection once: a log that another one continues (the same rows up to its end: the same
+    collection, committed by a shorter study and continued by a longer one, as ``thousand``
+    continues ``large``) is left out for the longer."""
     logs = []
     for path in sorted((REPO_ROOT / "book" / "precomputed" / "chapter4").glob("*.json")):
         try:
@@ -287,7 +290,12 @@ def _committed_logs4(env: str) -> list[np.ndarray]:
         except ValueError:
             continue
         logs += [np.asarray(e["log"], dtype=float) for e in entries if e["env"] == env]
-    return logs
+    logs.sort(key=len, reverse=True)
+    kept: list[np.ndarray] = []
+    for log in logs:
+        if not any(len(k) >= len(log) and np.array_equal(k[:len(log)], log) for k in kept):
+            kept.append(log)
+    return kept
 
 
 def _tail_rate(log: np.ndarray) -> float:
@@ -329,10 +337,11 @@ def _to_size(log: np.ndarray, size: int) -> tuple[float, float]:
 
 
 def _committed_evaluations4(study) -> tuple[int, int] | None:
-    """For a study with a stop size: the median evaluations a committed collection on its task took (or,
-    past its log's end, would take: :func:`_to_size`'s two extrapolations) to hold that many elites,
-    ``(low, high)``, each rounded up to the study's checkpoints and capped at its budget; None without
-    committed files."""
+    """For a study with a stop size: the evaluations a committed collection on its task took (or, past
+    its log's end, would take: :func:`_to_size`'s two extrapolations) to hold that many elites,
+    ``(low, high)``, each capped at the study's budget and rounded up to its checkpoints, averaged over
+    the committed collections (the mean, not the median: the study costs their sum) and rounded up to a
+    checkpoint again; None without committed files."""
     per_loop = study.checkpoint_every * study.budget.batch_size
 
     def at_checkpoint(e: float) -> int:
@@ -344,7 +353,7 @@ def _committed_evaluations4(study) -> tuple[int, int] | None:
     found = [sorted(_to_size(log, study.stop_size)) for log in _committed_logs4(study.env)]  # (earlier, later)
     if not found:
         return None
-    return at_checkpoint(np.median([f[0] for f in found])), at_checkpoint(np.median([f[1] for f in found]))
+    return tuple(at_checkpoint(np.mean([at_checkpoint(f[i]) for f in found])) for i in (0, 1))
 
 
 def estimate_chapter5(plan, workers: int = 1, dask: bool = False) -> Estimate:
