@@ -21,6 +21,7 @@ def cache(tmp_path, monkeypatch):
 
 @pytest.mark.slow
 def test_the_calibration_is_measured_once_per_machine_and_then_read(cache, monkeypatch):
+    monkeypatch.setattr(estimate, "ROUND_SECONDS", 0.3)  # shorter rounds than a real calibration's
     first = estimate.calibration("kicker-mixed")
     assert first["evaluations_per_core_second"] > 0 and 0.5 < first["scaling_2"] < 2.5
     assert first["seconds_per_epoch_row"] > 0 and first["seconds_per_tz_point"] > 0
@@ -103,6 +104,27 @@ def test_a_stop_size_study_is_estimated_from_the_committed_logs_to_that_size(mon
     est = estimate.estimate_chapter4(select4(chapter4_plan("book"), ["thousand"]), 1)
     assert est.rows[0]["evaluations"] == st.collections * st.budget.evaluations
     assert "bounded by its budget" in est.text()
+
+
+def test_chapter4_trains_each_model_at_its_own_calibrated_rate(monkeypatch):
+    """An AE-CNN epoch costs several AE-FC epochs: each of a study's models is calibrated apart and the
+    training time is the sum over them."""
+    per_row = {"ae-fc": 1e-4, "ae-cnn": 6e-4, "vae": 1.2e-4, "ae-lipschitz": 1.5e-4}
+
+    def fake(name, measure):
+        if name.startswith("rate/"):
+            return 100.0
+        if name.startswith("scaling/"):
+            return 2.0
+        return {"seconds_per_epoch_row": per_row[name.split("/")[2]], "seconds_per_tz_point": 0.0}
+
+    monkeypatch.setattr(estimate, "_cached", fake)
+    plan = select4(chapter4_plan("book"), ["large"])
+    st = plan.study("large")
+    est = estimate.estimate_chapter4(plan, 1, sizes={"large": 1000})
+    expected = len(st.studied) * st.seeds * sum(st.budget.epochs * 0.7 * 1000 * per_row[m] for m in st.models)
+    assert set(st.models) == set(per_row)
+    assert est.rows[0]["training_seconds"] == pytest.approx(expected)
 
 
 def _reaching(st, evals, at):

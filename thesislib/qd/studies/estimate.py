@@ -17,7 +17,16 @@ versions, so a new machine or a rebuilt engine calibrates again:
   are assumed to keep the efficiency measured with 2 (one batch is split into
   chunks, one round trip per iteration): a cluster's own network is not measured;
 * **training**: seconds per epoch per training policy of the environment's
-  autoencoder (batch 64), and one T(z) map.
+  autoencoder (batch 64; chapter 4's four models each apart: an AE-CNN epoch
+  costs about six AE-FC epochs), and one T(z) map, each after an untimed warm-up.
+
+Each figure is the median of :data:`ROUNDS` rounds, each repeating its work for
+:data:`ROUND_SECONDS` (the scaling: the ratio of the same batches run serially
+and then on the workers, per round). Short single timings are not enough on a
+shared machine: on this project's, one pooled Kicker batch (about 0.5 s) ran at
+253 to 422 evaluations per second in five rounds in a row, and a first training
+in a process took 4x the time of the next (calibration version 1 timed each
+figure once).
 
 The estimate's own model of a run: evaluations at the calibrated rate, spread
 over the workers, plus (serially, in the main process) each retraining at the
@@ -62,7 +71,9 @@ from . import chapter4_files
 
 __all__ = ["Estimate", "calibration", "estimate_chapter4", "estimate_chapter5", "cache_path"]
 
-CALIBRATION_VERSION = 1
+CALIBRATION_VERSION = 2  # 2: the median of ROUNDS rounds (1: one timing)
+ROUNDS = 3
+ROUND_SECONDS = 2.0  # each timed round repeats its work until it took this long
 BATCH = 200
 
 
@@ -118,44 +129,64 @@ def _policies(env: str, n: int = 40) -> np.ndarray:
     return np.concatenate([init_uniform(run.info.policy, n, init), params])
 
 
+def _repeated(work, seconds: float) -> tuple[float, int]:
+    """``work()`` repeated until ``seconds`` have passed: ``(seconds taken, repeats)``."""
+    n, t = 0, time.perf_counter()
+    while True:
+        work()
+        n += 1
+        if time.perf_counter() - t >= seconds:
+            return time.perf_counter() - t, n
+
+
+def _timed_rounds(work) -> list[tuple[float, int]]:
+    """:data:`ROUNDS` rounds of ``work()``, each repeated for :data:`ROUND_SECONDS`."""
+    return [_repeated(work, ROUND_SECONDS) for _ in range(ROUNDS)]
+
+
 def _rate(env: str) -> float:
-    """Evaluations per core-second on ``env`` (serial, the engine that runs here)."""
+    """Evaluations per core-second on ``env`` (serial, the engine that runs here): the median of
+    :data:`ROUNDS` timed rounds."""
 
     params = _policies(env)
     evaluate(env, params[:4], trace=False)  # warm up
-    t = time.perf_counter()
-    evaluate(env, params, trace=False)
-    return len(params) / (time.perf_counter() - t)
+    rounds = _timed_rounds(lambda: evaluate(env, params, trace=False))
+    return float(np.median([n * len(params) / t for t, n in rounds]))
 
 
 def _scaling(env: str, dask: bool) -> float:
-    """Speed-up of 2 workers over 1 on one search batch (process pool, or a Dask LocalCluster)."""
+    """Speed-up of 2 workers over 1 on one search batch (process pool, or a Dask LocalCluster): the
+    median over :data:`ROUNDS` rounds of the ratio of the same batches run serially and on the
+    workers, one after the other."""
 
     params = np.tile(_policies(env, 25), (BATCH // 50, 1))[:BATCH]
-    t = time.perf_counter()
-    evaluate(env, params, trace=False)
-    serial = time.perf_counter() - t
+
+    def rounds(executor) -> float:
+        evaluate(env, params[:8], executor, trace=False)  # the workers start and load the task
+        ratios = []
+        for _ in range(ROUNDS):
+            serial, n = _repeated(lambda: evaluate(env, params, trace=False), ROUND_SECONDS)
+            t = time.perf_counter()
+            for _ in range(n):
+                evaluate(env, params, executor, trace=False)
+            ratios.append(serial / (time.perf_counter() - t))
+        return float(np.median(ratios))
+
     if dask:
         from distributed import Client, LocalCluster
 
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
                 Client(cluster) as client:
-            evaluate(env, params[:8], client, trace=False)
-            t = time.perf_counter()
-            evaluate(env, params, client, trace=False)
-            return serial / (time.perf_counter() - t)
+            return rounds(client)
     with process_pool(2) as pool:
-        evaluate(env, params[:8], pool, trace=False)
-        t = time.perf_counter()
-        evaluate(env, params, pool, trace=False)
-        return serial / (time.perf_counter() - t)
+        return rounds(pool)
 
 
 def _train_rate(env: str, model: str, latent: int) -> dict:
     """Seconds per epoch per training policy (batch 64) of ``model`` on ``env``'s policies, one torch
-    thread, and seconds per T(z) point."""
+    thread, and seconds per T(z) point: each after one untimed warm-up (torch's first calls allocate
+    and dispatch), the median of :data:`ROUNDS` timed rounds."""
     import torch
-
 
     spec = env_info(env).policy
     rows = 700
@@ -165,16 +196,19 @@ def _train_rate(env: str, model: str, latent: int) -> dict:
     try:
         with seeded_torch(0):
             m = make_model(model, spec, latent)
-        epochs = 6
-        t = time.perf_counter()
-        train(m, X, TrainConfig(lr=1e-3, max_epochs=epochs, min_epochs=epochs, window=2))
-        per_epoch_row = (time.perf_counter() - t) / epochs / rows
-        t = time.perf_counter()
-        transformation_map(m, X[:200], n=9)
-        per_point = (time.perf_counter() - t) / 81
+        epochs = 2
+
+        def epochs_of_training():
+            train(m, X, TrainConfig(lr=1e-3, max_epochs=epochs, min_epochs=epochs, window=2))
+
+        epochs_of_training()
+        per_epoch_row = np.median([t / (n * epochs * rows) for t, n in _timed_rounds(epochs_of_training)])
+        transformation_map(m, X[:200], n=5)
+        per_point = np.median([t / (n * 81) for t, n in
+                               _timed_rounds(lambda: transformation_map(m, X[:200], n=9))])
     finally:
         torch.set_num_threads(before)
-    return {"seconds_per_epoch_row": per_epoch_row, "seconds_per_tz_point": per_point}
+    return {"seconds_per_epoch_row": float(per_epoch_row), "seconds_per_tz_point": float(per_point)}
 
 
 def calibration(env: str, dask: bool = False, model: str = "ae-fc", latent: int = 20) -> dict:
@@ -256,10 +290,14 @@ def estimate_chapter4(plan, workers: int = 1, dask: bool = False, sizes: dict | 
                                                                      st.budget.evaluations)
         evaluations = st.collections * per_collection
         trainings = len(st.studied) * st.seeds * len(st.models)
-        per_training = (st.budget.epochs * 0.7 * size * cal["seconds_per_epoch_row"]
-                        + st.budget.grid_points ** 2 * cal["seconds_per_tz_point"])
+        per_collection_models = 0.0  # each model at its own calibrated rate (an AE-CNN epoch is not an AE-FC's)
+        for model in st.models:
+            rates = cal if model == "ae-fc" else calibration(st.env, dask, model, st.budget.latent)
+            per_collection_models += (st.budget.epochs * 0.7 * size * rates["seconds_per_epoch_row"]
+                                      + st.budget.grid_points ** 2 * rates["seconds_per_tz_point"])
         # the model jobs run one collection per worker, each on one torch thread
-        training = trainings * per_training / min(est.workers, max(1, len(st.studied) * st.seeds))
+        training = (len(st.studied) * st.seeds * per_collection_models
+                    / min(est.workers, max(1, len(st.studied) * st.seeds)))
         est.rows.append({"env": f"{st.env} ({st.name})", "evaluations": evaluations, "runs": st.collections,
                          "rate": cal["evaluations_per_core_second"], "speedup": speed,
                          "evaluation_seconds": evaluations / (cal["evaluations_per_core_second"] * speed),
