@@ -50,8 +50,11 @@ class RunConfig:
     ae_init: str | None = field(default=None, metadata=_doc(
         "the autoencoder's initial weights: xavier (Algorithm 2; Keras' default, which the authors' code used) or "
         "torch (PyTorch's default) (default: xavier)", ("xavier", "torch")))
-    add_condition: str = field(default="random", metadata=_doc("the archive's add condition (thesis §4.3.2; "
-                                                               "PoMS's runs keep a random elite)", ADD_CONDITIONS))
+    add_condition: str = field(default="random", metadata=_doc(
+        "the archive's add condition (thesis §4.3.2; PoMS's runs keep a random elite). Chapter 4's collections "
+        "are made by `python -m thesislib chapter4 --collection CONDITION/SEED`, whose random streams are named "
+        "by the add condition; a run made here names them by the method, so it is another collection",
+        ADD_CONDITIONS))
     n_init: int = field(default=2000, metadata=_doc("initial random policies"))
     batch_size: int = field(default=200, metadata=_doc("offspring per iteration"))
     iterations_per_loop: int = field(default=100, metadata=_doc("iterations between two retrainings of the model"))
