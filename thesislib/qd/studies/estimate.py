@@ -47,6 +47,7 @@ import functools
 import json
 import os
 import platform
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -112,7 +113,9 @@ def _store(key: str, name: str, value) -> None:
 def _cached(name: str, measure):
     key = machine_key()
     entry = _load_cache().get(key, {})
-    if name not in entry:
+    if name not in entry:  # a few seconds per figure, once per machine: say so on stderr
+        print(f"thesislib: calibrating {name} on this machine (once; cached in {cache_path()})", file=sys.stderr,
+              flush=True)
         _store(key, name, measure())
         entry = _load_cache().get(key, {})
     return entry[name]
