@@ -29,13 +29,15 @@ in a process took 4x the time of the next (calibration version 1 timed each
 figure once).
 
 The estimate's own model of a run: evaluations at the calibrated rate, spread
-over the workers, plus (serially, in the main process) each retraining at the
-epoch cap, on the archive sizes given (chapter 4: the collections' final sizes
-from a committed study of the same budget if one exists, else every cell of the
-behaviour grid reached so far at most; chapter 5: the sizes its committed runs
-show at the same evaluation counts, else the same bound). Chapter 5's retrainings
-take the epochs its committed runs of the same scale, method and task stopped at
-(the slope rule), else the cap; chapter 4's are counted at the cap, an upper bound.
+over the workers, plus each retraining (chapter 5: serially, in the run's
+process; chapter 4: its model jobs, one collection per worker) on the archive
+sizes given (chapter 4: the mean size the committed collections' logs give after
+the study's evaluations, if any collection on its task is committed, else every
+cell of the behaviour grid reached so far at most; chapter 5: the sizes its
+committed runs show at the same evaluation counts, else the same bound). Chapter
+5's retrainings take the epochs its committed runs of the same scale, method and
+task stopped at (the slope rule), else the cap; chapter 4's are counted at the
+cap, an upper bound.
 A chapter-4 study with a stop size costs each collection the mean of the evaluations
 its committed logs take to reach that size (past their end, extrapolated; see
 :func:`_to_size`), each committed collection counted once.
@@ -274,9 +276,9 @@ def _where(dask: bool) -> str:
 
 def estimate_chapter4(plan, workers: int = 1, dask: bool = False, sizes: dict | None = None) -> Estimate:
     """The cost of a :class:`~thesislib.qd.studies.chapter4.Chapter4Plan` on ``workers`` workers.
-    ``sizes``: ``{study name: final collection size}`` (default: from a committed study of the same
-    budget under ``book/precomputed/``, else the cells of the grid at most); a study with a stop size
-    trains on collections of that size, whatever ``sizes`` says."""
+    ``sizes``: ``{study name: final collection size}`` (default: :func:`_committed_size4`, from the
+    committed collections on its task under ``book/precomputed/chapter4``, else the cells of the grid at
+    most); a study with a stop size trains on collections of that size, whatever ``sizes`` says."""
 
     est = Estimate(f"chapter 4 at {plan.scale} scale, studies {', '.join(s.name for s in plan.studies)}",
                    max(1, int(workers)), _where(dask))
@@ -346,8 +348,9 @@ def _tail_rate(log: np.ndarray) -> float:
 
 
 def _committed_size4(study) -> int | None:
-    """The median size the committed chapter-4 collections on ``study``'s task have after its evaluations
-    (their logs; past a log's end, its last fifth's growth rate continued), or None without such files."""
+    """The mean size (training costs the sum over collections) the committed chapter-4 collections on
+    ``study``'s task have after its evaluations (their logs; past a log's end, its last fifth's growth
+    rate continued), or None without such files."""
 
     target, found = study.budget.evaluations, []
     for log in _committed_logs4(study.env):
@@ -355,7 +358,7 @@ def _committed_size4(study) -> int | None:
             found.append(float(np.interp(target, log[:, 0], log[:, 1])))
         else:
             found.append(float(log[-1, 1] + _tail_rate(log) * (target - log[-1, 0])))
-    return min(int(round(np.median(found))), env_class(study.env).descriptor.n_cells) if found else None
+    return min(int(round(np.mean(found))), env_class(study.env).descriptor.n_cells) if found else None
 
 
 def _to_size(log: np.ndarray, size: int) -> tuple[float, float]:
