@@ -116,15 +116,25 @@ def test_chapter4_trains_each_model_at_its_own_calibrated_rate(monkeypatch):
             return 100.0
         if name.startswith("scaling/"):
             return 2.0
-        return {"seconds_per_epoch_row": per_row[name.split("/")[2]], "seconds_per_tz_point": 0.0}
+        return {"seconds_per_epoch_row": per_row[name.split("/")[2]], "seconds_per_tz_point": per_row[name.split("/")[2]]}
 
     monkeypatch.setattr(estimate, "_cached", fake)
     plan = select4(chapter4_plan("book"), ["large"])
     st = plan.study("large")
     est = estimate.estimate_chapter4(plan, 1, sizes={"large": 1000})
-    expected = len(st.studied) * st.seeds * sum(st.budget.epochs * 0.7 * 1000 * per_row[m] for m in st.models)
+    expected = len(st.studied) * st.seeds * sum((st.budget.epochs * 0.7 * 1000 + st.budget.grid_points ** 2)
+                                                * per_row[m] for m in st.models)
     assert set(st.models) == set(per_row)
     assert est.rows[0]["training_seconds"] == pytest.approx(expected)
+
+
+def test_a_calibration_says_what_it_measures_once(cache, capsys):
+    """The first call measures (and says so on stderr, naming the cache); the second reads the cache."""
+    calls = []
+    assert estimate._cached("rate/example", lambda: calls.append(1) or 12.5) == 12.5
+    assert "calibrating rate/example" in capsys.readouterr().err
+    assert estimate._cached("rate/example", lambda: calls.append(1) or 99.0) == 12.5
+    assert calls == [1] and capsys.readouterr().err == ""
 
 
 def _reaching(st, evals, at):
@@ -138,22 +148,24 @@ def test_a_stop_size_study_costs_the_mean_of_its_collections(monkeypatch):
     st = chapter4_plan("book").study("thousand")
     per_loop = st.checkpoint_every * st.budget.batch_size
     evals = np.arange(1000, 601_001, 5000.0)
-    fast, slow = _reaching(st, evals, 101_000), _reaching(st, evals, 401_000)
+    evals = np.arange(1000, 601_001, 1000.0)  # finer than the study's checkpoints (5,000 apart)
+    fast, slow = _reaching(st, evals, 103_000), _reaching(st, evals, 411_000)  # 103,000 off a checkpoint
     monkeypatch.setattr(estimate, "_committed_logs4", lambda env: [fast, fast, slow])
     low, high = estimate._committed_evaluations4(st)
-    mean = (2 * 101_000 + 401_000) / 3
-    assert low == high == st.budget.n_init + per_loop * np.ceil((mean - st.budget.n_init) / per_loop)
+    at = lambda e: st.budget.n_init + per_loop * np.ceil((e - st.budget.n_init) / per_loop)  # noqa: E731
+    assert (at(103_000), at(411_000)) == (106_000, 411_000)
+    assert low == high == at((2 * at(103_000) + at(411_000)) / 3) == 211_000  # each rounded up; their mean, too
 
 
 def test_a_collection_two_committed_studies_hold_is_read_once(monkeypatch, tmp_path):
     """A committed log that another committed log continues (the same collection in a shorter study, as
-    ``large``'s 41,000 evaluations in ``thousand``) counts once, as the longer; equal logs of two
-    collections that are not continuations of each other both count."""
+    ``large``'s 41,000 evaluations in ``thousand``), or repeats exactly, counts once, as the longer; a
+    shorter log that differs from every longer one in any row is another collection and counts."""
     st = chapter4_plan("book").study("thousand")
     evals = np.arange(1000, 601_001, 5000.0)
     fast, slow = _reaching(st, evals, 101_000), _reaching(st, evals, 401_000)
     files = {"large.json": [slow[evals <= 41_000], fast[evals <= 41_000] + [0, 1]],
-             "thousand.json": [slow, fast]}
+             "thousand.json": [slow, fast], "thousand-copy.json": [fast]}
     monkeypatch.setattr(estimate.chapter4_files, "read",
                         lambda path: ([{"env": "kicker-mixed", "log": log.tolist()} for log in files[path.name]], {}))
     folder = tmp_path / "book" / "precomputed" / "chapter4"
