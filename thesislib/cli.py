@@ -334,10 +334,24 @@ def cmd_summarise(args) -> int:
     return 0
 
 
+def _positive(kind, what: str):
+    """An argparse type: ``kind(text)`` if it is above zero, else an error naming ``what`` is allowed."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            value = None
+        if value is None or not value > 0:
+            raise argparse.ArgumentTypeError(f"must be {what}; got {text!r}")
+        return value
+    return parse
+
+
 def _add_executor_args(p) -> None:
-    p.add_argument("--workers", type=int, default=1, help="process-pool workers for the evaluations")
+    p.add_argument("--workers", type=_positive(int, "a positive integer (1: evaluate in this process)"), default=1,
+                   help="process-pool workers for the evaluations (1: in this process)")
     p.add_argument("--scheduler", default=None, help="a Dask scheduler address (instead of --workers)")
-    p.add_argument("--connect-timeout", type=float, default=10.0,
+    p.add_argument("--connect-timeout", type=_positive(float, "a positive number of seconds"), default=10.0,
                    help="seconds to wait for --scheduler before giving up (default 10)")
 
 
@@ -413,9 +427,13 @@ def main(argv=None) -> int:
         except _scale.ScaleError as err:
             print(f"thesislib: {err}", file=sys.stderr)
             return 2
-    if args.command == "chapter4":
-        return cmd_chapter4(args)
-    return cmd_chapter5(args) if args.command == "chapter5" else cmd_run(args)
+    try:
+        if args.command == "chapter4":
+            return cmd_chapter4(args)
+        return cmd_chapter5(args) if args.command == "chapter5" else cmd_run(args)
+    except _scale.ScaleError as err:  # --scale names no scale: the message names the allowed ones
+        print(f"thesislib: {err}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -72,6 +72,27 @@ def test_chapter5_commands_rebuild_the_notebooks_configs(capsys, tmp_path):
     assert "--seeds must be a positive integer" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("argv, says", [
+    (["chapter4", "--scale", "huge", "--estimate"], "--scale='huge' is not a scale; allowed values: smoke, book, full"),
+    (["chapter5", "--scale", "Huge"], "--scale='Huge' is not a scale"),
+    (["run", "--scale", "x", "--loops", "1"], "--scale='x' is not a scale"),
+    (["chapter4", "--scale", "smoke", "--workers", "0"], "argument --workers: must be a positive integer"),
+    (["chapter5", "--scale", "smoke", "--workers", "-2"], "argument --workers: must be a positive integer"),
+    (["run", "--scale", "smoke", "--workers", "two"], "argument --workers: must be a positive integer"),
+    (["chapter5", "--scale", "smoke", "--connect-timeout", "0"], "argument --connect-timeout: must be a positive"),
+])
+def test_bad_command_line_values_are_named_with_what_is_allowed(argv, says, capsys, tmp_path):
+    """A wrong --scale, --workers or --connect-timeout ends with exit status 2 and one line naming the
+    option and what it allows (no traceback)."""
+    try:
+        status = main(argv + ["--out", str(tmp_path / "out")])
+    except SystemExit as exit_:  # argparse's own errors
+        status = exit_.code
+    err = capsys.readouterr().err
+    assert status == 2 and says in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+
+
 def test_the_full_plan_is_the_thesis_comparison():
     plan = chapter5_plan("full")
     tasks = ("walker", "kicker", "striker2d", "panda")
