@@ -421,17 +421,13 @@ def main(argv=None) -> int:
         return dispatch.main(["--status"] if args.status else [])
     if args.command == "summarise":
         return cmd_summarise(args)
-    if args.scale is None:
-        try:
+    try:  # THESISLIB_SCALE or --scale naming no scale: one line naming the allowed ones
+        if args.scale is None:
             args.scale = _scale.current()
-        except _scale.ScaleError as err:
-            print(f"thesislib: {err}", file=sys.stderr)
-            return 2
-    try:
         if args.command == "chapter4":
             return cmd_chapter4(args)
         return cmd_chapter5(args) if args.command == "chapter5" else cmd_run(args)
-    except _scale.ScaleError as err:  # --scale names no scale: the message names the allowed ones
+    except _scale.ScaleError as err:
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
 
