@@ -166,8 +166,9 @@ def test_a_collection_two_committed_studies_hold_is_read_once(monkeypatch, tmp_p
     fast, slow = _reaching(st, evals, 101_000), _reaching(st, evals, 401_000)
     files = {"large.json": [slow[evals <= 41_000], fast[evals <= 41_000] + [0, 1]],
              "thousand.json": [slow, fast], "thousand-copy.json": [fast]}
-    monkeypatch.setattr(estimate.chapter4_files, "read",
-                        lambda path: ([{"env": "kicker-mixed", "log": log.tolist()} for log in files[path.name]], {}))
+    monkeypatch.setattr(estimate.chapter4_files, "read_partial",
+                        lambda path: ([{"env": "kicker-mixed", "log": log.tolist()} for log in files[path.name]], {},
+                                      ["thousand/missing/seed-9"] if path.name == "thousand.json" else []))
     folder = tmp_path / "book" / "precomputed" / "chapter4"
     folder.mkdir(parents=True)
     for name in files:

@@ -12,6 +12,7 @@
     python -m thesislib chapter4 --scale book --study large --out runs/c4       # chapter 4's collections
     python -m thesislib chapter4 --scale book --study large --out runs/c4 --run --workers 2
     python -m thesislib summarise --runs runs/c4 --out book/precomputed/chapter4/large.json
+    python -m thesislib summarise --merge --runs runs/c4k --out book/precomputed/chapter4/thousand.json  # in parts
     python -m thesislib chapter5 --scale full --estimate --workers 16        # what a plan costs, before it runs
     THESISLIB_RUNS=runs/full make book                                   # notebook 04 plots those runs
 
@@ -326,11 +327,18 @@ def cmd_summarise(args) -> int:
     try:
         prov = Path(args.runs) / "provenance.json"
         kind = json.loads(prov.read_text(encoding="utf-8")).get("kind") if prov.exists() else None
-        out = (ch4_files.write if kind == "chapter4" else write)(args.runs, args.out)
+        if args.merge and kind != "chapter4":
+            raise PrecomputedError(f"--merge adds the collections of a chapter-4 study made in parts; {args.runs} "
+                                   "is not a chapter-4 runs folder")
+        out = ch4_files.write(args.runs, args.out, merge=args.merge) if kind == "chapter4" else write(args.runs, args.out)
     except (PrecomputedError, RunsError, ValueError) as err:
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
     print(f"summaries of the runs in {args.runs} with their provenance: {out} ({out.stat().st_size / 1e6:.2f} MB)")
+    if args.merge:
+        held, _, missing = ch4_files.read_partial(out)
+        print(f"{out} holds {len(held)} of {len(held) + len(missing)} collections"
+              + (f"; still missing: {', '.join(missing)}" if missing else ": the study is complete"))
     return 0
 
 
@@ -408,6 +416,9 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("summarise", help="write the summaries of a runs folder, with its provenance, to one JSON file")
     s.add_argument("--runs", required=True, help="a folder made by `chapter5 --run` or `chapter4 --run`")
     s.add_argument("--out", required=True, help="the JSON file to write (e.g. book/precomputed/<name>.json)")
+    s.add_argument("--merge", action="store_true",
+                   help="chapter 4, a study run to a stop size: add this folder's finished collections to those "
+                   "--out holds (a study made in parts, on several machines or sessions)")
     return parser
 
 

@@ -233,3 +233,51 @@ def test_a_collection_copied_from_another_study_is_not_finished_for_this_one(tmp
     jobs = [j for j in model_jobs(select4(plan, ["thousand"])) if j[0] == study_folder(thousand, config)]
     done, failed = run_model_jobs(jobs, tmp_path)
     assert done == 0 and all("unfinished for study thousand" in line for line in failed)
+
+
+@pytest.mark.slow
+def test_a_stop_size_study_made_in_parts_on_two_machines_equals_it_made_at_once(tmp_path, capsys):
+    """``summarise --merge``: two runs folders (two machines or sessions), each with some of the smoke
+    ``thousand`` collections, merged into one file in either order, give the collections of the study run in
+    one folder and summarised at once (everything but their seconds), with the calls of both folders; until
+    the last part, the file lists what is missing and ``read`` refuses it. A collection that differs between
+    the file and a part is refused by name; a study compared at its smallest size cannot be made in parts."""
+    st = chapter4_plan("smoke").study("thousand")
+    base = ["chapter4", "--scale", "smoke", "--study", "thousand", "--run"]
+    names = [f"{c.add_condition}/{c.seed}" for c, _ in study_jobs(st)]
+    parts = {"a": names[::2], "b": names[1::2]}
+    for part, chosen in parts.items():
+        assert main([*base, "--out", str(tmp_path / part), *[a for n in chosen for a in ("--collection", n)]]) == 0
+    assert main([*base, "--out", str(tmp_path / "whole")]) == 0
+    whole = tmp_path / "whole.json"
+    assert main(["summarise", "--runs", str(tmp_path / "whole"), "--out", str(whole)]) == 0
+    reference = {e["folder"]: ch4_files._results(e) for e in ch4_files.read(whole)[0]}
+    for order in (("a", "b"), ("b", "a")):
+        out = tmp_path / f"merged-{''.join(order)}.json"
+        assert main(["summarise", "--merge", "--runs", str(tmp_path / order[0]), "--out", str(out)]) == 0
+        assert "holds 2 of 4 collections; still missing" in capsys.readouterr().out
+        with pytest.raises(PrecomputedError, match="made in parts"):
+            ch4_files.read(out)
+        held, _, missing = ch4_files.read_partial(out)
+        assert len(held) == 2 and len(missing) == 2
+        assert main(["summarise", "--merge", "--runs", str(tmp_path / order[1]), "--out", str(out)]) == 0
+        assert "holds 4 of 4 collections: the study is complete" in capsys.readouterr().out
+        entries, prov = ch4_files.read(out)
+        assert {e["folder"]: ch4_files._results(e) for e in entries} == reference
+        assert [e["folder"] for e in entries] == [e["folder"] for e in ch4_files.read(whole)[0]]
+        calls = [json.loads((tmp_path / p / "provenance.json").read_text())["calls"] for p in order]
+        assert prov["calls"] == calls[0] + calls[1]
+        # merging a part again adds nothing
+        assert main(["summarise", "--merge", "--runs", str(tmp_path / order[1]), "--out", str(out)]) == 0
+        assert ch4_files.read(out)[1]["calls"] == prov["calls"]
+    # a collection that differs from the file's own is refused, by name and field
+    data = json.loads(out.read_text())
+    data["collections"][0]["sigma"] += 1e-9
+    out.write_text(json.dumps(data))
+    assert main(["summarise", "--merge", "--runs", str(tmp_path / "a"), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"collection {data['collections'][0]['folder']} differs" in err and "sigma" in err
+    # a study whose diagnostics compare its collections at their smallest size is summarised at once
+    assert main(["chapter4", *SMOKE, "--collection", "random/1", "--out", str(tmp_path / "l"), "--run"]) == 0
+    assert main(["summarise", "--merge", "--runs", str(tmp_path / "l"), "--out", str(tmp_path / "l.json")]) == 2
+    assert "only a study run to a stop size" in capsys.readouterr().err

@@ -129,16 +129,22 @@ def test_a_call_records_the_commit_its_runs_started_from(tmp_path):
 @pytest.mark.parametrize("path", COMMITTED4 or [None], ids=[p.name for p in COMMITTED4] or ["none-committed"])
 def test_committed_chapter4_studies_match_their_provenance(path):
     """Every chapter-4 file reads back and holds exactly its plan's collections, finished, with every
-    model of the conditions studied."""
+    model of the conditions studied; a study made in parts holds some and lists the others as missing."""
     if path is None:
         pytest.skip("no chapter-4 study is committed yet")
     from thesislib.qd.studies import chapter4_files as ch4_files
     from thesislib.qd.studies.chapter4 import study_folder, study_jobs
 
-    entries, prov = ch4_files.read(path)
+    entries, prov, missing = ch4_files.read_partial(path)
     plan = ch4_files.plan_of(prov)
     expected = {(st.name, study_folder(st, c)): (st, c) for st in plan.studies for c, _ in study_jobs(st)}
-    assert sorted((e["study"], e["folder"]) for e in entries) == sorted(expected)
+    held = [(e["study"], e["folder"]) for e in entries]
+    assert len(set(held)) == len(held) and not set(missing) & {f for _, f in held}
+    assert sorted(held + [(f.split("/", 1)[0], f) for f in missing]) == sorted(expected)
+    if missing:  # made in parts: only a study run to a stop size may be (each summary is its own)
+        assert all(expected[k][0].stop_size is not None for k in held)
+        with pytest.raises(PrecomputedError, match="made in parts"):
+            ch4_files.read(path)
     for e in entries:
         st, config = expected[(e["study"], e["folder"])]
         assert (e["condition"], e["seed"]) == (config.add_condition, config.seed)
@@ -152,6 +158,8 @@ def test_committed_chapter4_studies_match_their_provenance(path):
             before = [size for ev, size in e["log"] if ev == e["evaluations"] - per_loop]
             assert e["evaluations"] == st.budget.n_init or before[0] < st.stop_size
         assert e["n_equal"] <= e["size"]
+        if st.stop_size is not None:  # sigma over the stop size's number of elites: a summary of its own
+            assert e["n_equal"] == min(st.stop_size, e["size"])
         assert set(e["models"]) == (set(st.models) if e["condition"] in st.studied else set())
     note = settings_differ(prov)
     assert note is None or "Rerunning it here gives other numbers" in note
@@ -187,3 +195,24 @@ def test_runs_whose_behaviour_values_are_not_float32s_round_trip_exactly(tmp_pat
             assert r[key].dtype == np.asarray(d[key]).dtype and r[key].shape == np.shape(d[key]), (r["env"], key)
             np.testing.assert_array_equal(r[key], d[key])
         assert same(r["log"], d["log"]), r["env"]
+
+
+def test_a_collection_committed_by_two_studies_has_the_same_log_where_both_ran():
+    """``thousand`` runs ``large``'s collections on (the same configurations and random streams): where
+    both files hold a collection, the shorter log is the start of the longer one, evaluation for evaluation
+    and elite for elite, although the two studies ran on different machines (the numeric pins at work)."""
+    from thesislib.qd.studies import chapter4_files as ch4_files
+
+    logs = {}
+    for path in COMMITTED4:
+        entries, prov, _ = ch4_files.read_partial(path)
+        cpus = {c["machine"]["cpu"]["model"] for c in prov["calls"]}
+        for e in entries:
+            logs.setdefault((e["env"], e["condition"], e["seed"]), []).append((path.name, e["log"], cpus))
+    pairs = [v for v in logs.values() if len(v) > 1]
+    if not pairs:
+        pytest.skip("no collection is committed by two studies")
+    for found in pairs:
+        found.sort(key=lambda x: len(x[1]))
+        (short_name, short, _), (long_name, long, _) = found[0], found[-1]
+        assert long[:len(short)] == short, f"{short_name} and {long_name} differ on the same collection"

@@ -329,7 +329,7 @@ def _committed_logs4(env: str) -> list[np.ndarray]:
     logs = []
     for path in sorted((REPO_ROOT / "book" / "precomputed" / "chapter4").glob("*.json")):
         try:
-            entries, _ = chapter4_files.read(path)
+            entries, _, _ = chapter4_files.read_partial(path)  # a study made in parts: its finished collections
         except ValueError:
             continue
         logs += [np.asarray(e["log"], dtype=float) for e in entries if e["env"] == env]
