@@ -29,7 +29,7 @@ from thesislib.informed.experiment import budget as ch3_budget
 from thesislib.qd.studies.chapter4 import collection_budget
 from thesislib.qd.studies.chapter5 import chapter5_plan
 from thesislib.paths import REPO_ROOT as REPO
-from thesislib.qd.studies.chapter4_files import read as read_ch4
+from thesislib.qd.studies.chapter4_files import read_partial as read_ch4
 from thesislib.qd.io.precomputed import read as read_precomputed
 from thesislib.qd.studies.chapter5_report import THESIS_EVALUATIONS
 
@@ -165,7 +165,9 @@ def caption_substitutions(scale: str | None = None, runs: str = "") -> dict[str,
     files = sorted((REPO / "book" / "precomputed").glob("*.json"))
     ch4 = []
     for f in sorted((REPO / "book" / "precomputed" / "chapter4").glob("*.json")):
-        entries, _ = read_ch4(f)
+        entries, _, missing = read_ch4(f)
+        if missing:  # a study still being made in parts: notebook 03 shows it (and its caption names it) once complete
+            continue
         conditions = {e["condition"] for e in entries}
         seeds = {e["seed"] for e in entries}
         evals = sorted({e["evaluations"] for e in entries})

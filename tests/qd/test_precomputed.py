@@ -216,3 +216,16 @@ def test_a_collection_committed_by_two_studies_has_the_same_log_where_both_ran()
         found.sort(key=lambda x: len(x[1]))
         (short_name, short, _), (long_name, long, _) = found[0], found[-1]
         assert long[:len(short)] == short, f"{short_name} and {long_name} differ on the same collection"
+
+
+def test_the_wall_time_of_calls_that_overlap_counts_their_overlap_once():
+    from thesislib.qd.io.precomputed import wall_seconds
+
+    def call(a, b):
+        return {"started": f"2026-12-17T{a}+00:00", "finished": f"2026-12-17T{b}+00:00"}
+
+    # two collections side by side (10:00-11:00 and 10:30-11:30), a gap, then one more (13:00-13:10)
+    calls = [call("13:00:00", "13:10:00"), call("10:00:00", "11:00:00"), call("10:30:00", "11:30:00")]
+    assert wall_seconds(calls) == 90 * 60 + 10 * 60
+    assert wall_seconds(calls + [call("10:05:00", "10:06:00")]) == 100 * 60  # inside another: nothing added
+    assert wall_seconds([]) == 0

@@ -31,7 +31,7 @@ from ...files import atomic_write_text
 from ...paths import REPO_ROOT
 from .runs import load_runs
 
-__all__ = ["PROVENANCE", "FORMAT", "SUMMARY_FORMAT", "PrecomputedError", "machine", "settings_differ", "commit", "record_call", "write",
+__all__ = ["PROVENANCE", "FORMAT", "SUMMARY_FORMAT", "PrecomputedError", "machine", "settings_differ", "commit", "record_call", "wall_seconds", "write",
            "read", "load_checked"]
 
 PROVENANCE = "provenance.json"
@@ -182,6 +182,23 @@ def write(runs_folder, out) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out, json.dumps(data, separators=(",", ":")))
     return out
+
+
+def wall_seconds(calls: list[dict]) -> float:
+    """The wall time the recorded ``calls`` took together: the length of the union of their
+    ``[started, finished]`` intervals (calls that ran at the same time, as two collections on two cores
+    do, count once; the gaps between sessions not at all). Whole seconds, as the records give them."""
+    spans = sorted((_dt.datetime.fromisoformat(c["started"]), _dt.datetime.fromisoformat(c["finished"]))
+                   for c in calls)
+    total, end = 0.0, None
+    for a, b in spans:
+        if end is None or a > end:
+            total += (b - a).total_seconds()
+            end = b
+        elif b > end:
+            total += (b - end).total_seconds()
+            end = b
+    return total
 
 
 def _check_provenance(provenance, where, command: str = "chapter5") -> None:
