@@ -327,10 +327,11 @@ def cmd_summarise(args) -> int:
     try:
         prov = Path(args.runs) / "provenance.json"
         kind = json.loads(prov.read_text(encoding="utf-8")).get("kind") if prov.exists() else None
-        if args.merge and kind != "chapter4":
+        if args.merge and kind not in ("chapter4", None):  # None: no provenance, which write names
             raise PrecomputedError(f"--merge adds the collections of a chapter-4 study made in parts; {args.runs} "
                                    "is not a chapter-4 runs folder")
-        out = ch4_files.write(args.runs, args.out, merge=args.merge) if kind == "chapter4" else write(args.runs, args.out)
+        out = (ch4_files.write(args.runs, args.out, merge=args.merge) if kind == "chapter4" or args.merge
+               else write(args.runs, args.out))
     except (PrecomputedError, RunsError, ValueError) as err:
         print(f"thesislib: {err}", file=sys.stderr)
         return 2

@@ -259,14 +259,16 @@ def test_a_stop_size_study_made_in_parts_on_two_machines_equals_it_made_at_once(
         with pytest.raises(PrecomputedError, match="made in parts"):
             ch4_files.read(out)
         held, _, missing = ch4_files.read_partial(out)
-        assert len(held) == 2 and len(missing) == 2
+        assert sorted(e["folder"] for e in held) == sorted(ch4_files.read_partial(tmp_path / "whole.json")[0][i]["folder"]
+                                                           for i in range(4) if names[i] in parts[order[0]])
+        assert sorted(missing) == sorted(set(reference) - {e["folder"] for e in held})
         assert main(["summarise", "--merge", "--runs", str(tmp_path / order[1]), "--out", str(out)]) == 0
         assert "holds 4 of 4 collections: the study is complete" in capsys.readouterr().out
         entries, prov = ch4_files.read(out)
         assert {e["folder"]: ch4_files._results(e) for e in entries} == reference
         assert [e["folder"] for e in entries] == [e["folder"] for e in ch4_files.read(whole)[0]]
         calls = [json.loads((tmp_path / p / "provenance.json").read_text())["calls"] for p in order]
-        assert prov["calls"] == calls[0] + calls[1]
+        assert prov["calls"] == sorted(calls[0] + calls[1], key=lambda c: c["started"])
         # merging a part again adds nothing
         assert main(["summarise", "--merge", "--runs", str(tmp_path / order[1]), "--out", str(out)]) == 0
         assert ch4_files.read(out)[1]["calls"] == prov["calls"]
@@ -277,6 +279,30 @@ def test_a_stop_size_study_made_in_parts_on_two_machines_equals_it_made_at_once(
     assert main(["summarise", "--merge", "--runs", str(tmp_path / "a"), "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert f"collection {data['collections'][0]['folder']} differs" in err and "sigma" in err
+    # a damaged checkpoint is an error naming it, not a missing collection
+    state = next((tmp_path / "a").rglob("state.json"))
+    saved = state.read_text()
+    state.write_text("{not json")
+    assert main(["summarise", "--merge", "--runs", str(tmp_path / "a"), "--out", str(tmp_path / "d.json")]) == 2
+    assert "damaged" in capsys.readouterr().err and not (tmp_path / "d.json").exists()
+    state.write_text(saved)
+    # parts that ran other numeric settings are not merged
+    data = json.loads(out.read_text())
+    data["collections"][0]["sigma"] -= 1e-9
+    for call in data["provenance"]["calls"]:
+        call["machine"]["versions"]["torch"] = "0.0"
+    out.write_text(json.dumps(data))
+    assert main(["summarise", "--merge", "--runs", str(tmp_path / "a"), "--out", str(out)]) == 2
+    assert "other numeric settings" in capsys.readouterr().err
+    # a part of another plan (the smoke thousand at another budget factor) is not merged either
+    assert main([*base, "--budget-factor", "2", "--collection", names[0], "--out", str(tmp_path / "x2")]) == 0
+    assert main(["summarise", "--merge", "--runs", str(tmp_path / "x2"), "--out", str(whole)]) == 2
+    assert "holds another plan" in capsys.readouterr().err
+    # a part with no finished collection (its collection not yet run through the model stage) adds nothing
+    only = tmp_path / "only"
+    assert main([*base, "--stage", "collections", "--collection", names[0], "--out", str(only)]) == 0
+    assert main(["summarise", "--merge", "--runs", str(only), "--out", str(tmp_path / "o.json")]) == 2
+    assert "no finished collection" in capsys.readouterr().err
     # a study whose diagnostics compare its collections at their smallest size is summarised at once
     assert main(["chapter4", *SMOKE, "--collection", "random/1", "--out", str(tmp_path / "l"), "--run"]) == 0
     assert main(["summarise", "--merge", "--runs", str(tmp_path / "l"), "--out", str(tmp_path / "l.json")]) == 2

@@ -200,22 +200,25 @@ def test_runs_whose_behaviour_values_are_not_float32s_round_trip_exactly(tmp_pat
 def test_a_collection_committed_by_two_studies_has_the_same_log_where_both_ran():
     """``thousand`` runs ``large``'s collections on (the same configurations and random streams): where
     both files hold a collection, the shorter log is the start of the longer one, evaluation for evaluation
-    and elite for elite, although the two studies ran on different machines (the numeric pins at work)."""
+    and elite for elite. ``large`` was made on one machine, ``thousand`` (from scratch, not from ``large``'s
+    checkpoints: a study seeded so says so in its provenance, and is not compared) on others, so this is
+    the numeric pins at work across CPUs."""
     from thesislib.qd.studies import chapter4_files as ch4_files
 
     logs = {}
     for path in COMMITTED4:
         entries, prov, _ = ch4_files.read_partial(path)
-        cpus = {c["machine"]["cpu"]["model"] for c in prov["calls"]}
-        for e in entries:
-            logs.setdefault((e["env"], e["condition"], e["seed"]), []).append((path.name, e["log"], cpus))
-    pairs = [v for v in logs.values() if len(v) > 1]
+        if "seeded_from" in prov:
+            continue
+        for e in entries:  # the folder without the study's name: the collection's configuration
+            logs.setdefault(e["folder"].split("/", 1)[1], []).append((path.name, e["log"]))
+    pairs = {k: v for k, v in logs.items() if len(v) > 1}
     if not pairs:
-        pytest.skip("no collection is committed by two studies")
-    for found in pairs:
+        pytest.skip("no collection is committed by two studies made apart")
+    for folder, found in pairs.items():
         found.sort(key=lambda x: len(x[1]))
-        (short_name, short, _), (long_name, long, _) = found[0], found[-1]
-        assert long[:len(short)] == short, f"{short_name} and {long_name} differ on the same collection"
+        for (name, log), (longer_name, longer) in zip(found, found[1:]):
+            assert longer[:len(log)] == log, f"{name} and {longer_name} differ on {folder}"
 
 
 def test_the_wall_time_of_calls_that_overlap_counts_their_overlap_once():

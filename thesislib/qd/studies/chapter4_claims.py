@@ -138,9 +138,14 @@ def precomputed_rows(table, entries: list[dict], name: str) -> dict:
     kw = dict(precomputed=True, budget=(evaluations, THESIS_EVALUATIONS, "evaluations per collection"))
     sizes = {c: [size_after(e["log"], evaluations) for e in by[c]] for c in conditions}
     size_rows(table, sizes, evaluations, label, **kw)
-    n_equal = min(e["n_equal"] for e in entries)
-    sigma = {c: [e["sigma_equal"] for e in by[c]] for c in conditions}
-    correlation_rows(table, sigma, n_equal, label, **kw)
+    # σ over the same number of elites in every collection: a stop-size study's collection that ran out of
+    # budget below its stop size holds fewer, and its σ (larger on fewer elites) is left out, and said so
+    n_equal = stop if stop is not None else min(e["n_equal"] for e in entries)
+    short = [e for e in entries if e["n_equal"] != n_equal]
+    sigma = {c: [e["sigma_equal"] for e in by[c] if e["n_equal"] == n_equal] for c in conditions}
+    sigma = {c: v for c, v in sigma.items() if v}
+    left_out = f"; {len(short)} collection(s) below {n_equal:,} elites left out)" if short else ")"
+    correlation_rows(table, sigma, n_equal, label[:-1] + left_out, **kw)
     studied = [c for c in CH4_STUDIED if c in by and all(e["models"] for e in by[c])]
     models = sorted({m for c in studied for e in by[c] for m in e["models"]})
     out = {"sizes": sizes, "sigma": sigma, "n_equal": n_equal, "evaluations": evaluations, "studied": studied,

@@ -38,7 +38,11 @@ from .chapter4_models import collection_diagnostics
 
 __all__ = ["FORMAT4", "write", "read", "read_partial", "plan_of"]
 
-FORMAT4 = "chapter4-1"
+#: chapter4-2: a file may hold only some of its plan's collections (``missing`` lists the others), and a
+#: stop-size study's σ is over its stop size's elites; chapter4-1 files (complete, σ over the smallest
+#: collection's size) are read as before
+FORMAT4 = "chapter4-2"
+_READS4 = ("chapter4-1", FORMAT4)
 
 
 def plan_of(provenance: dict):
@@ -77,13 +81,14 @@ def write(runs_folder, out, merge: bool = False) -> Path:
             for seed in range(st.seeds):
                 folder = study_folder(st, collection_config(st.env, condition, seed, st.budget,
                                                             checkpoint_every=st.checkpoint_every))
+                if merge and not (runs_folder / folder / "state.json").exists():
+                    missing.append(folder)  # not run here (another part's, or still to run)
+                    continue
                 try:
                     run = resume(runs_folder / folder)
                 except CheckpointError as err:
-                    if merge:
-                        missing.append(folder)
-                        continue
-                    raise PrecomputedError(f"collection {folder} of study {st.name} is missing: {err}") from None
+                    raise PrecomputedError(f"collection {folder} of study {st.name} is missing or damaged: "
+                                           f"{err}") from None
                 if not collection_finished(run, st):
                     if merge:
                         missing.append(folder)
@@ -119,7 +124,8 @@ def write(runs_folder, out, merge: bool = False) -> Path:
         collections, missing, provenance = _merged(out, plan, collections, provenance)
     if not collections:
         raise PrecomputedError(f"{runs_folder} holds no finished collection of the plan "
-                               f"({', '.join(st.name for st in plan.studies)}) to summarise")
+                               f"({', '.join(st.name for st in plan.studies)}) with its autoencoder results to "
+                               "summarise (a collection made with --stage collections needs --stage models too)")
     data = {"format": FORMAT4, "provenance": provenance,
             "written": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"), "collections": collections}
     if missing:
@@ -142,16 +148,34 @@ def _results(entry: dict) -> dict:
     return {k: json.dumps(v, sort_keys=True) for k, v in fields.items()}
 
 
+def _settings(calls: list[dict]) -> set[str]:
+    """What decides the bits in each of ``calls`` (the numeric pins, what they could not hold, the library
+    versions; :func:`thesislib.qd.io.precomputed.machine`), one JSON text per distinct setting."""
+    out = set()
+    for c in calls:
+        m = c.get("machine", {})
+        out.add(json.dumps({"pins": m.get("dispatch", {}).get("pins"), "problems": m.get("problems"),
+                            "versions": m.get("versions")}, sort_keys=True))
+    return out
+
+
 def _merged(out: Path, plan, new: list[dict], provenance: dict):
     """``(collections, missing folders, provenance)`` of the file ``out`` and a new part (its collections
-    ``new`` and its ``provenance``) together, in the plan's order; a collection in both must hold the same
-    results (the file's entry is kept)."""
+    ``new`` and its ``provenance``) together, in the plan's order, the calls by their start; the parts must
+    have run the same numeric settings, and a collection in both must hold the same results (the file's
+    entry is kept)."""
     old, old_prov, _ = read_partial(out)
     if plan_of(old_prov) != plan:
         raise PrecomputedError(f"{out} holds another plan ({old_prov.get('scale')} scale, studies "
                                f"{old_prov.get('studies')}, budget factor {old_prov.get('budget_factor')}) than "
                                f"this runs folder ({provenance.get('scale')}, {provenance.get('studies')}, "
                                f"{provenance.get('budget_factor')}): a study is merged only with its own parts")
+    theirs, mine = _settings(old_prov["calls"]), _settings(provenance["calls"])
+    if theirs != mine:
+        raise PrecomputedError(f"this runs folder's calls ran other numeric settings than {out}'s ({sorted(mine)} "
+                               f"against {sorted(theirs)}): their collections could differ in the last bits, so "
+                               "they are not merged into one study; make the part again under the file's settings "
+                               "(thesislib.dispatch)")
     by_folder = {e["folder"]: e for e in old}
     for e in new:
         mine, theirs = _results(e), _results(by_folder.get(e["folder"], e))
@@ -165,6 +189,7 @@ def _merged(out: Path, plan, new: list[dict], provenance: dict):
     collections = [by_folder[f] for f in order if f in by_folder]
     calls = list(old_prov["calls"])
     calls += [c for c in provenance["calls"] if c not in calls]
+    calls.sort(key=lambda c: c["started"])
     merged = {**old_prov, **{k: v for k, v in provenance.items() if k != "calls"}, "calls": calls}
     return collections, [f for f in order if f not in by_folder], merged
 
@@ -177,7 +202,7 @@ def read_partial(path) -> tuple[list[dict], dict, list[str]]:
     """``(collections, provenance, missing)`` from a file of :func:`write`: ``missing`` lists the folders of
     the plan's collections that a study made in parts does not hold yet (empty when complete)."""
     path = Path(path)
-    data = load_checked(path, FORMAT4, "chapter4")
+    data = load_checked(path, _READS4, "chapter4")
     collections = data.get("collections")
     if not isinstance(collections, list) or not collections:
         raise PrecomputedError(f"{path} holds no collections")
