@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import StrMethodFormatter
 
 from ...plotting import color, failed_cmap, figure
 
@@ -188,6 +189,7 @@ def precomputed_figure(studies: dict):
             ax.plot(evals, np.median(sizes, axis=0), color=color(c), label=c)
             ax.fill_between(evals, sizes.min(axis=0), sizes.max(axis=0), color=color(c), alpha=0.15, lw=0)
         ax.set(xlabel="evaluations", ylabel="filled cells", title=f"{name}: size against evaluations")
+        ax.xaxis.set_major_formatter(StrMethodFormatter("{x:,.0f}"))
         ax.legend(fontsize="small", ncol=2)
         stop = entries[0].get("stop_size")
         for k, c in enumerate(conditions):
@@ -204,4 +206,5 @@ def precomputed_figure(studies: dict):
         else:
             ax.axhline(stop, color="0.4", ls=":", lw=1)
             ax2.set(ylabel="evaluations", title=f"{name}: evaluations to {stop:,} elites")
+            ax2.yaxis.set_major_formatter(StrMethodFormatter("{x:,.0f}"))
     return fig
