@@ -24,6 +24,7 @@ import numpy as np
 from matplotlib.ticker import StrMethodFormatter
 
 from ...plotting import color, failed_cmap, figure
+from .chapter4_claims import evaluations_to
 
 __all__ = ["sizes_figure", "neighbour_distance_figure", "correlation_figure", "pca_tsne_figure", "tmaps_figure",
            "training_figure", "precomputed_figure"]
@@ -196,7 +197,7 @@ def precomputed_figure(studies: dict):
             if stop is None:
                 finals = [e["size"] for e in entries if e["condition"] == c]
             else:  # collections that ran until they held `stop` elites: what each took
-                finals = [next(ev for ev, size in e["log"] if size >= stop) if e["size"] >= stop else np.nan
+                finals = [np.nan if (v := evaluations_to(e["log"], stop)) is None else v
                           for e in entries if e["condition"] == c]
             ax2.scatter([k] * len(finals), finals, color=color(c), s=18)
         ax2.set_xticks(range(len(conditions)), conditions, rotation=35, ha="right")
