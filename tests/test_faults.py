@@ -218,6 +218,92 @@ def test_an_interrupted_chapter4_call_records_the_collections_it_finished(tmp_pa
     assert [c["runs_done"] for c in calls] == [1, 4]  # the second call: all four finished (one already was)
 
 
+@pytest.mark.slow
+def test_a_killed_call_stays_on_record_until_its_last_heartbeat(tmp_path):
+    """SIGKILL gives a call no chance to write its end: its record, written when it started and renewed
+    by the heartbeat, still says when it ran (state "running", ending at its last renewal), and counts in
+    the wall time. A 41,000-evaluation collection, killed after a few heartbeats."""
+    import os
+    import subprocess
+    import sys
+    import time
+
+    from thesislib.paths import REPO_ROOT
+    from thesislib.qd.io.precomputed import wall_seconds
+
+    env = {**os.environ, "THESISLIB_HEARTBEAT": "0.5", "PYTHONPATH": str(REPO_ROOT)}
+    cmd = [sys.executable, "-m", "thesislib", "chapter4", "--scale", "book", "--study", "large", "--collection",
+           "fitness/0", "--out", str(tmp_path), "--run", "--stage", "collections", "--workers", "1"]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=tmp_path)
+    prov, calls, deadline = tmp_path / "provenance.json", [], time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            calls = json.loads(prov.read_text())["calls"] if prov.exists() else []
+            if calls and calls[0]["wall_seconds"] >= 2.0:
+                break
+            time.sleep(0.2)
+        assert proc.poll() is None, proc.stderr.read().decode()
+        proc.kill()
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    (call,) = json.loads(prov.read_text())["calls"]
+    assert call["state"] == "running" and call["id"] and call["runs_done"] == 0
+    assert call["wall_seconds"] >= 2.0 and wall_seconds([call]) >= 2.0  # whole seconds, as recorded
+    assert call["command"].endswith("--run --stage collections --workers 1")
+
+
+def test_a_call_is_on_record_from_its_start_and_says_how_it_ended(tmp_path, monkeypatch, default_signals):
+    """Finished: state "done"; stopped by a signal: "interrupted"; each under its own id, once."""
+    args = ["chapter4", "--scale", "smoke", "--study", "large", "--out", str(tmp_path), "--run",
+            "--stage", "collections"]
+    _interrupt_at(monkeypatch, signal.SIGTERM, call=8)
+    assert cli.main(args) == 128 + signal.SIGTERM
+    monkeypatch.undo()
+    assert cli.main(args) == 0
+    calls = json.loads((tmp_path / "provenance.json").read_text())["calls"]
+    assert [c["state"] for c in calls] == ["interrupted", "done"] and len({c["id"] for c in calls}) == 2
+
+
+def test_a_bad_heartbeat_interval_is_named_before_anything_runs(tmp_path, monkeypatch, capsys):
+    for bad in ("0", "-1", "soon", "nan", "inf"):
+        monkeypatch.setenv("THESISLIB_HEARTBEAT", bad)
+        for command in (["chapter4", "--scale", "smoke", "--study", "large"], ["chapter5", "--scale", "smoke"]):
+            assert cli.main([*command, "--out", str(tmp_path / "r"), "--run"]) == 2
+            err = capsys.readouterr().err.strip().splitlines()
+            assert err == [f"thesislib: THESISLIB_HEARTBEAT must be a positive number of seconds; got {bad!r}"]
+    assert not (tmp_path / "r").exists()
+
+
+def test_merged_provenances_keep_each_call_once_in_its_latest_record():
+    """A runs folder merged while one of its calls ran, and again after: the call is kept once, as its
+    later record says; calls recorded only at their end (no id) are kept where they are equal."""
+    from thesislib.qd.studies.chapter4_files import _union_of_calls
+
+    old_style = {"command": "c", "started": "2026-12-17T10:00:00+00:00", "finished": "2026-12-17T11:00:00+00:00"}
+    running = {"id": "a", "state": "running", "command": "c", "started": "2026-12-17T12:00:00+00:00",
+               "finished": "2026-12-17T12:30:00+00:00"}
+    later = {**running, "state": "done", "finished": "2026-12-17T13:00:00+00:00"}
+    other = {**running, "id": "b", "started": "2026-12-17T09:00:00+00:00"}
+    assert _union_of_calls([old_style, running], [later, old_style, other]) == [other, old_style, later]
+    assert _union_of_calls([later], [running]) == [later]
+
+
+def test_a_call_of_an_unknown_state_is_refused(tmp_path):
+    import datetime as dt
+
+    from thesislib.qd.io.precomputed import PrecomputedError, _check_provenance, record_call
+
+    path = record_call(tmp_path, ["chapter5", "--run"], dt.datetime.now(dt.timezone.utc), 1.0, 1, 0)
+    prov = json.loads(path.read_text())
+    assert prov["calls"][0]["state"] == "done"
+    _check_provenance(prov, "p")
+    prov["calls"][0]["state"] = "lost"
+    with pytest.raises(PrecomputedError, match="call 0 of the provenance has state 'lost'; allowed: running, done"):
+        _check_provenance(prov, "p")
+
+
 def test_an_interrupted_run_on_a_dask_cluster_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch, capsys,
                                                                                    default_signals):
     from distributed import LocalCluster

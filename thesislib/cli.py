@@ -64,7 +64,6 @@ import datetime as dt
 import json
 import re
 import sys
-import time
 import typing
 from pathlib import Path
 
@@ -75,7 +74,7 @@ from .interrupts import Interrupted, stop_on_signals
 from .manifold import TrainConfig
 from .pool import WorkerLost
 from .qd.io.checkpoints import CheckpointError, read_state
-from .qd.io.precomputed import PrecomputedError, commit, record_call, write
+from .qd.io.precomputed import Call, PrecomputedError, write
 from .qd.io.runs import RunsError, run_name
 from .qd.methods.config import RunConfig
 from .qd.studies.batch import Batch, start_or_resume
@@ -193,27 +192,31 @@ def cmd_chapter5(args) -> int:
         return 0
     batch = Batch(jobs, root, scale, report=lambda line, ok: print(line, file=sys.stdout if ok else sys.stderr,
                                                                     flush=True))
-    started, t0 = dt.datetime.now(dt.timezone.utc), time.perf_counter()
-    code = commit()  # the code the runs import: a commit made while they run is not theirs
-
-    def record() -> None:
-        record_call(root, args.argv, started, time.perf_counter() - t0, batch.done, len(batch.failed),
-                    _plan_record(plan, args), code_commit=code)
-
+    # on record from its start (the code the runs import: a commit made while they run is not theirs)
+    try:
+        call = Call(root, args.argv, dt.datetime.now(dt.timezone.utc), lambda: (batch.done, len(batch.failed)),
+                    _plan_record(plan, args)).open()
+    except ValueError as err:  # THESISLIB_HEARTBEAT naming no interval
+        print(f"thesislib: {err}", file=sys.stderr)
+        return 2
     try:
         with stop_on_signals(), _executor(args) as executor:
             batch.run(executor)
     except Interrupted as stop:
-        record()
+        call.close("interrupted")
         current = batch.current
         print(f"\nthesislib: stopped by {stop} during {current.name if current else 'the start'}; "
               f"{_checkpoint_line(current) if current else 'no run started'}. Continue all runs with the same "
               f"command (finished runs are skipped, unfinished ones resumed).", file=sys.stderr)
         return 128 + stop.signum
     except ValueError as err:  # before any run: an unreachable scheduler, a bad option
+        call.close("failed")
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
-    record()
+    except BaseException:
+        call.close("failed")
+        raise
+    call.close("done")
     if batch.failed:
         print(f"thesislib: {len(batch.failed)} of {len(jobs)} runs failed (the others are done); run the same "
               f"command again to retry them:\n  " + "\n  ".join(batch.failed), file=sys.stderr)
@@ -253,15 +256,19 @@ def cmd_chapter4(args) -> int:
               f"python -m thesislib chapter4 --scale {scale}{studies}{factor} --out {root}{only} --run --stage models")
         return 0
     report = lambda line, ok: print(line, file=sys.stdout if ok else sys.stderr, flush=True)  # noqa: E731
-    started, t0 = dt.datetime.now(dt.timezone.utc), time.perf_counter()
-    code = commit()
     done, failed, current = 0, [], None
 
-    def record() -> None:
-        record_call(root, args.argv, started, time.perf_counter() - t0, done, len(failed),
-                    {"kind": "chapter4", "scale": plan.scale, "studies": [st.name for st in plan.studies],
-                     "budget_factor": args.budget_factor}, code_commit=code)
+    def progress() -> tuple[int, int]:  # what the heartbeat records: this call's finished jobs so far
+        batch = current  # the collections batch under way, whose jobs are not in done yet
+        return done + (batch.done if batch else 0), len(failed) + (len(batch.failed) if batch else 0)
 
+    try:
+        call = Call(root, args.argv, dt.datetime.now(dt.timezone.utc), progress,
+                    {"kind": "chapter4", "scale": plan.scale, "studies": [st.name for st in plan.studies],
+                     "budget_factor": args.budget_factor}).open()
+    except ValueError as err:  # THESISLIB_HEARTBEAT naming no interval
+        print(f"thesislib: {err}", file=sys.stderr)
+        return 2
     try:
         with stop_on_signals(), _executor(args) as executor:
             if args.stage in ("all", "collections"):
@@ -270,6 +277,7 @@ def cmd_chapter4(args) -> int:
                                   stop_size=st.stop_size)
                     current = batch
                     batch.run(executor)
+                    current = None
                     done += batch.done
                     failed += [f"{st.name}/{line}" for line in batch.failed]
             if args.stage in ("all", "models"):
@@ -277,20 +285,25 @@ def cmd_chapter4(args) -> int:
                 d, f = run_model_jobs(models, root, executor, report=report)
                 done, failed = done + d, failed + f
     except Interrupted as stop:
+        folder = current.current if current is not None else None
         if current is not None:  # the collections this call finished before the signal count too
             done += current.done
             failed += [f"{current.root.name}/{line}" for line in current.failed]
-        record()
-        folder = current.current if current is not None else None
+            current = None
+        call.close("interrupted")
         print(f"\nthesislib: stopped by {stop}"
               + (f" during {folder}; {_checkpoint_line(folder)}" if folder else "")
               + ". Continue with the same command (finished collections and model jobs are skipped, unfinished "
               "collections resumed).", file=sys.stderr)
         return 128 + stop.signum
     except ValueError as err:
+        call.close("failed")
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
-    record()
+    except BaseException:
+        call.close("failed")
+        raise
+    call.close("done")
     if failed:
         print(f"thesislib: {len(failed)} jobs failed (the others are done); run the same command again to retry "
               f"them:\n  " + "\n  ".join(failed), file=sys.stderr)

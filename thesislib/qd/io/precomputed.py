@@ -3,7 +3,9 @@
 A long run (``python -m thesislib chapter5 ... --run``) leaves one checkpoint
 folder per run and a ``provenance.json`` that records how the folder was made:
 the exact command lines, the commit, the dates, the machine and the wall time of
-every call (a run resumed over several sessions has several calls).
+every call (a run resumed over several sessions has several calls). A call is
+on record from its start, renewed every minute, so that one killed without
+warning still says when it ran (:class:`Call`).
 :func:`write` turns such a folder into one JSON file: per run its configuration,
 log (coverage, fitness, mixing ratio per iteration), reconstruction errors,
 matching factors and final descriptors, plus the provenance. No parameters, no
@@ -21,6 +23,9 @@ import os
 import platform
 import shlex
 import subprocess
+import threading
+import time
+import uuid
 from pathlib import Path
 
 import numpy as np
@@ -31,8 +36,8 @@ from ...files import atomic_write_text
 from ...paths import REPO_ROOT
 from .runs import load_runs
 
-__all__ = ["PROVENANCE", "FORMAT", "SUMMARY_FORMAT", "PrecomputedError", "machine", "settings_differ", "commit", "record_call", "wall_seconds", "write",
-           "read", "load_checked"]
+__all__ = ["PROVENANCE", "FORMAT", "SUMMARY_FORMAT", "PrecomputedError", "machine", "settings_differ", "commit",
+           "Call", "CALL_STATES", "heartbeat_seconds", "record_call", "wall_seconds", "write", "read", "load_checked"]
 
 PROVENANCE = "provenance.json"
 #: the format of a ``provenance.json`` (and of the first chapter-5 summary files)
@@ -98,29 +103,102 @@ def commit(repo: Path | None = None) -> str:
     return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
 
 
+#: seconds between two renewals of a running call's record (``THESISLIB_HEARTBEAT`` overrides)
+HEARTBEAT_SECONDS = 60.0
+#: what a call's ``state`` says: still running, or killed without a word (its record ends at its last
+#: heartbeat); ended normally; stopped by a signal it caught (checkpointed); ended by an error
+#: (an unreachable scheduler, a crash outside the runs, which count their own failures)
+CALL_STATES = ("running", "done", "interrupted", "failed")
+
+
+def heartbeat_seconds() -> float:
+    """The heartbeat interval: ``THESISLIB_HEARTBEAT`` (seconds, a positive number) or :data:`HEARTBEAT_SECONDS`."""
+    raw = os.environ.get("THESISLIB_HEARTBEAT")
+    if raw is None or raw == "":
+        return HEARTBEAT_SECONDS
+    try:
+        value = float(raw)
+    except ValueError:
+        value = float("nan")
+    if not (value > 0 and np.isfinite(value)):
+        raise ValueError(f"THESISLIB_HEARTBEAT must be a positive number of seconds; got {raw!r}")
+    return value
+
+
+class Call:
+    """One call of ``chapter5 --run`` or ``chapter4 --run`` (its arguments ``argv``), on record in
+    ``folder/provenance.json`` from its start on.
+
+    :meth:`open` appends its record with ``state`` "running"; a daemon thread then renews the record's
+    ``finished``, ``wall_seconds`` and run counts every :func:`heartbeat_seconds` (a heartbeat), and
+    :meth:`close` writes the last ones with state "done", "interrupted" or "failed". A call that is killed without
+    a chance to say so (SIGKILL, a machine taken away) keeps state "running": its record then ends at its
+    last heartbeat, at most one interval early, and still counts in :func:`wall_seconds`.
+    ``progress()`` gives ``(runs_done, runs_failed)`` so far; ``code_commit``: :func:`commit` when the
+    call started (the code its runs import)."""
+
+    def __init__(self, folder, argv: list[str], started: _dt.datetime, progress, extra: dict | None = None,
+                 code_commit: str | None = None):
+        self.folder, self.argv, self.started, self.progress = Path(folder), list(argv), started, progress
+        self.extra, self.code_commit = extra, code_commit if code_commit is not None else commit()
+        self.every = heartbeat_seconds()  # checked before the call is on record
+        self.id = uuid.uuid4().hex[:16]
+        self._machine = machine()
+        self._t0 = time.perf_counter()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def open(self) -> "Call":
+        self._write("running")
+        self._thread = threading.Thread(target=self._beat, args=(self.every,), name="thesislib-heartbeat",
+                                        daemon=True)
+        self._thread.start()
+        return self
+
+    def _beat(self, every: float) -> None:
+        while not self._stop.wait(every):
+            try:
+                self._write("running")
+            except OSError:  # a full disk or a vanished folder must not stop the runs; the end retries
+                pass
+
+    def close(self, state: str = "done") -> Path:
+        if state not in CALL_STATES[1:]:
+            raise ValueError(f"a call closes as one of {CALL_STATES[1:]}; got {state!r}")
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+        return self._write(state)
+
+    def _write(self, state: str) -> Path:
+        done, failed = self.progress()
+        record = {"id": self.id, "state": state, "command": "python -m thesislib " + shlex.join(self.argv),
+                  "commit": self.code_commit, "started": self.started.isoformat(timespec="seconds"),
+                  "finished": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+                  "wall_seconds": round(time.perf_counter() - self._t0, 1), "machine": self._machine,
+                  "runs_done": int(done), "runs_failed": int(failed)}
+        self.folder.mkdir(parents=True, exist_ok=True)
+        with open(self.folder / (PROVENANCE + ".lock"), "w") as lock:  # calls into one folder: one at a time
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            path = self.folder / PROVENANCE
+            data = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {"format": FORMAT, "calls": []}
+            data.update(self.extra or {})
+            mine = [i for i, c in enumerate(data["calls"]) if c.get("id") == self.id]
+            if mine:
+                data["calls"][mine[0]] = record
+            else:
+                data["calls"].append(record)
+            atomic_write_text(path, json.dumps(data, indent=1))
+        return path
+
+
 def record_call(folder, argv: list[str], started: _dt.datetime, wall_seconds: float, runs_done: int,
                 runs_failed: int, extra: dict | None = None, code_commit: str | None = None) -> Path:
-    """Append one call of ``chapter5 --run`` or ``chapter4 --run`` (its arguments ``argv``) to ``folder/provenance.json`` (atomically).
-    ``code_commit``: :func:`commit` when the call started (the code its runs imported); default: now."""
-    folder = Path(folder)
-    path = folder / PROVENANCE
-    folder.mkdir(parents=True, exist_ok=True)
-    with open(folder / (PROVENANCE + ".lock"), "w") as lock:  # calls ending at once into one folder: one at a time
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        return _append_call(path, argv, started, wall_seconds, runs_done, runs_failed, extra, code_commit)
-
-
-def _append_call(path: Path, argv, started, wall_seconds, runs_done, runs_failed, extra, code_commit) -> Path:
-    record = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {"format": FORMAT, "calls": []}
-    record.update(extra or {})
-    record["calls"].append({"command": "python -m thesislib " + shlex.join(argv),
-                            "commit": code_commit if code_commit is not None else commit(),
-                            "started": started.isoformat(timespec="seconds"),
-                            "finished": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-                            "wall_seconds": round(float(wall_seconds), 1), "machine": machine(),
-                            "runs_done": int(runs_done), "runs_failed": int(runs_failed)})
-    atomic_write_text(path, json.dumps(record, indent=1))
-    return path
+    """Append one finished call (state "done") to ``folder/provenance.json`` at once, ``wall_seconds`` as
+    given (what :class:`Call` does from a call's start on, for a call already over)."""
+    call = Call(folder, argv, started, lambda: (runs_done, runs_failed), extra, code_commit)
+    call._t0 = time.perf_counter() - float(wall_seconds)
+    return call._write("done")
 
 
 def _float32_exact(values: np.ndarray) -> bool:
@@ -212,6 +290,9 @@ def _check_provenance(provenance, where, command: str = "chapter5") -> None:
         for key, kind in _CALL_KEYS.items():
             if not isinstance(call.get(key), kind if kind is not float else (int, float)):
                 raise PrecomputedError(f"{where}: call {i} of the provenance lacks {key!r} ({kind.__name__})")
+        if call.get("state", "done") not in CALL_STATES:
+            raise PrecomputedError(f"{where}: call {i} of the provenance has state {call['state']!r}; "
+                                   f"allowed: {', '.join(CALL_STATES)}")
         if not call["command"].startswith(f"python -m thesislib {command}"):
             raise PrecomputedError(f"{where}: call {i} ran {call['command']!r}, not `python -m thesislib {command}`")
 

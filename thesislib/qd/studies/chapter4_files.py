@@ -16,7 +16,7 @@ weights. :func:`read` gives it back after checking it.
 A study whose collections stop at a size (``thousand``) can also be made in
 parts, on several machines or in several sessions: ``write(..., merge=True)``
 adds the finished collections of a runs folder to those the file already holds
-(each checked to agree where both hold it, the calls of both provenances kept)
+(each checked to agree where both hold it; the calls of both provenances, each once)
 and lists the ones still missing. Such a collection's summary depends on no
 other collection (its correlation spread is taken over the stop size's number of
 elites), so a study summarised in parts equals one summarised at once.
@@ -187,11 +187,23 @@ def _merged(out: Path, plan, new: list[dict], provenance: dict):
         by_folder.setdefault(e["folder"], e)
     order = [study_folder(st, config) for st in plan.studies for config, _ in study_jobs(st)]
     collections = [by_folder[f] for f in order if f in by_folder]
-    calls = list(old_prov["calls"])
-    calls += [c for c in provenance["calls"] if c not in calls]
-    calls.sort(key=lambda c: c["started"])
+    calls = _union_of_calls(old_prov["calls"], provenance["calls"])
     merged = {**old_prov, **{k: v for k, v in provenance.items() if k != "calls"}, "calls": calls}
     return collections, [f for f in order if f not in by_folder], merged
+
+
+def _union_of_calls(old: list[dict], new: list[dict]) -> list[dict]:
+    """The calls of two provenances, each once, by their start: a call with an ``id`` (on record from its
+    start, renewed while it ran) is kept in its latest record (the later ``finished``), a call without one
+    (recorded at its end only) where it is equal."""
+    calls: list[dict] = []
+    for c in [*old, *new]:
+        same = [i for i, k in enumerate(calls) if (c.get("id") is not None and k.get("id") == c["id"]) or k == c]
+        if not same:
+            calls.append(c)
+        elif c["finished"] > calls[same[0]]["finished"]:
+            calls[same[0]] = c
+    return sorted(calls, key=lambda c: c["started"])
 
 
 _ENTRY_KEYS = {"study": str, "condition": str, "seed": int, "evaluations": int, "size": int, "log": list,
