@@ -159,8 +159,8 @@ class Call:
         while not self._stop.wait(every):
             try:
                 self._write("running")
-            except OSError:  # a full disk or a vanished folder must not stop the runs; the end retries
-                pass
+            except (OSError, ValueError):  # a full disk, a vanished folder or a damaged file must not stop
+                pass  # the runs; the call's end tries again (and says what is wrong)
 
     def close(self, state: str = "done") -> Path:
         if state not in CALL_STATES[1:]:
