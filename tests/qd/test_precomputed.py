@@ -232,3 +232,32 @@ def test_the_wall_time_of_calls_that_overlap_counts_their_overlap_once():
     assert wall_seconds(calls) == 90 * 60 + 10 * 60
     assert wall_seconds(calls + [call("10:05:00", "10:06:00")]) == 100 * 60  # inside another: nothing added
     assert wall_seconds([]) == 0
+
+
+@pytest.mark.parametrize("path", COMMITTED4 or [None], ids=[p.name for p in COMMITTED4] or ["none-committed"])
+def test_the_precomputed_training_figure_draws_every_trained_collection(path):
+    """One panel per condition the models were trained on, a training and a held-out curve per seed's
+    collection, each as long as the epochs it trained; a study without models draws nothing."""
+    if path is None:
+        pytest.skip("no chapter-4 study is committed yet")
+    import matplotlib.pyplot as plt
+
+    from thesislib.qd.studies import chapter4_files as ch4_files
+    from thesislib.qd.studies.chapter4_report import precomputed_training_figure
+
+    entries, _, _ = ch4_files.read_partial(path)
+    trained = [e for e in entries if "ae-fc" in e["models"]]
+    fig = precomputed_training_figure({path.name: entries})
+    try:
+        if not trained:
+            assert fig is None
+            return
+        conditions = list(dict.fromkeys(e["condition"] for e in trained))
+        assert len(fig.axes) == len(conditions)
+        for ax, c in zip(fig.axes, conditions):
+            mine = [e["models"]["ae-fc"] for e in trained if e["condition"] == c]
+            assert [len(line.get_xdata()) for line in ax.get_lines()] == [m["epochs"] for m in mine for _ in (0, 1)]
+            assert ax.get_title().startswith(c)
+    finally:
+        plt.close("all")
+    assert precomputed_training_figure({path.name: [{**e, "models": {}} for e in entries]}) is None

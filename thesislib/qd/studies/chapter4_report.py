@@ -13,6 +13,7 @@ each returning the matplotlib figure for the notebook to show:
 * :func:`tmaps_figure`               Figs. 4.5-4.6: log10 T(z) (eq. 4.2) over the latent plane
 * :func:`training_figure`            Fig. 4.7: training and held-out reconstruction loss
 * :func:`precomputed_figure`         the committed studies, a row each: size against evaluations, final sizes
+* :func:`precomputed_training_figure`  Fig. 4.7 on the committed studies: every seed's AE-FC loss curves
 
 Nothing in the library imports this module; the chapter notebook does.
 """
@@ -27,7 +28,7 @@ from ...plotting import color, failed_cmap, figure
 from .chapter4_claims import evaluations_to
 
 __all__ = ["sizes_figure", "neighbour_distance_figure", "correlation_figure", "pca_tsne_figure", "tmaps_figure",
-           "training_figure", "precomputed_figure"]
+           "training_figure", "precomputed_figure", "precomputed_training_figure"]
 
 
 def sizes_figure(runs: dict, conditions, seeds):
@@ -209,3 +210,29 @@ def precomputed_figure(studies: dict):
             ax2.set(ylabel="evaluations", title=f"{name}: evaluations to {stop:,} elites")
             ax2.yaxis.set_major_formatter(StrMethodFormatter("{x:,.0f}"))
     return fig
+
+
+def precomputed_training_figure(studies: dict, model: str = "ae-fc"):
+    """Fig. 4.7 on the committed studies ``{file name: entries}``: ``model``'s training (solid) and
+    held-out (dashed) loss per epoch on every seed's collection, one row per study, one panel per add
+    condition the models were trained on. Studies without models are left out; None if none has them."""
+    shown = {name: entries for name, entries in studies.items() if any(model in e["models"] for e in entries)}
+    if not shown:
+        return None
+    columns = list(dict.fromkeys(e["condition"] for entries in shown.values() for e in entries if model in e["models"]))
+    fig, axes = figure(len(shown), len(columns), width=11, height=3.0 * len(shown), sharey="row")
+    for (name, entries), row in zip(shown.items(), axes):
+        for ax, c in zip(row, columns):
+            trained = [e for e in entries if e["condition"] == c and model in e["models"]]
+            for e in trained:
+                m = e["models"][model]
+                ax.plot(m["train"], color=color(c), lw=1)
+                ax.plot(m["test"], color=color(c), lw=1, ls="--")
+            best = np.median([min(e["models"][model]["test"]) for e in trained]) if trained else np.nan
+            ax.set_title(f"{c}\nbest held-out {best:.0f} (median)")
+            ax.set_yscale("log")
+        row[0].set_ylabel(f"{name.removesuffix('.json')}\nreconstruction loss")
+    for ax in axes[-1]:
+        ax.set_xlabel("epoch")
+    return fig
+
