@@ -195,28 +195,22 @@ def cmd_chapter5(args) -> int:
     # on record from its start (the code the runs import: a commit made while they run is not theirs)
     try:
         call = Call(root, args.argv, dt.datetime.now(dt.timezone.utc), lambda: (batch.done, len(batch.failed)),
-                    _plan_record(plan, args)).open()
+                    _plan_record(plan, args))
     except ValueError as err:  # THESISLIB_HEARTBEAT naming no interval
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
     try:
-        with stop_on_signals(), _executor(args) as executor:
+        with stop_on_signals(), call, _executor(args) as executor:  # the call closes by how the block ends
             batch.run(executor)
     except Interrupted as stop:
-        call.close("interrupted")
         current = batch.current
         print(f"\nthesislib: stopped by {stop} during {current.name if current else 'the start'}; "
               f"{_checkpoint_line(current) if current else 'no run started'}. Continue all runs with the same "
               f"command (finished runs are skipped, unfinished ones resumed).", file=sys.stderr)
         return 128 + stop.signum
     except ValueError as err:  # before any run: an unreachable scheduler, a bad option
-        call.close("failed")
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
-    except BaseException:
-        call.close("failed")
-        raise
-    call.close("done")
     if batch.failed:
         print(f"thesislib: {len(batch.failed)} of {len(jobs)} runs failed (the others are done); run the same "
               f"command again to retry them:\n  " + "\n  ".join(batch.failed), file=sys.stderr)
@@ -265,12 +259,12 @@ def cmd_chapter4(args) -> int:
     try:
         call = Call(root, args.argv, dt.datetime.now(dt.timezone.utc), progress,
                     {"kind": "chapter4", "scale": plan.scale, "studies": [st.name for st in plan.studies],
-                     "budget_factor": args.budget_factor}).open()
+                     "budget_factor": args.budget_factor})
     except ValueError as err:  # THESISLIB_HEARTBEAT naming no interval
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
     try:
-        with stop_on_signals(), _executor(args) as executor:
+        with stop_on_signals(), call, _executor(args) as executor:  # the call closes by how the block ends
             if args.stage in ("all", "collections"):
                 for st, jobs in by_study:
                     batch = Batch(jobs, root / st.name, scale, report=report, build=collection_run,
@@ -284,26 +278,16 @@ def cmd_chapter4(args) -> int:
                 current = None
                 d, f = run_model_jobs(models, root, executor, report=report)
                 done, failed = done + d, failed + f
-    except Interrupted as stop:
+    except Interrupted as stop:  # the call's record counted the collections it finished (progress)
         folder = current.current if current is not None else None
-        if current is not None:  # the collections this call finished before the signal count too
-            done += current.done
-            failed += [f"{current.root.name}/{line}" for line in current.failed]
-            current = None
-        call.close("interrupted")
         print(f"\nthesislib: stopped by {stop}"
               + (f" during {folder}; {_checkpoint_line(folder)}" if folder else "")
               + ". Continue with the same command (finished collections and model jobs are skipped, unfinished "
               "collections resumed).", file=sys.stderr)
         return 128 + stop.signum
     except ValueError as err:
-        call.close("failed")
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
-    except BaseException:
-        call.close("failed")
-        raise
-    call.close("done")
     if failed:
         print(f"thesislib: {len(failed)} jobs failed (the others are done); run the same command again to retry "
               f"them:\n  " + "\n  ".join(failed), file=sys.stderr)

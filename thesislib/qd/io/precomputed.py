@@ -32,6 +32,7 @@ import numpy as np
 import torch
 
 from ... import dispatch
+from ...interrupts import Interrupted
 from ...files import atomic_write_text
 from ...paths import REPO_ROOT
 from .runs import load_runs
@@ -129,7 +130,8 @@ class Call:
     """One call of ``chapter5 --run`` or ``chapter4 --run`` (its arguments ``argv``), on record in
     ``folder/provenance.json`` from its start on.
 
-    :meth:`open` appends its record with ``state`` "running"; a daemon thread then renews the record's
+    :meth:`open` (or entering it as a context manager, which closes it by how the block ended) appends
+    its record with ``state`` "running"; a daemon thread then renews the record's
     ``finished``, ``wall_seconds`` and run counts every :func:`heartbeat_seconds` (a heartbeat), and
     :meth:`close` writes the last ones with state "done", "interrupted" or "failed". A call that is killed without
     a chance to say so (SIGKILL, a machine taken away) keeps state "running": its record then ends at its
@@ -154,6 +156,15 @@ class Call:
                                         daemon=True)
         self._thread.start()
         return self
+
+    def __enter__(self) -> "Call":
+        return self.open()
+
+    def __exit__(self, kind, err, tb) -> bool:
+        """Closed by how the block ended: "done", "interrupted" (:class:`~thesislib.interrupts.Interrupted`)
+        or "failed" (any other exception, which goes on)."""
+        self.close("done" if kind is None else "interrupted" if issubclass(kind, Interrupted) else "failed")
+        return False
 
     def _beat(self, every: float) -> None:
         while not self._stop.wait(every):
