@@ -181,12 +181,15 @@ class Call:
             self._thread.join()
         return self._write(state)
 
-    def _write(self, state: str) -> Path:
+    def _write(self, state: str, wall_seconds: float | None = None) -> Path:
+        """Put the call on record as ``state``; ``wall_seconds`` defaults to the time since it was made."""
         done, failed = self.progress()
+        if wall_seconds is None:
+            wall_seconds = time.perf_counter() - self._t0
         record = {"id": self.id, "state": state, "command": "python -m thesislib " + shlex.join(self.argv),
                   "commit": self.code_commit, "started": self.started.isoformat(timespec="seconds"),
                   "finished": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-                  "wall_seconds": round(time.perf_counter() - self._t0, 1), "machine": self._machine,
+                  "wall_seconds": round(float(wall_seconds), 1), "machine": self._machine,
                   "runs_done": int(done), "runs_failed": int(failed)}
         self.folder.mkdir(parents=True, exist_ok=True)
         with open(self.folder / (PROVENANCE + ".lock"), "w") as lock:  # calls into one folder: one at a time
@@ -208,8 +211,7 @@ def record_call(folder, argv: list[str], started: _dt.datetime, wall_seconds: fl
     """Append one finished call (state "done") to ``folder/provenance.json`` at once, ``wall_seconds`` as
     given (what :class:`Call` does from a call's start on, for a call already over)."""
     call = Call(folder, argv, started, lambda: (runs_done, runs_failed), extra, code_commit)
-    call._t0 = time.perf_counter() - float(wall_seconds)
-    return call._write("done")
+    return call._write("done", wall_seconds)
 
 
 def _float32_exact(values: np.ndarray) -> bool:
