@@ -261,3 +261,31 @@ def test_the_precomputed_training_figure_draws_every_trained_collection(path):
     finally:
         plt.close("all")
     assert precomputed_training_figure({path.name: [{**e, "models": {}} for e in entries]}) is None
+
+
+@pytest.mark.parametrize("path", COMMITTED4 or [None], ids=[p.name for p in COMMITTED4] or ["none-committed"])
+def test_the_precomputed_size_figure_draws_every_condition_once_in_one_legend(path):
+    """Two panels per committed study (size against evaluations, then the final sizes or the evaluations
+    to the stop size), a median curve per add condition, and one legend below them all that names each
+    condition once, whatever the number of studies."""
+    if path is None:
+        pytest.skip("no chapter-4 study is committed yet")
+    import matplotlib.pyplot as plt
+
+    from thesislib.qd.studies import chapter4_files as ch4_files
+    from thesislib.qd.studies.chapter4_report import precomputed_figure
+
+    entries, _, _ = ch4_files.read_partial(path)
+    conditions = list(dict.fromkeys(e["condition"] for e in entries))
+    try:
+        for n in (1, 2):
+            fig = precomputed_figure({f"{path.stem}-{k}.json": entries for k in range(n)})
+            assert len(fig.axes) == 2 * n
+            assert [ax.get_legend() for ax in fig.axes] == [None] * (2 * n)
+            (legend,) = fig.legends
+            assert [t.get_text() for t in legend.get_texts()] == conditions
+            assert [line.get_label() for line in fig.axes[0].get_lines() if not line.get_label().startswith("_")] == conditions
+            assert fig.axes[0].get_title() == f"{path.stem}-0: size against evaluations"
+            plt.close(fig)
+    finally:
+        plt.close("all")

@@ -180,9 +180,10 @@ def precomputed_figure(studies: dict):
     one row each: collection size against evaluations per add condition (median over seeds, drawn as far
     as every seed ran, the seeds' range shaded), and the final size of every collection beside the
     thousand-elite mark (for collections that ran until a size: the evaluations each took to reach it)."""
-    fig, axes = figure(len(studies), 2, width=10, height=3.4 * len(studies))
+    fig, axes = figure(len(studies), 2, width=10, height=3.4 * len(studies) + 0.5)  # + the legend
     for (name, entries), (ax, ax2) in zip(studies.items(), axes):
         conditions = list(dict.fromkeys(e["condition"] for e in entries))
+        study = name.removesuffix(".json")
         for c in conditions:
             runs = [np.array(e["log"]) for e in entries if e["condition"] == c]
             n = min(len(r) for r in runs)
@@ -190,9 +191,8 @@ def precomputed_figure(studies: dict):
             sizes = np.array([r[:n, 1] for r in runs])
             ax.plot(evals, np.median(sizes, axis=0), color=color(c), label=c)
             ax.fill_between(evals, sizes.min(axis=0), sizes.max(axis=0), color=color(c), alpha=0.15, lw=0)
-        ax.set(xlabel="evaluations", ylabel="filled cells", title=f"{name}: size against evaluations")
+        ax.set(xlabel="evaluations", ylabel="filled cells", title=f"{study}: size against evaluations")
         ax.xaxis.set_major_formatter(StrMethodFormatter("{x:,.0f}"))
-        ax.legend(fontsize="small", ncol=2)
         stop = entries[0].get("stop_size")
         for k, c in enumerate(conditions):
             if stop is None:
@@ -204,11 +204,14 @@ def precomputed_figure(studies: dict):
         ax2.set_xticks(range(len(conditions)), conditions, rotation=35, ha="right")
         if stop is None:
             ax2.axhline(1000, color="0.4", ls=":", lw=1)
-            ax2.set(ylabel="final size", title=f"{name}: every collection (dotted: 1,000)")
+            ax2.set(ylabel="final size", title=f"{study}: final sizes (dotted: 1,000)")
         else:
             ax.axhline(stop, color="0.4", ls=":", lw=1)
-            ax2.set(ylabel="evaluations", title=f"{name}: evaluations to {stop:,} elites")
+            ax2.set(ylabel="evaluations", title=f"{study}: evaluations to {stop:,} elites")
             ax2.yaxis.set_major_formatter(StrMethodFormatter("{x:,.0f}"))
+    # one legend for every row (a condition has one colour throughout), below the panels, off the curves
+    labelled = {label: handle for ax in axes[:, 0] for handle, label in zip(*ax.get_legend_handles_labels())}
+    fig.legend(labelled.values(), labelled.keys(), loc="outside lower center", ncol=4, fontsize="small")
     return fig
 
 
