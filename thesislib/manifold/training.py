@@ -90,7 +90,7 @@ def train(model: torch.nn.Module, X, config: TrainConfig = TrainConfig(), order=
     Xtr, Xte = data[train_idx], data[test_idx]
     gen = torch_generator(config.seed, "ae-batches")
     noise_seed = int(torch.randint(0, 2**31 - 1, (1,), generator=gen))  # the VAE's sampling noise
-    opt = torch.optim.Adam(model.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8)
+    opt = torch.optim.Adam(model.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8, fused=True)
     hist = TrainHistory()
     with seeded_torch(noise_seed):  # torch's global generator, restored after (randn_like has no generator)
         _epochs(model, Xtr, Xte, config, gen, opt, hist)

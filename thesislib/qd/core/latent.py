@@ -95,7 +95,9 @@ def latent_steps_from_gram(G: torch.Tensor, sigma: float, scaling: str, eps: tor
     if not sigma > 0:
         raise ValueError(f"sigma must be positive; got {sigma!r}")
     evals, V = torch.linalg.eigh(G.double())  # ascending; J = U S V^T with S^2 = evals
-    S = torch.sqrt(torch.clamp(evals, min=0.0))
+    # numpy's sqrt, correctly rounded: torch.sqrt goes through MKL's VML, whose sqrt starts from the CPU's
+    # rsqrtps estimate and so gives other last bits on AMD than on Intel (thesislib.dispatch)
+    S = torch.from_numpy(np.sqrt(np.clip(evals.numpy(), 0.0, None)))
     dz, clipped = _scaled_steps(S, V.transpose(1, 2), sigma, scaling, eps.double(), rcond)
     return dz.to(eps.dtype), clipped
 
