@@ -45,30 +45,10 @@ def _ch5_mixing_ratios(log_rows: list[dict]) -> list:
             for r in log_rows]
 
 
-def machine_class() -> str | None:
-    """The entry of the fixture's ``machines`` whose CPU model is this machine's, or None.
-
-    The pins make every CPU the recording one emulated give the same bits, but a real AMD EPYC (issue 24's
-    session 9) gives other bits than the recording Intel Xeon wherever a torch autoencoder trains (the
-    rollouts, the GP, PCA and every model-free run agree): such a machine class keeps its own digests for
-    those runs, recorded on it, with the why. A CPU of no recorded class must give the pinned ones."""
-    from thesislib import dispatch
-
-    model = dispatch.cpu()["model"]
-    machines = json.loads(FIXTURE.read_text()).get("machines", {})
-    return next((name for name, m in machines.items() if m["cpu_model"] == model), None)
-
-
-def _machine() -> dict:
-    name = machine_class()
-    return json.loads(FIXTURE.read_text())["machines"][name] if name else {}
-
-
 def expected() -> dict[str, str]:
-    """The digest each run must give now at the pinned level (``pinned.digests``; on a CPU of a recorded
-    machine class, that class's own where it differs: :func:`machine_class`)."""
+    """The digest each run must give now at the pinned level (``pinned.digests``), on every CPU."""
     data = json.loads(FIXTURE.read_text())
-    return {**{k: v["digest"] for k, v in data["pinned"]["digests"].items()}, **_machine().get("digests", {})}
+    return {k: v["digest"] for k, v in data["pinned"]["digests"].items()}
 
 
 def history() -> dict[str, str]:
@@ -80,8 +60,7 @@ def history() -> dict[str, str]:
 
 def recorded(key: str, revert: str) -> str:
     """The digest of ``key`` with the deliberate change ``revert`` undone (:data:`REVERTS`), under the pins."""
-    own = _machine().get("reverted", {}).get(revert, {})
-    return own[key] if key in own else json.loads(FIXTURE.read_text())["pinned"]["reverted"][revert][key]
+    return json.loads(FIXTURE.read_text())["pinned"]["reverted"][revert][key]
 
 
 def ch5_digest(config, loops: int) -> str:
@@ -282,7 +261,7 @@ def claims_digest(path) -> str:
 
 def expected_layout() -> dict[str, str]:
     """The digests recorded before issue 20's new layout (``layout.digests``): evaluation batches and claims."""
-    return {**json.loads(FIXTURE.read_text())["layout"]["digests"], **_machine().get("layout", {})}
+    return dict(json.loads(FIXTURE.read_text())["layout"]["digests"])
 
 
 def _eval_jobs():

@@ -56,23 +56,15 @@ def test_each_deliberate_change_is_the_only_difference(revert, expected):
     assert all(got[key] != expected[key] for key in got)
 
 
-def test_a_machine_class_keeps_its_own_digests_only_where_a_torch_autoencoder_trains():
-    """The fixture's ``machines`` (``qd_digests.machine_class``) may differ from the pinned digests only
-    for runs that train a torch autoencoder: chapter 4's model study, PoMS and its variants but PoMS-PCA
-    (numpy's SVD), DDE, and the claims of the notebooks that train them; each class says why and where
-    it was recorded. Rollouts, GPs, PCA and every model-free run must be the same bits on every machine."""
+def test_one_set_of_digests_for_every_cpu():
+    """Issue 38: no machine class keeps digests of its own (the AMD EPYC's went with the vendor-dependent
+    square root); every run that trains a torch autoencoder says why its digest changed then."""
     import json
 
-    machines = json.loads(D.FIXTURE.read_text()).get("machines", {})
+    data = json.loads(D.FIXTURE.read_text())
+    assert "machines" not in data
+    ae_runs = {k for k, v in data["pinned"]["digests"].items() if "issue 38" in v["why"]}
+    assert "ch4/models" in ae_runs and "ch5/kicker/poms/seed-0" in ae_runs
+    assert all(k == "ch4/models" or k.split("/")[2].startswith(("poms", "dde")) for k in ae_runs), sorted(ae_runs)
+    assert not any(k.split("/")[-2] in ("poms-pca", "mape-iso") for k in ae_runs if k.startswith("ch5/"))
 
-    def trains_torch(key: str) -> bool:
-        if key == "ch4/models" or key in ("claims/03_parameter_manifolds", "claims/04_policy_manifold_search",
-                                          "claims/05_your_own_problem"):
-            return True
-        parts = key.split("/")
-        return parts[0] == "ch5" and (parts[2] == "dde" or parts[2].startswith("poms")) and parts[2] != "poms-pca"
-
-    for name, m in machines.items():
-        assert m["cpu_model"] and m["why"] and m["recorded"], name
-        keys = set(m.get("digests", {})) | set(m.get("layout", {})) | {k for r in m.get("reverted", {}).values() for k in r}
-        assert keys and all(trains_torch(k) for k in keys), (name, sorted(k for k in keys if not trains_torch(k)))
