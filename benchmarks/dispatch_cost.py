@@ -5,7 +5,10 @@ on and with ``THESISLIB_DISPATCH=native``, alternating, best of ``--rounds``; it
 workload's seconds per side and the ratio pinned / native (above 1: the pins cost that factor).
 
 * ``train``:   one loop's autoencoder training at book scale (AE-FC, a Kicker-sized collection of
-  1,000 policies, 300 epochs at most, batch 64, one torch thread, as a chapter-5 run trains);
+  1,000 policies, 300 epochs at most, batch 64, one torch thread, as a chapter-5 run trains), with Adam's
+  fused kernel as ``thesislib.manifold.train`` runs it;
+* ``train-unfused``: the same with the unfused Adam that ran before issue 38 (its ``torch.sqrt`` goes
+  through MKL's vector maths, whose bits follow the CPU vendor), for the before/after ratio;
 * ``cnn``:     the convolutional AE of chapter 4, 20 epochs (oneDNN off when pinned);
 * ``latent``:  PoMS's latent steps (Gram matrix and ``eigh``) for 200 parents;
 * ``rollout``: 40 lean Kicker episodes (the policy's ``obs @ W`` on OpenBLAS' Haswell kernels when pinned);
@@ -39,8 +42,16 @@ t = time.perf_counter()
 train(model, X, TrainConfig(lr=1e-3, max_epochs={epochs}, min_epochs={min_epochs}, window={min_epochs}))
 """
 
+_UNFUSED = """
+from thesislib.manifold import training as _training
+_adam = torch.optim.Adam
+_training.torch.optim.Adam = lambda params, fused=None, **kw: _adam(params, foreach=False, **kw)
+"""
+
 WORKLOADS = {
     "train": _TRAIN.format(n=1000, model="ae-fc", epochs=300, min_epochs=100),
+    "train-unfused": _TRAIN.format(n=1000, model="ae-fc", epochs=300, min_epochs=100).replace(
+        "torch.set_num_threads(1)\n", "torch.set_num_threads(1)\n" + _UNFUSED),
     "cnn": _TRAIN.format(n=300, model="ae-cnn", epochs=20, min_epochs=20),
     "latent": """
 import torch
@@ -107,6 +118,9 @@ def main() -> None:
                       "ratio": round(best[True] / best[False], 3)}
         print(f"{name:8s} pinned {best[True]:8.3f} s   native {best[False]:8.3f} s   pinned/native {best[True] / best[False]:.2f}x",
               flush=True)
+    if {"train", "train-unfused"} <= rows.keys():
+        before, after = rows["train-unfused"]["pinned_s"], rows["train"]["pinned_s"]
+        print(f"train pinned, fused Adam / unfused Adam (after / before issue 38): {after / before:.2f}x", flush=True)
     print(json.dumps(rows))
 
 

@@ -11,6 +11,7 @@ that undoing exactly one gives the earlier archive back.
 
     THESISLIB_SCALE=smoke python tests/qd_digests.py            # print the current digests (JSON)
     THESISLIB_SCALE=smoke python tests/qd_digests.py --reverts  # the same with each revert applied
+    THESISLIB_SCALE=smoke python tests/qd_digests.py --settings # with what each library ran (dispatch.settings)
 """
 
 from __future__ import annotations
@@ -379,4 +380,9 @@ def compute_reverted() -> dict[str, dict[str, str]]:
 if __name__ == "__main__":
     import sys
 
-    print(json.dumps(compute_reverted() if "--reverts" in sys.argv else compute(), indent=1, sort_keys=True))
+    out = compute_reverted() if "--reverts" in sys.argv else compute()
+    if "--settings" in sys.argv:  # what each library ran (tests/test_dispatch.py compares the cases by it)
+        from thesislib import dispatch
+
+        out = {"digests": out, "settings": dispatch.settings()}
+    print(json.dumps(out, indent=1, sort_keys=True))

@@ -6,8 +6,10 @@ another CPU would make them choose: torch's kernel level (``ATEN_CPU_CAPABILITY`
 (``NPY_DISABLE_CPU_FEATURES``) and oneDNN's ISA (``ONEDNN_MAX_CPU_ISA``). Every digest of
 ``tests/qd_digests.py`` must come out as recorded. The pins of :mod:`thesislib.dispatch` either
 override the choice at the process' start (torch, OpenBLAS, numpy, oneDNN) or make it irrelevant
-(MKL's branch under conditional reproducibility). A control case runs the same choices with the pins
-off and must *differ*: the cases can tell one CPU from another.
+(MKL's branch under conditional reproducibility). Two checks show that the cases test something: an
+SSE-only CPU's choices with the pins off must fail the recorded digests (on any CPU), and an AVX2 CPU's
+choices with the pins off must differ from this CPU's own wherever the two processes run other library
+code (read from ``dispatch.settings()``, not from the CPU's name; nothing to compare where they run the same).
 
 Each case covers several libraries at once, as a real CPU would; together they cover every level of
 each that this CPU can run (an AVX-512 level is skipped where the CPU lacks it).
@@ -59,16 +61,30 @@ CASES = {
 }
 #: thread counts the parent may carry (a Dask LocalCluster's nannies set them to 1 in this process)
 THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-CONTROL = "zen"  # with the pins off, this case must give other digests than this CPU's own
+#: what a host may set for OpenBLAS (some set OPENBLAS_CORETYPE=Haswell): left out of the unpinned cases, which
+#: ask for the libraries' own choices on this CPU
+HOST_OPENBLAS = ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
+CONTROL = "zen"  # an AVX2 CPU's choices: with the pins off, compared with this CPU's own
+UNPINNED = "sse-only"  # a choice no x86-64-v3 CPU makes by itself: with the pins off, the recorded digests must fail
+#: what each library runs (dispatch.settings), with the digests that follow it when it changes. OpenBLAS'
+#: Zen target runs the Haswell kernels, so the two are one family.
+DECIDES = {
+    "torch_capability": ("ch5/kicker/poms/seed-0", "ch4/models"),
+    "numpy_simd": ("ch2/gp-posterior",),
+    "openblas": ("ch5/panda/mape-iso/seed-0",),
+}
+_OPENBLAS_FAMILY = {"Zen": "Haswell"}
 
 
 def _digests(env_extra: dict, pins: bool) -> dict:
-    env = {k: v for k, v in os.environ.items() if k not in dispatch.PINS and k != dispatch.SWITCH and k not in THREADS}
+    """``{"digests", "settings"}`` of tests/qd_digests.py in a fresh process with ``env_extra``."""
+    drop = set(dispatch.PINS) | {dispatch.SWITCH} | set(THREADS) | (set() if pins else set(HOST_OPENBLAS))
+    env = {k: v for k, v in os.environ.items() if k not in drop}
     env.update(env_extra, THESISLIB_SCALE="smoke", PYTHONPATH=str(REPO_ROOT))
     if not pins:
         env[dispatch.SWITCH] = "native"
-    out = subprocess.run([sys.executable, str(HERE / "qd_digests.py")], env=env, capture_output=True, text=True,
-                         timeout=1200)
+    out = subprocess.run([sys.executable, str(HERE / "qd_digests.py"), "--settings"], env=env, capture_output=True,
+                         text=True, timeout=1200)
     assert out.returncode == 0, out.stderr[-2000:]
     return json.loads(out.stdout)
 
@@ -79,32 +95,60 @@ def _cases() -> list[str]:
 
 @pytest.fixture(scope="module")
 def results():
-    """Every case's digests, two processes at a time (the machine has two cores)."""
+    """Every case's digests and settings, two processes at a time (the machine has two cores)."""
     jobs = [(name, CASES[name][0], True) for name in _cases()]
-    jobs += [("control-pinned-off", CASES[CONTROL][0], False), ("this-cpu-pinned-off", {}, False)]
+    jobs += [("control-pinned-off", CASES[CONTROL][0], False), ("this-cpu-pinned-off", {}, False),
+             ("unpinned-pinned-off", CASES[UNPINNED][0], False)]
     with cf.ThreadPoolExecutor(2) as pool:
         futures = {name: pool.submit(_digests, env, pins) for name, env, pins in jobs}
         return {name: f.result() for name, f in futures.items()}
 
 
+def _expected() -> dict:
+    return {**D.expected(), **{k: D.expected_eval(k) for k in D.EVAL}}
+
+
 @pytest.mark.skipif(dispatch.level_holds() is False, reason=f"this CPU is below {dispatch.LEVEL}: the pins cannot hold")
 @pytest.mark.parametrize("case", _cases())
 def test_digests_are_the_recorded_ones_whatever_the_cpu_would_pick(case, results):
-    expected = {**D.expected(), **{k: D.expected_eval(k) for k in D.EVAL}}
-    got = results[case]
+    expected, got = _expected(), results[case]["digests"]
     differing = sorted(k for k in expected if got.get(k) != expected[k])
     assert not differing, f"{case}: {len(differing)} digests differ: {differing[:6]}"
 
 
-@pytest.mark.skipif(not AVX512, reason="this CPU has no AVX-512: its own choices may equal the control's")
+def runs_differently(a: dict, b: dict) -> dict:
+    """``{library: (a's, b's)}`` for each library of :data:`DECIDES` whose code differs between the settings
+    ``a`` and ``b`` (``dispatch.settings()`` of two processes)."""
+    def family(lib, value):
+        return _OPENBLAS_FAMILY.get(value, value) if lib == "openblas" else value
+
+    return {lib: (a.get(lib), b.get(lib)) for lib in DECIDES if family(lib, a.get(lib)) != family(lib, b.get(lib))}
+
+
 def test_the_cases_can_tell_cpus_apart(results):
-    """With the pins off, an AVX2 CPU's choices (AMD Zen's OpenBLAS kernels) give other autoencoder,
-    PCA, Panda and GP digests than this AVX-512 CPU's: the cases above test something."""
+    """With the pins off, the control (an AVX2 CPU's choices) and this CPU's own choices give other digests
+    wherever a library runs other code in the two (read from what each process ran, not from the CPU's
+    name): the cases above test something on this machine. Where this CPU's own choices are the control's,
+    there is nothing to tell apart here."""
     a, b = results["control-pinned-off"], results["this-cpu-pinned-off"]
-    differing = {k for k in a if a[k] != b[k]}
-    assert "ch5/panda/mape-iso/seed-0" in differing and "ch2/gp-posterior" in differing
-    assert "ch5/kicker/poms/seed-0" in differing and "ch5/striker2d/poms-pca/seed-0" in differing
+    libs = runs_differently(a["settings"], b["settings"])
+    if not libs:
+        pytest.skip(f"this CPU runs the control's code with the pins off ({ {k: a['settings'].get(k) for k in DECIDES} })")
+    differing = {k for k in a["digests"] if a["digests"][k] != b["digests"][k]}
+    for lib, (ours, theirs) in libs.items():
+        assert differing & set(DECIDES[lib]), f"{lib} runs {ours} in the control and {theirs} here, yet {DECIDES[lib]} agree"
     assert "ch4/kicker/fitness" not in differing  # model-free Box2D: float32 actions hide OpenBLAS' roundings
+
+
+def test_the_pinned_cases_would_fail_without_the_pins(results):
+    """The check behind every pinned case: an SSE-only CPU's choices with the pins off (torch's DEFAULT
+    kernels, OpenBLAS' Prescott kernels, numpy without AVX2, MKL's SSE4.2 path) run other code than the pins
+    on any CPU, and give other autoencoder, PCA, Panda and GP digests than the recorded ones."""
+    got, expected = results["unpinned-pinned-off"], _expected()
+    assert runs_differently(got["settings"], results["haswell"]["settings"]).keys() == set(DECIDES)
+    differing = {k for k in expected if got["digests"].get(k) != expected[k]}
+    assert {"ch5/kicker/poms/seed-0", "ch4/models", "ch5/striker2d/poms-pca/seed-0", "ch5/panda/mape-iso/seed-0",
+            "ch2/gp-posterior"} <= differing, sorted(differing)
 
 
 @pytest.mark.skipif(dispatch.level_holds() is False, reason=f"this CPU is below {dispatch.LEVEL}: the pins cannot hold")

@@ -13,6 +13,9 @@ torch's ATen kernels           every autoencoder run: vectorised           ``ATE
 (DEFAULT / AVX2 / AVX512)      reductions, tanh, Adam's updates
 MKL, torch's BLAS and LAPACK   every autoencoder and PCA run, ``eigh``     ``MKL_CBWR=COMPATIBLE`` (MKL's
                                                                            conditional reproducibility)
+MKL's vector maths (VML),      every autoencoder run (Adam's sqrt) and     not called: Adam's fused kernel,
+by CPU *vendor*: its sqrt      PoMS's latent scale, Intel against AMD      numpy's sqrt
+refines the rsqrtps estimate
 oneDNN, torch's convolutions   the convolutional AE (chapter 4)            off: convolutions run as ATen's
 (JIT per ISA, cache sizes)                                                 im2col + MKL's gemm
 OpenBLAS, numpy's BLAS and     Panda episodes (the policy's ``obs @ W``    ``OPENBLAS_CORETYPE=Haswell``
@@ -26,7 +29,11 @@ glibc's libm (FMA variants)    MuJoCo and PyBullet episodes, on CPUs       none 
 
 Together the pins fix the level **x86-64-v3** (AVX2 + FMA): every 64-bit x86
 CPU since about 2015 (Intel Haswell, AMD Zen) runs the same code, with or
-without AVX-512. On a CPU below that level, or another architecture, the pins
+without AVX-512. Pins cannot reach one source, the estimate instructions
+(``rcpps``, ``rsqrtps``), whose bits differ between Intel and AMD silicon: MKL's
+vector maths uses them for sqrt, float64 log, log2, log10, tan, atan, asin and
+acos, so ``thesislib`` does not call those torch functions on its numeric paths
+(``tests/test_op_digests.py`` counts the calls). On a CPU below that level, or another architecture, the pins
 cannot hold; :func:`report` says so in one line, naming the tests that will
 then differ.
 
