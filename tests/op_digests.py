@@ -96,16 +96,7 @@ def _ops() -> dict:
     out["loss/sse"] = sse
     out["exp/float32"] = lambda: _digest(torch.exp(torch.clamp(h, max=0.0)))  # VML's exp (no estimate instructions)
 
-    def adam(fused: bool, steps: int = 3):
-        p = torch.nn.Parameter(_inputs(8, 100, 217, scale=0.1).clone())
-        opt = torch.optim.Adam([p], lr=1e-3, betas=(0.9, 0.999), eps=1e-8, fused=fused or None,
-                               foreach=None if fused else False)
-        for k in range(steps):
-            p.grad = _inputs(9 + k, 100, 217, scale=10.0 ** -k)
-            opt.step()
-        return _digest(p, opt.state[p]["exp_avg"], opt.state[p]["exp_avg_sq"])
-
-    out["adam/fused-3-steps"] = lambda: adam(True)
+    out["adam/fused-3-steps"] = lambda: _adam_steps(fused=True)
 
     def training():
         torch.set_num_threads(1)
@@ -157,15 +148,17 @@ def _reference() -> dict:
     g = _inputs(30, 100, 217, scale=10.0).abs()
     return {"vml/sqrt-float32": lambda: _digest(torch.sqrt(g)),
             "vml/sqrt-float64": lambda: _digest(torch.sqrt(g.double())),
-            "adam/unfused-3-steps": lambda: _unfused_adam()}
+            "adam/unfused-3-steps": lambda: _adam_steps(fused=False)}
 
 
-def _unfused_adam() -> str:
+def _adam_steps(fused: bool, steps: int = 3) -> str:
+    """``steps`` Adam steps on a (100, 217) parameter from fixed gradients: the fused CPU kernel
+    (thesislib's), or the unfused per-tensor step that takes ``torch.sqrt``."""
     import torch
 
     p = torch.nn.Parameter(_inputs(8, 100, 217, scale=0.1).clone())
-    opt = torch.optim.Adam([p], lr=1e-3, betas=(0.9, 0.999), eps=1e-8, foreach=False)
-    for k in range(3):
+    opt = torch.optim.Adam([p], lr=1e-3, betas=(0.9, 0.999), eps=1e-8, **({"fused": True} if fused else {"foreach": False}))
+    for k in range(steps):
         p.grad = _inputs(9 + k, 100, 217, scale=10.0 ** -k)
         opt.step()
     return _digest(p, opt.state[p]["exp_avg"], opt.state[p]["exp_avg_sq"])
