@@ -43,9 +43,8 @@ train(model, X, TrainConfig(lr=1e-3, max_epochs={epochs}, min_epochs={min_epochs
 """
 
 _UNFUSED = """
-from thesislib.manifold import training as _training
 _adam = torch.optim.Adam
-_training.torch.optim.Adam = lambda params, fused=None, **kw: _adam(params, foreach=False, **kw)
+torch.optim.Adam = lambda params, fused=None, **kw: _adam(params, foreach=False, **kw)
 """
 
 WORKLOADS = {

@@ -33,9 +33,9 @@ without AVX-512. Pins cannot reach one source, the estimate instructions
 (``rcpps``, ``rsqrtps``), whose bits differ between Intel and AMD silicon: MKL's
 vector maths uses them for sqrt, float64 log, log2, log10, tan, atan, asin and
 acos, so ``thesislib`` does not call those torch functions on its numeric paths
-(``tests/test_op_digests.py`` counts the calls). On a CPU below that level, or another architecture, the pins
-cannot hold; :func:`report` says so in one line, naming the tests that will
-then differ.
+(``tests/test_op_digests.py`` counts the calls). On a CPU below that level, or
+another architecture, the pins cannot hold; :func:`report` says so in one line,
+naming the tests that will then differ.
 
 The environment variables are read when each library loads (numpy's at
 ``import numpy``; torch's and MKL's at their first operation), so

@@ -1,7 +1,10 @@
 """Training a manifold model on a policy collection (thesis §4.4.1).
 
-Adam (beta = (0.9, 0.999), eps = 1e-8), batches of 64, 30 % of the collection
-held out (the oldest elites, as the authors' code splits in insertion order),
+Adam (beta = (0.9, 0.999), eps = 1e-8; torch's fused CPU kernel, whose square
+root is the correctly rounded one: the unfused step's ``torch.sqrt`` is MKL's
+vector maths, whose bits differ between Intel and AMD CPUs), batches of 64,
+30 % of the collection held out (the oldest elites, as the authors' code splits
+in insertion order),
 and early stopping once the held-out loss stops improving: after
 ``min_epochs``, stop when the least-squares slope of the last ``window``
 held-out losses exceeds ``slope_tol`` (1e-5). The thesis trains with a
