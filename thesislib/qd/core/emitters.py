@@ -5,6 +5,9 @@ ids of their parents ``(n,)`` (``None`` when they have none); evaluation is the
 loop's business, and :meth:`~Emitter.tell` hands the archive's answer back
 (``status (n,)``, :class:`~thesislib.qd.core.archive.AddStatus` values). Emitters with state (a
 bandit, a mixing strategy) save it with :meth:`~Emitter.state_dict`, JSON-ready.
+Each emitter names the kinds of children it makes (:attr:`~Emitter.kind_names`)
+and, after an ask, says which kind each child was (:meth:`~Emitter.child_kinds`):
+the loop counts what every kind found (:mod:`thesislib.qd.core.accounting`).
 :meth:`~Emitter.begin_loop` is called at the start of every PoMS loop, after the
 manifold model was retrained (:class:`~thesislib.qd.core.retraining.Retraining`).
 
@@ -48,6 +51,8 @@ class Emitter:
     """The emitter interface (a base class with the no-op parts)."""
 
     name = "emitter"
+    #: the kinds of children this emitter makes (:meth:`child_kinds` indexes them)
+    kind_names: tuple[str, ...] = ("child",)
 
     def ask(self, archive: GridArchive, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray | None]:
         """``(n, P)`` offspring and ``(n,)`` their parents' ids (or ``None``)."""
@@ -58,6 +63,16 @@ class Emitter:
 
     def begin_loop(self, archive: GridArchive) -> None:
         """A PoMS loop starts (the manifold model was just retrained on ``archive``)."""
+
+    def child_kinds(self, n: int) -> np.ndarray:
+        """``(n,)`` the kind of each child of the last batch asked for, an index into :attr:`kind_names`
+        (read from what :meth:`ask` decided; nothing is drawn)."""
+        return np.zeros(int(n), dtype=np.int64)
+
+    def decoded(self, n: int) -> np.ndarray:
+        """``(n,)`` True for the children of the last batch that are decoder outputs ``f_D(z')`` (the
+        authors' bookkeeping stores their reconstruction error as 0)."""
+        return np.zeros(int(n), dtype=bool)
 
     @property
     def mixing_ratio(self) -> float:
@@ -75,6 +90,7 @@ class IsoEmitter(Emitter):
     """Isotropic Gaussian mutation, theta' = theta + N(0, sigma^2 I) (MAPE-Iso, sigma = 0.1)."""
 
     name = "iso"
+    kind_names = ("iso",)
 
     def __init__(self, sigma: float = 0.1):
         self.sigma = _positive("sigma", sigma)
@@ -92,6 +108,8 @@ class IsoLineEmitter(Emitter):
     """
 
     name = "iso-line-dd"
+    #: one kind: every child gets both the isotropic and the line noise
+    kind_names = ("iso-line",)
 
     def __init__(self, sigma_iso: float = 0.01, sigma_line: float = 0.2):
         self.sigma_iso = _positive("sigma_iso", sigma_iso)
@@ -106,6 +124,7 @@ class RandomEmitter(Emitter):
     """Random search: every child a fresh policy, U(-1, 1) (``uniform``) or Glorot (``glorot``)."""
 
     name = "random"
+    kind_names = ("random",)
 
     def __init__(self, spec: MLPSpec, init: str = "uniform"):
         if init not in ("uniform", "glorot"):
@@ -134,6 +153,8 @@ class DDEEmitter(Emitter):
     """
 
     name = "dde"
+    #: the three operators, in the order of :data:`DDE_ARMS`' fractions
+    kind_names = ("crossover", "iso-line", "iso")
 
     def __init__(self, retraining, sigma_iso: float = 0.003, sigma_line: float = 0.1):
         self.retraining = retraining
@@ -142,6 +163,7 @@ class DDEEmitter(Emitter):
         self.bandit = UCB1(len(DDE_ARMS))
         self.arm: int | None = None
         self._fresh_loop = True
+        self._kinds = np.zeros(0, dtype=np.int64)
 
     def begin_loop(self, archive) -> None:
         self._fresh_loop = True
@@ -155,6 +177,7 @@ class DDEEmitter(Emitter):
             self.arm = self.bandit.select()
         fractions = DDE_ARMS[self.arm]
         kinds = rng.choice(3, size=parents.shape[0], p=fractions / fractions.sum())  # 0 xover, 1 line, 2 iso
+        self._kinds = kinds
         # The iso noise is drawn for the whole batch, then the other two kinds replace their rows
         # (the order of draws the recorded runs were made with).
         children = iso(parents, self.sigma_iso, rng)
@@ -168,6 +191,9 @@ class DDEEmitter(Emitter):
 
     def tell(self, status):
         self.bandit.update(self.arm, float((np.asarray(status) > 0).mean()))
+
+    def child_kinds(self, n):
+        return np.asarray(self._kinds, dtype=np.int64)
 
     def state_dict(self):
         return {"bandit": self.bandit.state_dict(), "arm": self.arm, "fresh_loop": self._fresh_loop}
@@ -194,14 +220,23 @@ class LatentEmitter(Emitter):
         mixing: a name of :data:`~thesislib.qd.core.mixing.MIXINGS`.
         param_noise: how sigma sets parameter-space children: ``std`` (``theta + sigma N(0, I)``, the
             authors' code) or ``variance`` (``theta + N(0, sigma I)``, Sigma_theta as the thesis writes it).
+        threshold: what region mixing compares: ``squared`` (a parent's squared error against the mean
+            squared error, Algorithm 6 as written) or ``norm`` (its error against the mean error, the
+            authors' code: :attr:`Retraining.bookkeeping <thesislib.qd.core.retraining.Retraining>`
+            ``authors``).
     """
 
     name = "latent"
+    kind_names = ("latent", "parameter")
 
     def __init__(self, retraining, sigma: float, scaling: str = "pinv", mixing: str = "region",
-                 param_noise: str = "std", match_parents: int = 200, match_seed: int = 0):
+                 param_noise: str = "std", match_parents: int = 200, match_seed: int = 0,
+                 threshold: str = "squared"):
         if param_noise not in ("std", "variance"):
             raise ValueError(f"param_noise must be 'std' or 'variance'; got {param_noise!r}")
+        if threshold not in ("squared", "norm"):
+            raise ValueError(f"threshold must be 'squared' or 'norm'; got {threshold!r}")
+        self.power = 2 if threshold == "squared" else 1  # the power of the errors region mixing compares
         self.retraining = retraining
         self.sigma = _positive("sigma", sigma)
         self.scaling = scaling
@@ -212,15 +247,15 @@ class LatentEmitter(Emitter):
         self.factors: list[float] = []  # pinv-matched: the (measured) matching factor of every loop
         self.first_order: list[float] = []  # and the first-order one, for comparison
         self._latent = np.zeros(0, dtype=bool)
-        self.threshold = 0.0  # region mixing: the loop's mean squared reconstruction error (begin_loop)
+        self.threshold = 0.0  # region mixing: the loop's mean (squared) reconstruction error (begin_loop)
 
     def _matched_sigma(self, archive) -> float:
         """sigma times the matching factor, measured on evenly spaced elites among those that region
-        mixing sends to the latent space this loop (squared error below the threshold; all elites when
+        mixing sends to the latent space this loop (error below the threshold; all elites when
         no elite is below it, or with another mixing)."""
         eligible = np.arange(archive.size)
         if self.mixing.name == "region":
-            below = eligible[self.retraining.errors[: archive.size] ** 2 < self.threshold]
+            below = eligible[self.retraining.errors[: archive.size] ** self.power < self.threshold]
             eligible = below if below.size else eligible
         picks = np.unique(np.linspace(0, eligible.size - 1, min(eligible.size, self.match_parents)).astype(int))
         rows = eligible[picks]
@@ -235,8 +270,9 @@ class LatentEmitter(Emitter):
 
     def begin_loop(self, archive) -> None:
         # Algorithm 6's threshold: the collection's mean squared reconstruction error after this loop's
-        # learning phase, fixed for the loop
-        self.threshold = float(np.mean(self.retraining.errors[: archive.size] ** 2)) if archive.size else 0.0
+        # learning phase, fixed for the loop (the authors' code: the mean error, unsquared)
+        errors = self.retraining.errors[: archive.size]
+        self.threshold = float(np.mean(errors ** self.power)) if archive.size else 0.0
         std = self.retraining.latent_std(archive.params) if self.scaling == "none" else None
         if self.scaling == "pinv-matched":
             self.mutation = LatentMutation(self.retraining.model, self._matched_sigma(archive), "pinv")
@@ -248,7 +284,7 @@ class LatentEmitter(Emitter):
             self.begin_loop(archive)
         rows = select_parents(archive, n, rng)
         parents = archive.params[rows]
-        latent = self.mixing.decide(self.retraining.errors[rows] ** 2, self.threshold, rng)
+        latent = self.mixing.decide(self.retraining.errors[rows] ** self.power, self.threshold, rng)
         children = iso(parents, self.param_std, rng)
         if latent.any():
             children[latent] = self.mutation(parents[latent], rng)
@@ -261,6 +297,12 @@ class LatentEmitter(Emitter):
     @property
     def mixing_ratio(self) -> float:
         return float((~self._latent).mean()) if self._latent.size else float("nan")
+
+    def child_kinds(self, n):
+        return np.where(self._latent, 0, 1).astype(np.int64)
+
+    def decoded(self, n):
+        return self._latent.copy()
 
     def state_dict(self):
         return {"mixing": self.mixing.state_dict(), "factors": list(self.factors), "first_order": list(self.first_order)}

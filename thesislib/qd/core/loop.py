@@ -26,6 +26,7 @@ from ...envs.registry import env_class, env_info
 from ...evaluate import evaluate
 from ...policies import init_glorot, init_uniform
 from ...seeding import make_rng
+from .accounting import INITIAL, count_by_kind
 from .archive import AddStatus, GridArchive
 from .retraining import Retraining
 
@@ -48,6 +49,9 @@ class LogEntry:
     fitness_sum: float
     fitness_mean: float  # NaN with an empty archive
     fitness_min: float
+    #: what each kind of child did, ``{kind: [made, new, replaced, failed]}``
+    #: (:mod:`thesislib.qd.core.accounting`); ``None`` in logs written before the counts existed
+    operators: dict | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -119,13 +123,14 @@ class MapElites:
         return self.config.method if self.config is not None else self.emitter.name
 
     # -- one batch -------------------------------------------------------------
-    def _entry(self, status: np.ndarray, failed: int) -> LogEntry:
+    def _entry(self, status: np.ndarray, failed: int, operators: dict) -> LogEntry:
         fit = self.archive.fitness
         empty = fit.size == 0  # every initial policy failed
         entry = LogEntry(self.loop, self.iteration, self.evaluations, self.archive.size, self.archive.coverage,
                          int((status == AddStatus.NEW).sum()), int((status == AddStatus.REPLACED).sum()), failed,
                          self.emitter.mixing_ratio if self.iteration else float("nan"), float(fit.sum()),
-                         float("nan") if empty else float(fit.mean()), float("nan") if empty else float(fit.min()))
+                         float("nan") if empty else float(fit.mean()), float("nan") if empty else float(fit.min()),
+                         operators)
         self.log.append(entry)
         return entry
 
@@ -136,13 +141,19 @@ class MapElites:
         status = self.archive.add(params, batch.cells, batch.descriptors, batch.fitness, self.iteration, parents)
         self.evaluations += len(batch)
         if self.iteration:
+            names, kinds = self.emitter.kind_names, self.emitter.child_kinds(len(batch))
+        else:
+            names, kinds = (INITIAL,), np.zeros(len(batch), dtype=np.int64)
+        operators = count_by_kind(names, kinds, status, batch.ok)
+        if self.iteration:
             self.emitter.tell(status)
         if self.retraining is not None:
+            self.retraining.record_finds(self.archive, params, batch.cells, status)
             if self.iteration:
-                self.retraining.added(self.archive, params, batch.cells, status)
+                self.retraining.added(self.archive, params, batch.cells, status, self.emitter.decoded(len(batch)))
             else:
                 self.retraining.fit(self.archive, self.loop)
-        entry = self._entry(status, batch.n_failed)
+        entry = self._entry(status, batch.n_failed, operators)
         self.timing["rollouts"] += t2 - t1
         self.timing["other"] += (t1 - t0) + (time.perf_counter() - t2)
         return entry, status

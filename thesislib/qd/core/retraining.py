@@ -11,10 +11,28 @@ children). The weights are checkpointed through :meth:`torch.nn.Module.state_dic
 
 The first model (loop 0) trains on the whole initial collection, without a
 held-out set, for ``max_epochs`` (the authors' code: its loop 0 has no test set);
-later loops hold out the oldest ``test_fraction`` and stop early on the thesis'
+later loops hold out ``test_fraction`` of it and stop early on the thesis'
 rule. Every fit appends to :attr:`Retraining.history` the elites' relative
 reconstruction error ``||theta - f_D(f_E(theta))|| / ||theta||`` (median and mean)
 before and after it, and the epochs it ran.
+
+Two choices of the bookkeeping, each a :class:`~thesislib.qd.methods.config.RunConfig`
+field, so that the study of issue 39 can run PoMS with one of them as the authors'
+code had it:
+
+``held_out``     which elites are held out: ``replaced`` (default) the oldest by id, and a
+                 replacement takes a new id, so the elites *replaced least recently*;
+                 ``found`` the elites of the cells *found first* (the archive's row order:
+                 a replaced elite keeps its row)
+``bookkeeping``  ``book`` (default): train on the archive's elites, every new or
+                 replacing elite gets its own error; ``authors`` (the authors' code, which
+                 the thesis' figures were made with): train on the *first* policy found
+                 for each cell (their dataset keeps first finds; coin-flip replacements
+                 never reach it), held out in the order the cells were found, and a child
+                 that is a decoder output (a latent child) is stored with error 0 until
+                 the next retraining recomputes every elite's error. Region mixing then
+                 compares unsquared errors (:class:`~thesislib.qd.core.emitters.LatentEmitter`,
+                 ``threshold="norm"``).
 """
 
 from __future__ import annotations
@@ -29,7 +47,12 @@ from ...manifold import TrainConfig, train
 from ...seeding import seed_sequence
 from .archive import AddStatus
 
-__all__ = ["Retraining"]
+__all__ = ["Retraining", "BOOKKEEPINGS", "HELD_OUT"]
+
+#: the bookkeepings a run can keep (see the module docstring)
+BOOKKEEPINGS = ("book", "authors")
+#: which elites a retraining holds out (see the module docstring)
+HELD_OUT = ("replaced", "found")
 
 
 class Retraining:
@@ -40,29 +63,66 @@ class Retraining:
             ``fit(X)`` if it is fitted in closed form, else trained by :func:`~thesislib.manifold.train`).
         train_config: the optimiser, split and stopping rule (:class:`~thesislib.manifold.TrainConfig`).
         seed: the run seed; loop ``k``'s training draws its batches from ``(seed, "train", k)``.
+        bookkeeping: ``book`` or ``authors`` (the module docstring).
+        held_out: ``replaced`` or ``found`` (the module docstring; ``authors`` bookkeeping holds out
+            the first finds of the cells found first, whatever this says).
     """
 
-    def __init__(self, model: torch.nn.Module, train_config: TrainConfig, seed: int):
+    def __init__(self, model: torch.nn.Module, train_config: TrainConfig, seed: int, bookkeeping: str = "book",
+                 held_out: str = "replaced"):
+        if bookkeeping not in BOOKKEEPINGS:
+            raise ValueError(f"bookkeeping must be one of {', '.join(BOOKKEEPINGS)}; got {bookkeeping!r}")
+        if held_out not in HELD_OUT:
+            raise ValueError(f"held_out must be one of {', '.join(HELD_OUT)}; got {held_out!r}")
         self.model = model
         self.train_config = train_config
         self.seed = int(seed)
+        self.bookkeeping, self.held_out = bookkeeping, held_out
         self.errors = np.zeros(0)  # (size,) one per archive row
+        #: ``authors`` bookkeeping: ``(size, P)`` the first policy found for each archive row (its cell)
+        self.first_finds: np.ndarray | None = None
         self.history: list[dict] = []  # one row per fit (see the module docstring)
         self.dtype = next(itertools.chain(model.parameters(), model.buffers())).dtype  # float32 AE, float64 PCA
 
     def _tensor(self, X) -> torch.Tensor:
         return torch.as_tensor(np.asarray(X), dtype=self.dtype)
 
+    def training_set(self, archive) -> tuple[np.ndarray, np.ndarray | None]:
+        """``(X (N, P), order (N,) or None)``: what a fit trains on, and the order whose first
+        ``test_fraction`` is held out (``None``: the rows' order, the cells found first)."""
+        if self.bookkeeping == "authors":
+            if self.first_finds is None or self.first_finds.shape[0] < archive.size:
+                raise RuntimeError("the first finds of the archive's cells were not recorded (record_finds)")
+            return self.first_finds[: archive.size], None
+        return archive.params, (archive.ids if self.held_out == "replaced" else None)
+
+    def record_finds(self, archive, children: np.ndarray, cells: np.ndarray, status: np.ndarray) -> None:
+        """Keep the batch's children that filled an empty cell (``status`` ``NEW``), in their archive
+        rows: the first finds the ``authors`` bookkeeping trains on (a no-op for ``book``). Called for
+        every batch, the initial one included, before a later child of the same batch may replace them."""
+        if self.bookkeeping != "authors":
+            return
+        if self.first_finds is None:
+            self.first_finds = np.zeros((0, archive.n_params))
+        if archive.size > self.first_finds.shape[0]:
+            grown = np.zeros((archive.size, archive.n_params))
+            grown[: self.first_finds.shape[0]] = self.first_finds
+            self.first_finds = grown
+        for i in np.flatnonzero(status == AddStatus.NEW):
+            self.first_finds[archive.elite_at(int(cells[i]))] = children[i]
+
     def fit(self, archive, loop: int) -> None:
-        """Fit the model on the archive's elites, then recompute every elite's error."""
+        """Fit the model on the archive (its elites, or their cells' first finds), then recompute every
+        elite's error."""
         X = archive.params
         norms = np.maximum(np.linalg.norm(X, axis=1), 1e-12)
         before = self.reconstruction_errors(X) / norms
         epochs = 0
+        data, order = self.training_set(archive)
         if hasattr(self.model, "fit"):
-            self.model.fit(X, allow_fewer=True)  # early collections may hold fewer policies than M
+            self.model.fit(data, allow_fewer=True)  # early collections may hold fewer policies than M
         else:
-            epochs = train(self.model, X, self.loop_train_config(loop), order=archive.ids).epochs
+            epochs = train(self.model, data, self.loop_train_config(loop), order=order).epochs
         self.errors = self.reconstruction_errors(X)
         after = self.errors / norms
         self.history.append({"loop": int(loop), "elites": int(X.shape[0]), "epochs": int(epochs),
@@ -92,9 +152,11 @@ class Retraining:
         with torch.no_grad():
             return self.model.encode(self._tensor(X)).std(dim=0).numpy()
 
-    def added(self, archive, children: np.ndarray, cells: np.ndarray, status: np.ndarray) -> None:
+    def added(self, archive, children: np.ndarray, cells: np.ndarray, status: np.ndarray,
+              decoded: np.ndarray | None = None) -> None:
         """Errors of the batch's new and replacing elites (``status`` ``NEW`` or ``REPLACED``), in their
-        archive rows."""
+        archive rows. ``decoded`` ``(B,)``: the children that are decoder outputs, whose error the
+        ``authors`` bookkeeping stores as 0 (ignored by ``book``)."""
         entered = status != AddStatus.NOT_ADDED
         if not np.any(entered):
             return
@@ -103,10 +165,28 @@ class Retraining:
         changed = np.flatnonzero(entered)
         rows = np.array([archive.elite_at(int(cells[i])) for i in changed])
         self.errors[rows] = self.reconstruction_errors(children[changed])
+        if self.bookkeeping == "authors" and decoded is not None:
+            zero = np.asarray(decoded, dtype=bool)[changed]
+            errors = self.errors[rows]  # in batch order: a later child of a cell overwrites an earlier one
+            errors[zero] = 0.0
+            self.errors[rows] = errors
 
     def state_dict(self) -> dict:
-        """The errors (JSON-ready); the weights go through ``self.model.state_dict()``."""
+        """The errors (JSON-ready); the weights go through ``self.model.state_dict()``, the first finds
+        through :meth:`arrays`."""
         return {"errors": self.errors.tolist(), "history": self.history}
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The state too large for JSON (a checkpoint stores it as ``.npz``): ``first_finds (size, P)``
+        under the ``authors`` bookkeeping, nothing otherwise."""
+        return {} if self.first_finds is None else {"first_finds": self.first_finds}
+
+    def load_arrays(self, arrays: dict) -> None:
+        """Restore :meth:`arrays`' output."""
+        if self.bookkeeping == "authors":
+            if "first_finds" not in arrays:
+                raise KeyError("first_finds (the authors' bookkeeping trains on them)")
+            self.first_finds = np.asarray(arrays["first_finds"], dtype=np.float64)
 
     def load_state_dict(self, state: dict) -> None:
         self.errors = np.array(state["errors"], dtype=np.float64)

@@ -5,7 +5,8 @@ A checkpoint is a folder with ``state.json`` (the run's state, JSON: its
 configuration, generator states, the emitter's and the model hook's state, the
 log), the archive (``loop-NNNN.npz``, no pickle) and, for runs with a manifold
 model, its weights (``loop-NNNN.pt``, ``state_dict``, read with
-``weights_only=True``). :func:`save` writes the new loop's files under new names
+``weights_only=True``) and, if its bookkeeping keeps arrays too large for JSON (the
+first finds of the ``authors`` bookkeeping), those (``loop-NNNN-retraining.npz``). :func:`save` writes the new loop's files under new names
 first and replaces ``state.json`` last, atomically, then deletes the previous
 loop's files: whatever fails (a full disk, a folder made read-only, an
 interrupt), ``state.json`` names a complete set of files. SIGINT and SIGTERM
@@ -22,6 +23,7 @@ import contextlib
 import json
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from ...files import atomic_write, atomic_write_text, fsync_folder, one_line
@@ -87,11 +89,15 @@ def save(run, folder) -> Path:
             if run.retraining is not None:
                 written.append(folder / f"{tag}.pt")
                 atomic_write(written[-1], lambda tmp: torch.save(run.retraining.model.state_dict(), tmp), ".pt")
+                arrays = run.retraining.arrays()
+                if arrays:
+                    written.append(folder / f"{tag}-retraining.npz")
+                    atomic_write(written[-1], lambda tmp: np.savez(tmp, **arrays), ".npz")
             atomic_write_text(folder / "state.json", json.dumps(_state(run, tag)))
         except (OSError, RuntimeError) as err:  # torch.save reports a full disk as a RuntimeError
             previous = _previous_tag(folder)
             for path in written:  # files of the checkpoint that could not be completed
-                if path.name.split(".")[0] != previous:
+                if path.name.split(".")[0].split("-retraining")[0] != previous:
                     with contextlib.suppress(OSError):
                         path.unlink()
             kept = (f"the checkpoint of loop {int(previous.split('-')[-1])} there is intact" if previous
@@ -171,6 +177,16 @@ def _restore(folder: Path, path: Path, state: dict, executor, expect) -> MapElit
         except (RuntimeError, KeyError, TypeError) as err:
             raise damaged(pt, err) from None
         run.retraining.load_state_dict(state["retraining"])
+        if run.retraining.bookkeeping != "book":
+            npz = folder / f"{state['tag']}-retraining.npz"
+            try:
+                with np.load(npz, allow_pickle=False) as data:
+                    run.retraining.load_arrays({k: data[k] for k in data.files})
+            except FileNotFoundError:
+                raise CheckpointError(f"{npz} is missing: {path} names it as the model hook's arrays of loop "
+                                      f"{state['loop']}") from None
+            except Exception as err:
+                raise damaged(npz, err) from None
     run.rng.bit_generator.state = state["rng"]
     run.archive.rng.bit_generator.state = state["archive_rng"]
     run.emitter.load_state_dict(state["emitter"])

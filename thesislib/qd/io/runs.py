@@ -37,7 +37,7 @@ class RunsError(ValueError):
 
 def variant(config) -> str:
     """What sets ``config`` apart from its method's defaults on its environment, as a name part:
-    ``""`` for the defaults, else e.g. ``"ucb"`` (a mixing), ``"sigma0.001"``, ``"variance"``."""
+    ``""`` for the defaults, else e.g. ``"ucb"`` (a mixing), ``"sigma0.001"``, ``"variance"``, ``"authors-bookkeeping"``, a ``label``."""
     base = RunConfig(env=config.env, method=config.method)
     tags = [config.mixing] if config.mixing != base.mixing else []
     if config.scaling != base.scaling:
@@ -50,6 +50,12 @@ def variant(config) -> str:
         tags.append(f"init-{config.ae_init}")
     if config.add_condition != base.add_condition:
         tags.append(config.add_condition)
+    if config.bookkeeping != base.bookkeeping:
+        tags.append(f"{config.bookkeeping}-bookkeeping")
+    if config.held_out != base.held_out and config.bookkeeping == base.bookkeeping:
+        tags.append(f"held-out-{config.held_out}")
+    if config.label:
+        tags.append(config.label)
     return "-".join(tags)
 
 

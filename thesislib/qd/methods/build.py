@@ -35,7 +35,7 @@ def make_run(config: RunConfig, executor=None) -> MapElites:
             model = make_model(method.model, spec, config.latent, config.hidden)
         if config.ae_init == "xavier":
             xavier_init(model, torch_generator(config.seed, "poms-model", "xavier"))
-        retraining = Retraining(model, config.train, config.seed)
+        retraining = Retraining(model, config.train, config.seed, config.bookkeeping, config.held_out)
     run = MapElites(config.env, method.emitter(config, spec, retraining), config.add_condition, config.batch_size,
                     config.n_init, method.init, config.seed, executor, iterations_per_loop=config.iterations_per_loop,
                     retraining=retraining, rng=make_rng(config.seed, "poms", config.env, config.method),

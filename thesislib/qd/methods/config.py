@@ -16,6 +16,7 @@ from ...manifold import TrainConfig
 from ..core.archive import ADD_CONDITIONS
 from ..core.latent import SCALINGS
 from ..core.mixing import MIXINGS
+from ..core.retraining import BOOKKEEPINGS, HELD_OUT
 from .registry import METHOD_NAMES, get_method, table_latent
 
 __all__ = ["RunConfig"]
@@ -50,6 +51,20 @@ class RunConfig:
     ae_init: str | None = field(default=None, metadata=_doc(
         "the autoencoder's initial weights: xavier (Algorithm 2; Keras' default, which the authors' code used) or "
         "torch (PyTorch's default) (default: xavier)", ("xavier", "torch")))
+    bookkeeping: str | None = field(default=None, metadata=_doc(
+        "how a method with a manifold model keeps its training set and errors: book (train on the archive's "
+        "elites, every new or replacing elite gets its own error, region mixing compares squared errors, as "
+        "the algorithms are written) or authors (the authors' code, which the thesis' figures were made with: "
+        "train on each cell's first find, latent children stored with error 0 until the next retraining, "
+        "unsquared errors against their mean) (default: book)", BOOKKEEPINGS))
+    held_out: str | None = field(default=None, metadata=_doc(
+        "which elites a retraining holds out: replaced (the oldest by id; a replacement takes a new id, so "
+        "those replaced least recently) or found (those of the cells found first); the authors' bookkeeping "
+        "always holds out the first finds of the cells found first (default: replaced; found with "
+        "bookkeeping authors)", HELD_OUT))
+    label: str = field(default="", metadata=_doc(
+        "a name part for the run's folder and summary, for a variant whose difference lies in fields that "
+        "its scale sets (the loop shape, the training): e.g. thesis-shape"))
     add_condition: str = field(default="random", metadata=_doc(
         "the archive's add condition (thesis §4.3.2; PoMS's runs keep a random elite). Chapter 4's collections "
         "are made by `python -m thesislib chapter4 --collection CONDITION/SEED`, whose random streams are named "
@@ -111,6 +126,25 @@ class RunConfig:
         elif self.ae_init is not None:
             raise ValueError(f"method {self.method} has no autoencoder, so ae_init must be left unset; "
                              f"got {self.ae_init!r}")
+        if m.uses_model:
+            fill("bookkeeping", "book" if self.bookkeeping is None else self.bookkeeping)
+            if self.bookkeeping not in BOOKKEEPINGS:
+                raise ValueError(f"bookkeeping must be one of {', '.join(BOOKKEEPINGS)}; got {self.bookkeeping!r}")
+            default = "found" if self.bookkeeping == "authors" else "replaced"
+            fill("held_out", default if self.held_out is None else self.held_out)
+            if self.held_out not in HELD_OUT:
+                raise ValueError(f"held_out must be one of {', '.join(HELD_OUT)}; got {self.held_out!r}")
+            if self.bookkeeping == "authors" and self.held_out != "found":
+                raise ValueError("bookkeeping authors trains on first finds held out in the order their cells were "
+                                 f"found, so held_out must be found (or unset); got {self.held_out!r}")
+        else:
+            for name in ("bookkeeping", "held_out"):
+                if getattr(self, name) is not None:
+                    raise ValueError(f"method {self.method} has no manifold model, so {name} must be left unset; "
+                                     f"got {getattr(self, name)!r}")
+        if not isinstance(self.label, str) or not all(c.isalnum() or c in "-." for c in self.label):
+            raise ValueError(f"label must be a string of letters, digits, '-' and '.' (a folder name part); "
+                             f"got {self.label!r}")
         if not isinstance(self.train, TrainConfig):
             raise ValueError(f"train must be a TrainConfig; got {type(self.train).__name__}")
         if not m.uses_model:  # nothing is trained: one canonical value, so equal runs have equal configurations

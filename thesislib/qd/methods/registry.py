@@ -75,7 +75,8 @@ def _table_sigma(env: str) -> float:
 
 
 def _latent(c, spec, model) -> Emitter:
-    return LatentEmitter(model, c.sigma, c.scaling, c.mixing, c.param_noise, match_seed=c.seed)
+    return LatentEmitter(model, c.sigma, c.scaling, c.mixing, c.param_noise, match_seed=c.seed,
+                         threshold="norm" if c.bookkeeping == "authors" else "squared")
 
 
 _METHODS = [

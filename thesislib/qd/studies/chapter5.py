@@ -21,7 +21,8 @@ from .plans import check_budget_factor, chosen_names, study_named
 
 __all__ = ["SearchBudget", "search_budget", "run_config", "run_search", "run_searches", "Study", "Chapter5Plan",
            "chapter5_plan", "select", "chapter5_jobs", "CH5_CORE_METHODS", "CH5_OTHER_METHODS", "CH5_ALL_METHODS",
-           "CH5_OTHER_MIXINGS", "CH5_SWEEP_FACTORS", "SMALL_SEED", "THESIS_LOOP_EVALUATIONS"]
+           "CH5_OTHER_MIXINGS", "CH5_SWEEP_FACTORS", "SMALL_SEED", "THESIS_LOOP_EVALUATIONS", "DIAGNOSE_FACTOR",
+           "DIAGNOSE_STUDIES", "thesis_training"]
 
 
 @dataclass(frozen=True)
@@ -124,13 +125,17 @@ class Chapter5Plan:
     Table 5.1's Sigma_theta times :data:`CH5_SWEEP_FACTORS`; ``param-noise``: PoMS with Sigma_theta read
     as a variance for its parameter-space children. The small-budget studies share one budget and
     seed (:data:`SMALL_SEED`), so each compares with the ``small`` run of its method.
+
+    ``on_demand``: studies run only when named (:func:`select`; the notebook does not run them):
+    the diagnosis of :data:`DIAGNOSE_STUDIES`.
     """
 
     scale: str
     studies: tuple[Study, ...]
+    on_demand: tuple[Study, ...] = ()
 
     def study(self, name: str) -> Study:
-        return study_named(self.studies, name, 5)
+        return study_named(self.studies + self.on_demand, name, 5)
 
     @property
     def core(self) -> Study:
@@ -184,7 +189,49 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
                       tuple({"sigma": sigma * f} for f in CH5_SWEEP_FACTORS), first_seed=SMALL_SEED),
                 Study("param-noise", ("kicker",), ("poms",), 1, small, ({"param_noise": "variance"},),
                       first_seed=SMALL_SEED)]
-    return Chapter5Plan(scale, tuple(studies))
+    on_demand = () if scale == "full" else tuple(_diagnose_studies(
+        scale, _budget(search_budget(scale), loops=search_budget(scale).loops * DIAGNOSE_FACTOR, seeds=n)))
+    return Chapter5Plan(scale, tuple(studies), on_demand)
+
+
+#: the diagnosis studies run the core Kicker comparison's loops this many times (kicker-5x.json's budget)
+DIAGNOSE_FACTOR = 5
+#: the studies of "Why PoMS trails at this budget" (issue 39), in the order they are best run
+DIAGNOSE_STUDIES = ("diagnose", "diagnose-shape", "diagnose-training", "diagnose-together")
+
+
+def thesis_training(scale: str) -> TrainConfig:
+    """The thesis' training of the autoencoder (§5.4.2, the authors' code): Adam at lr 1e-5, at most
+    2 x 10^4 epochs, the slope rule after 100 (at ``smoke`` scale 10 epochs at most, to stay a test)."""
+    if _scale.validate(scale) == "smoke":
+        return TrainConfig(lr=1e-5, max_epochs=10, min_epochs=5, window=5)
+    return TrainConfig(lr=1e-5, max_epochs=20_000, min_epochs=100, window=100)
+
+
+def _diagnose_studies(scale: str, budget: SearchBudget) -> list[Study]:
+    """Why PoMS trails MAPE-Iso at 100,500 evaluations on the Kicker (issue 39): book PoMS with *one*
+    ingredient as the thesis or the authors' code had it, on the seeds and initial populations of the
+    core comparison at :data:`DIAGNOSE_FACTOR` times its loops (``kicker-5x.json``, whose book PoMS and
+    MAPE-Iso are the reference rows).
+
+    ``diagnose``: (a) the authors' bookkeeping, (d) the held-out set of the cells found first;
+    ``diagnose-shape``: (c) the thesis' loop shape (2000 initial policies, loops of 100 x 200) for PoMS
+    *and* MAPE-Iso, to the first loop at or past the same evaluations; ``diagnose-training``: (b) the
+    thesis' training (:func:`thesis_training`); ``diagnose-together``: (e) (a)-(c) at once.
+    """
+    evaluations = budget.evaluations
+    shape = _budget(budget, n_init=2000 if scale != "smoke" else 4 * budget.n_init,
+                    iterations_per_loop=2 * budget.iterations_per_loop)
+    per_loop = shape.batch_size * shape.iterations_per_loop
+    shape = _budget(shape, loops=-(-(evaluations - shape.n_init) // per_loop))  # at or past the same budget
+    training = {"train": thesis_training(scale), "label": "thesis-training"}
+    return [Study("diagnose", ("kicker",), ("poms",), budget.seeds, budget,
+                  ({"bookkeeping": "authors"}, {"held_out": "found"})),
+            Study("diagnose-shape", ("kicker",), ("poms", "mape-iso"), budget.seeds, shape,
+                  ({"label": "thesis-shape"},)),
+            Study("diagnose-training", ("kicker",), ("poms",), budget.seeds, budget, (training,)),
+            Study("diagnose-together", ("kicker",), ("poms",), budget.seeds, shape,
+                  ({"bookkeeping": "authors", "train": thesis_training(scale), "label": "thesis-shape-training"},))]
 
 
 #: the thesis' evaluations between two retrainings (§5.4.2: 100 iterations x 200 offspring per loop)
@@ -202,10 +249,11 @@ def select(plan: Chapter5Plan, studies=None, budget_factor: int = 1, multiplies:
     if multiplies not in ("loops", "iterations"):
         raise ValueError(f"multiplies must be 'loops' or 'iterations'; got {multiplies!r}")
     check_budget_factor(budget_factor)
-    chosen = chosen_names(plan.studies, studies, 5, plan.scale)
+    pool = plan.studies if studies is None else plan.studies + plan.on_demand
+    chosen = chosen_names(pool, studies, 5, plan.scale)
     field = "loops" if multiplies == "loops" else "iterations_per_loop"
     kept = tuple(replace(s, budget=replace(s.budget, **{field: getattr(s.budget, field) * budget_factor}))
-                 for s in plan.studies if s.name in chosen)
+                 for s in pool if s.name in chosen)
     return Chapter5Plan(plan.scale, kept)
 
 
