@@ -181,10 +181,15 @@ def cmd_chapter5(args) -> int:
     except ValueError as err:
         print(f"thesislib: {str(err).replace('budget_factor', '--budget-factor')}", file=sys.stderr)
         return 2
+    if args.loops is not None and args.loops < 1:
+        print(f"thesislib: --loops must be a positive integer; got {args.loops}", file=sys.stderr)
+        return 2
     jobs = chapter5_jobs(plan)
+    if args.loops is not None:  # a pilot: the same runs, stopped early (the command without --loops continues them)
+        jobs = [(config, min(loops, args.loops)) for config, loops in jobs]
     root = Path(args.out)
     if args.estimate:
-        print(estimate_chapter5(plan, args.workers, dask=bool(args.scheduler)).text())
+        print(estimate_chapter5(plan, args.workers, dask=bool(args.scheduler), runs_folder=root).text())
         return 0
     if not args.run:
         for config, loops in jobs:
@@ -393,6 +398,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--budget-factor", type=int, default=1,
                    help="times as many loops as the scale gives (each loop as long, the model retrained after "
                    "each, the same initial population)")
+    c.add_argument("--loops", type=int, default=None,
+                   help="a pilot: stop every run after this many loops (the same command without --loops "
+                   "continues them; --estimate then reads their epochs and archive sizes from --out)")
     _add_executor_args(c)
     c.add_argument("--estimate", action="store_true", help="print what the plan costs on this machine (evaluations, "
                    "measured throughput, training time, wall time on --workers cores or Dask workers) instead")

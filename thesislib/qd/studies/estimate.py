@@ -35,8 +35,11 @@ sizes given (chapter 4: the mean size the committed collections' logs give after
 the study's evaluations, if any collection on its task is committed, else every
 cell of the behaviour grid reached so far at most; chapter 5: the sizes its
 committed runs show at the same evaluation counts, else the same bound). Chapter
-5's retrainings take the epochs its committed runs of the same scale, method and
-task stopped at (the slope rule), else the cap; chapter 4's are counted at the
+5's retrainings take the epochs its committed runs of the same scale, method,
+task and training (learning rate and epoch cap) stopped at (the slope rule); a
+retraining later than any such run reached takes the epochs of the last one
+recorded (a pilot's: ``--out`` may hold runs of the plan made so far, which count
+as committed ones); without any such run, the cap. Chapter 4's are counted at the
 cap, an upper bound.
 A chapter-4 study with a stop size costs each collection the mean of the evaluations
 its committed logs take to reach that size (past their end, extrapolated; see
@@ -67,6 +70,7 @@ from ...policies import init_uniform
 from ...pool import process_pool
 from ...seeding import seeded_torch
 from ..io.precomputed import read as read_precomputed
+from ..io.runs import RunsError, load_runs
 from ..methods.build import make_run
 from ..methods.config import RunConfig
 from ..methods.registry import METHODS, table_latent
@@ -250,6 +254,8 @@ class Estimate:
     where: str
     rows: list[dict] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    #: ``[(study, evaluation seconds, training seconds), ...]`` (chapter 5)
+    studies: list[tuple[str, float, float]] = field(default_factory=list)
 
     @property
     def wall_seconds(self) -> float:
@@ -266,6 +272,9 @@ class Estimate:
         trains = sum(r["training_seconds"] for r in self.rows)
         lines.append(f"  wall time: about {_hours(evals)} of evaluations, plus at most {_hours(trains)} of training "
                      f"(epochs and archive sizes as noted): {_hours(evals)} to {_hours(evals + trains)}")
+        if len(self.studies) > 1:
+            lines += [f"    study {name}: {_hours(e)} of evaluations + {_hours(t)} of training = {_hours(e + t)}"
+                      for name, e, t in self.studies]
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -400,9 +409,11 @@ def _committed_evaluations4(study) -> tuple[int, int] | None:
     return tuple(at_checkpoint(np.mean([at_checkpoint(f[i]) for f in found])) for i in (0, 1))
 
 
-def estimate_chapter5(plan, workers: int = 1, dask: bool = False) -> Estimate:
+def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=None) -> Estimate:
     """The cost of a :class:`~thesislib.qd.studies.chapter5.Chapter5Plan` on ``workers`` workers (the runs
-    one after another, each batch spread over the workers, the retrainings in the main process)."""
+    one after another, each batch spread over the workers, the retrainings in the main process).
+    ``runs_folder``: runs of the plan made so far (a pilot), read as committed runs are."""
+    made = _runs_made(runs_folder)
 
     est = Estimate(f"chapter 5 at {plan.scale} scale, studies {', '.join(s.name for s in plan.studies)}",
                    max(1, int(workers)), _where(dask))
@@ -417,38 +428,80 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False) -> Estimate:
                                           "trainings": 0, "epochs": st.budget.epochs})
             n_cells = env_class(env).descriptor.n_cells
             per_loop = st.budget.batch_size * st.budget.iterations_per_loop
+            spent = [0.0, 0.0]
             for method in st.methods:
-                runs = st.seeds * len(st.variants)
-                row["runs"] += runs
-                row["evaluations"] += runs * st.budget.evaluations
-                row["evaluation_seconds"] += runs * st.budget.evaluations / (row["rate"] * speed)
-                if METHODS[method].uses_model and METHODS[method].model != "pca":
+                for variant in st.variants:
+                    runs = st.seeds
+                    row["runs"] += runs
+                    row["evaluations"] += runs * st.budget.evaluations
+                    spent[0] += runs * st.budget.evaluations / (row["rate"] * speed)
+                    if not (METHODS[method].uses_model and METHODS[method].model != "pca"):
+                        continue
+                    train = _training_key(variant.get("train"), plan.scale)
                     for loop in range(st.budget.loops):  # retrained before each loop, on the archive so far
-                        size = _size5(env, st.budget.n_init + loop * per_loop, n_cells)
-                        epochs = _epochs5(env, method, loop, plan.scale, st.budget.epochs)
-                        row["training_seconds"] += runs * epochs * 0.7 * size * cal["seconds_per_epoch_row"]
+                        size = _size5(env, st.budget.n_init + loop * per_loop, n_cells, made)
+                        epochs = _epochs5(env, method, loop, plan.scale, train, made)
+                        spent[1] += runs * epochs * 0.7 * size * cal["seconds_per_epoch_row"]
                         row["trainings"] += runs
+            row["evaluation_seconds"] += spent[0]
+            row["training_seconds"] += spent[1]
+            est.studies.append((st.name, spent[0], spent[1]))
     est.rows = list(by_env.values())
     est.notes.append("archive sizes at each retraining from the committed runs' logs where they reach that far, "
                      "else the evaluations so far (an upper bound); epochs per retraining as many as the committed "
-                     "runs of the same scale, method and task stopped at (the slope rule), else the epoch cap")
+                     "runs of the same scale, method, task and training stopped at (the slope rule; past the last "
+                     "retraining they record, its epochs), else the epoch cap"
+                     + (f"; the runs made so far in {runs_folder} count as committed" if made else ""))
     return est
 
 
-def _epochs5(env: str, method: str, loop: int, scale: str, cap: int) -> int:
-    """The epochs the ``loop``-th retraining of a ``method`` run on ``env`` takes: the median the committed
-    runs of the same scale (hence the same training settings) record there, else ``cap``."""
-    found = [epochs for r_env, r_method, r_scale, recorded in _committed_trainings()
-             if (r_env, r_method, r_scale) == (env, method, scale) and len(recorded) > loop
-             for epochs in [recorded[loop]]]
+def _training_key(train, scale: str) -> tuple[float, int]:
+    """``(lr, max_epochs)`` of a run's training: ``train`` (a TrainConfig or its dict), else the scale's."""
+    if train is None:
+        from .chapter5 import search_budget  # the plan module imports this one
+
+        budget = search_budget(scale)
+        return (float(budget.lr), int(budget.epochs))
+    get = train.get if isinstance(train, dict) else lambda k: getattr(train, k)
+    return (float(get("lr")), int(get("max_epochs")))
+
+
+def _runs_made(folder) -> tuple[dict, ...]:
+    """What the estimate reads of the runs under ``folder`` (none if it is ``None`` or holds no run)."""
+    if folder is None or not Path(folder).is_dir():
+        return ()
+    try:
+        return tuple(_what_estimates_read(r) for r in load_runs(folder))
+    except RunsError:
+        return ()
+
+
+def _epochs5(env: str, method: str, loop: int, scale: str, train: tuple[float, int], made=()) -> int:
+    """The epochs the ``loop``-th retraining of a ``method`` run on ``env`` with training ``train``
+    (:func:`_training_key`) takes: the median the committed runs (and ``made``) of the same scale, method,
+    task and training record there; past the last retraining any of them records, the median of the
+    last ones (loop 1 on: loop 0 has no held-out set); else the epoch cap."""
+    recorded = [r["epochs"] for r in _committed_runs5() + tuple(made) if r["epochs"]
+                and (r["env"], r["method"], r["scale"], r["train"]) == (env, method, scale, train)]
+    cap = train[1]
+    found = [epochs[loop] for epochs in recorded if len(epochs) > loop]
+    if not found and loop > 0:
+        found = [epochs[-1] for epochs in recorded if len(epochs) > 1]
     return min(int(np.median(found)), cap) if found else cap
 
 
-def _size5(env: str, evaluations: int, n_cells: int) -> int:
+def _size5(env: str, evaluations: int, n_cells: int, made=()) -> int:
     """The archive size a chapter-5 run has after ``evaluations`` (the committed runs' median, or a bound)."""
-    found = [next(size for e, size in log if e >= evaluations) for run_env, log in _committed_logs()
-             if run_env == env and log[-1][0] >= evaluations]
+    found = [next(size for e, size in r["log"] if e >= evaluations) for r in _committed_runs5() + tuple(made)
+             if r["env"] == env and r["log"][-1][0] >= evaluations]
     return int(np.median(found)) if found else min(n_cells, evaluations)
+
+
+def _what_estimates_read(r: dict) -> dict:
+    return {"env": r["env"], "method": r["method"], "scale": r["scale"],
+            "train": _training_key(r.get("train"), r["scale"]),
+            "log": [(e["evaluations"], e["size"]) for e in r["log"]],
+            "epochs": [int(t["epochs"]) for t in r.get("reconstruction") or []]}
 
 
 @functools.cache
@@ -461,17 +514,5 @@ def _committed_runs5() -> tuple[dict, ...]:
             runs, _ = read_precomputed(path)
         except ValueError:
             continue
-        runs5.extend({"env": r["env"], "method": r["method"], "scale": r["scale"],
-                      "log": [(e["evaluations"], e["size"]) for e in r["log"]],
-                      "epochs": [int(t["epochs"]) for t in r.get("reconstruction") or []]} for r in runs)
+        runs5.extend(_what_estimates_read(r) for r in runs)
     return tuple(runs5)
-
-
-def _committed_trainings() -> list[tuple[str, str, str, list[int]]]:
-    """``[(env, method, scale, [epochs of each retraining]), ...]`` of every committed chapter-5 run with a model."""
-    return [(r["env"], r["method"], r["scale"], r["epochs"]) for r in _committed_runs5() if r["epochs"]]
-
-
-def _committed_logs() -> list[tuple[str, list[tuple[int, int]]]]:
-    """``[(env, [(evaluations, size), ...]), ...]`` of every committed chapter-5 run."""
-    return [(r["env"], r["log"]) for r in _committed_runs5()]
