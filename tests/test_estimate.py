@@ -193,13 +193,34 @@ def test_the_range_to_a_stop_size_is_ordered_and_a_log_that_stopped_growing_cost
 
 
 def test_chapter5_retrainings_take_the_epochs_the_committed_runs_stopped_at():
-    """Where committed runs of the same scale, method and task exist, a retraining is counted at the epochs
-    their slope rule stopped at; otherwise at the cap."""
-    recorded = [r for r in estimate._committed_trainings() if r[:3] == ("kicker", "poms", "book")]
+    """Where committed runs of the same scale, method, task and training exist, a retraining is counted at
+    the epochs their slope rule stopped at; otherwise at the cap."""
+    book = estimate._training_key(None, "book")
+    recorded = [r["epochs"] for r in estimate._committed_runs5()
+                if (r["env"], r["method"], r["scale"], r["train"]) == ("kicker", "poms", "book", book) and r["epochs"]]
     if not recorded:
         pytest.skip("no committed book-scale PoMS runs on the Kicker")
-    later = sorted(r[3][1] for r in recorded if len(r[3]) > 1)
-    assert estimate._epochs5("kicker", "poms", 1, "book", 300) == min(int(np.median(later)), 300) < 300
-    assert estimate._epochs5("kicker", "poms", 1, "full", 20_000) == 20_000  # no committed full-scale runs
-    if not any(r[:3] == ("striker2d", "poms", "book") for r in estimate._committed_trainings()):
-        assert estimate._epochs5("striker2d", "poms", 1, "book", 300) == 300  # none committed: the cap
+    later = sorted(r[1] for r in recorded if len(r) > 1)
+    assert estimate._epochs5("kicker", "poms", 1, "book", book) == min(int(np.median(later)), 300) < 300
+    full = estimate._training_key(None, "full")
+    assert estimate._epochs5("kicker", "poms", 1, "full", full) == 20_000  # no committed full-scale runs
+    if not any(r["env"] == "striker2d" and r["method"] == "poms" and r["scale"] == "book"
+               for r in estimate._committed_runs5()):
+        assert estimate._epochs5("striker2d", "poms", 1, "book", book) == 300  # none committed: the cap
+
+
+def test_chapter5_retrainings_take_the_epochs_of_runs_with_the_same_training(monkeypatch):
+    """The epochs of a retraining come from runs of the same scale, method, task *and* training (the
+    thesis' lr 1e-5 stops elsewhere than the book's 1e-3); past the last loop such a run reached (a
+    pilot's), its last retraining's epochs; without any, the cap."""
+    book, thesis = (1e-3, 300), (1e-5, 20_000)
+    runs = ({"env": "kicker", "method": "poms", "scale": "book", "train": book, "epochs": [300, 101, 100],
+             "log": [(500, 59)]},)
+    pilot = ({"env": "kicker", "method": "poms", "scale": "book", "train": thesis, "epochs": [20_000, 125],
+              "log": [(500, 59)]},)
+    monkeypatch.setattr(estimate, "_committed_runs5", lambda: runs)
+    assert [estimate._epochs5("kicker", "poms", k, "book", book) for k in range(4)] == [300, 101, 100, 100]
+    assert estimate._epochs5("kicker", "poms", 3, "book", thesis) == 20_000  # no run with that training: the cap
+    assert [estimate._epochs5("kicker", "poms", k, "book", thesis, pilot) for k in range(4)] == [20_000, 125, 125, 125]
+    assert estimate._training_key(None, "book") == book
+    assert estimate._training_key({"lr": 1e-5, "max_epochs": 20_000, "batch_size": 64}, "book") == thesis

@@ -75,6 +75,7 @@ from .manifold import TrainConfig
 from .pool import WorkerLost
 from .qd.io.checkpoints import CheckpointError, read_state
 from .qd.io.precomputed import Call, PrecomputedError, write
+from .qd.io.precomputed import missing_runs as missing_runs5
 from .qd.io.runs import RunsError, run_name
 from .qd.methods.config import RunConfig
 from .qd.studies.batch import Batch, start_or_resume
@@ -325,6 +326,18 @@ def _plan_record(plan, args) -> dict:
             "budget_factor_multiplies": "loops", "seeds": plan.studies[0].seeds if plan.studies else 0}
 
 
+def _planned_jobs5(prov_path: Path):
+    """The jobs of the chapter-5 plan a runs folder's provenance names (``None`` if it names none: a
+    folder made before the plan was recorded)."""
+    if not prov_path.exists():
+        return None
+    plan = json.loads(prov_path.read_text(encoding="utf-8"))
+    if "studies" not in plan:
+        return None
+    return chapter5_jobs(select(chapter5_plan(plan["scale"], seeds=plan["seeds"]), plan["studies"],
+                                plan["budget_factor"], plan.get("budget_factor_multiplies", "iterations")))
+
+
 def cmd_summarise(args) -> int:
     try:
         prov = Path(args.runs) / "provenance.json"
@@ -333,11 +346,15 @@ def cmd_summarise(args) -> int:
             raise PrecomputedError(f"--merge adds the collections of a chapter-4 study made in parts; {args.runs} "
                                    "is not a chapter-4 runs folder")
         out = (ch4_files.write(args.runs, args.out, merge=args.merge) if kind == "chapter4" or args.merge
-               else write(args.runs, args.out))
+               else write(args.runs, args.out, jobs=_planned_jobs5(prov)))
     except (PrecomputedError, RunsError, ValueError) as err:
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
     print(f"summaries of the runs in {args.runs} with their provenance: {out} ({out.stat().st_size / 1e6:.2f} MB)")
+    if not args.merge and kind is None:
+        missing = missing_runs5(out)
+        print(f"{out} lacks {len(missing)} runs of its plan (unfinished or not started): {', '.join(missing)}"
+              if missing else f"{out} holds every run of its plan")
     if args.merge:
         held, _, missing = ch4_files.read_partial(out)
         print(f"{out} holds {len(held)} of {len(held) + len(missing)} collections"

@@ -9,7 +9,7 @@ import pytest
 
 from thesislib.cli import main
 from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan, select
-from thesislib.qd.io.precomputed import PrecomputedError, read, settings_differ
+from thesislib.qd.io.precomputed import PrecomputedError, missing_runs, read, settings_differ
 from thesislib.qd.io.runs import load_runs, run_name
 from thesislib.paths import REPO_ROOT
 
@@ -79,7 +79,8 @@ def test_committed_summaries_match_their_provenance(path):
     plan = select(chapter5_plan(prov["scale"], seeds=prov["seeds"]), prov["studies"], prov["budget_factor"],
                   prov.get("budget_factor_multiplies", "iterations"))  # files written before issue 21: iterations
     jobs = {run_name(c): (c, n) for c, n in chapter5_jobs(plan)}
-    assert len(runs) == len(jobs)
+    missing = missing_runs(path)  # a study made in parts lists the runs it does not hold yet
+    assert len(runs) + len(missing) == len(jobs) and set(missing) <= set(jobs)
     for r in runs:
         name = f"{r['env']}/{r['method']}{'-' + r['variant'] if r['variant'] else ''}/seed-{r['seed']}"
         config, loops = jobs[name]
@@ -289,3 +290,25 @@ def test_the_precomputed_size_figure_draws_every_condition_once_in_one_legend(pa
             plt.close(fig)
     finally:
         plt.close("all")
+
+
+def test_a_chapter5_study_made_in_parts_lists_what_it_lacks(tmp_path, capsys):
+    """A pilot (``--loops``) stops every run early; a file written then holds only finished runs and lists
+    the others; the same command without ``--loops`` continues them (issue 39's diagnosis)."""
+    runs, out = tmp_path / "runs", tmp_path / "diagnose.json"
+    base = ["chapter5", "--scale", "smoke", "--study", "diagnose-shape", "--seeds", "1", "--out", str(runs)]
+    assert main(base + ["--loops", "0", "--run"]) == 2
+    assert "--loops must be a positive integer" in capsys.readouterr().err
+    assert main(base + ["--loops", "1", "--run"]) == 0
+    capsys.readouterr()
+    assert main(["summarise", "--runs", str(runs), "--out", str(out)]) == 2  # no finished run to write yet
+    assert "none of its runs has finished the loops of its plan yet (2 to go)" in capsys.readouterr().err
+    assert main(base + ["--run"]) == 0
+    assert main(["summarise", "--runs", str(runs), "--out", str(out)]) == 0
+    assert "holds every run of its plan" in capsys.readouterr().out
+    got, prov = read(out)
+    assert missing_runs(out) == [] and sorted(r["variant"] for r in got) == ["thesis-shape", "thesis-shape"]
+    (study,) = select(chapter5_plan("smoke", seeds=1), ["diagnose-shape"]).studies
+    assert all(r["loops"] == study.budget.loops for r in got)
+    assert [c["command"].endswith("--loops 1 --run") for c in prov["calls"]] == [True, False]
+    assert all(e["operators"] is not None for r in got for e in r["log"])  # the counts are in the file

@@ -35,10 +35,11 @@ from ... import dispatch
 from ...interrupts import Interrupted
 from ...files import atomic_write_text
 from ...paths import REPO_ROOT
-from .runs import load_runs
+from .runs import load_runs, run_name
 
 __all__ = ["PROVENANCE", "FORMAT", "SUMMARY_FORMAT", "PrecomputedError", "machine", "settings_differ", "commit",
-           "Call", "CALL_STATES", "heartbeat_seconds", "record_call", "wall_seconds", "write", "read", "load_checked"]
+           "Call", "CALL_STATES", "heartbeat_seconds", "record_call", "wall_seconds", "write", "read", "load_checked",
+           "missing_runs"]
 
 PROVENANCE = "provenance.json"
 #: the format of a ``provenance.json`` (and of the first chapter-5 summary files)
@@ -256,8 +257,13 @@ def _expanded(run: dict, fmt: int) -> dict:
     return run
 
 
-def write(runs_folder, out) -> Path:
-    """Summarise every run under ``runs_folder`` with its provenance into the JSON file ``out``."""
+def write(runs_folder, out, jobs=None) -> Path:
+    """Summarise every run under ``runs_folder`` with its provenance into the JSON file ``out``.
+
+    ``jobs``: the plan's ``[(RunConfig, loops), ...]`` (the command line rebuilds them from the
+    provenance). With them, a study made in parts can be committed before it ends: only the runs that
+    finished their loops are written, the others (unfinished or not started) are listed under
+    ``"missing"`` by name (:func:`missing_runs`); a run the plan does not hold is an error."""
     runs_folder = Path(runs_folder)
     prov_path = runs_folder / PROVENANCE
     if not prov_path.exists():
@@ -266,13 +272,34 @@ def write(runs_folder, out) -> Path:
     provenance = json.loads(prov_path.read_text(encoding="utf-8"))
     _check_provenance(provenance, prov_path)
     runs = load_runs(runs_folder)
+    missing: list[str] = []
+    if jobs is not None:
+        planned = {run_name(c): n for c, n in jobs}
+        stray = sorted(set(_name(r) for r in runs) - set(planned))
+        if stray:
+            raise PrecomputedError(f"{runs_folder} holds runs its provenance's plan does not: {', '.join(stray)}")
+        runs = [r for r in runs if r["loops"] >= planned[_name(r)]]
+        missing = sorted(set(planned) - {_name(r) for r in runs})
+        if not runs:
+            raise PrecomputedError(f"{runs_folder}: none of its runs has finished the loops of its plan yet "
+                                   f"({len(missing)} to go)")
     data = {"format": SUMMARY_FORMAT, "provenance": provenance,
             "written": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-            "runs": [_jsonable(r) for r in runs]}
+            "runs": [_jsonable(r) for r in runs], **({"missing": missing} if missing else {})}
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out, json.dumps(data, separators=(",", ":")))
     return out
+
+
+def _name(r: dict) -> str:
+    """A summary's run name (:func:`~thesislib.qd.io.runs.run_name` of its configuration)."""
+    return f"{r['env']}/{r['method']}{'-' + r['variant'] if r['variant'] else ''}/seed-{r['seed']}"
+
+
+def missing_runs(path) -> list[str]:
+    """The runs a file made in parts does not hold yet (its ``"missing"``; empty for a complete file)."""
+    return list(load_checked(Path(path), _SUMMARY_READS, "chapter5").get("missing", []))
 
 
 def wall_seconds(calls: list[dict]) -> float:

@@ -1,0 +1,245 @@
+"""Operator accounting (issue 39) and the diagnosis' bookkeeping variants: the counts add up, cost no
+random draw, survive a checkpoint, and the variants do what their documentation says."""
+
+import json
+
+import numpy as np
+import pytest
+
+from thesislib.evaluate import evaluate
+from thesislib.manifold import TrainConfig
+from thesislib.policies import init_uniform
+from thesislib.qd import MapElites, RunConfig, make_run, run_loops
+from thesislib.qd.core.accounting import COUNTS, count_by_kind, loop_rates
+from thesislib.qd.core.archive import AddStatus
+from thesislib.qd.core.emitters import IsoEmitter
+from thesislib.qd.core.loop import initial_population_rng
+from thesislib.qd.io.checkpoints import resume
+from thesislib.qd.io.runs import run_name, summarise
+from thesislib.qd.methods.registry import METHOD_NAMES
+from thesislib.qd.studies.chapter5 import (DIAGNOSE_STUDIES, chapter5_jobs, chapter5_plan, select,
+                                           thesis_training)
+
+TINY = dict(env="striker2d", n_init=24, batch_size=8, iterations_per_loop=2,
+            train=TrainConfig(lr=1e-3, max_epochs=5, min_epochs=2, window=2))
+MODEL = dict(latent=4, hidden=16)
+KINDS = {"poms": {"latent", "parameter"}, "poms-pinv": {"latent", "parameter"}, "poms-pca": {"latent", "parameter"},
+         "poms-no-jacobian": {"latent", "parameter"}, "dde": {"crossover", "iso-line", "iso"},
+         "mape-iso": {"iso"}, "mape-isolinedd": {"iso-line"}, "ps-uniform": {"random"}, "ps-glorot": {"random"}}
+
+
+def _config(method, **kw):
+    model = MODEL if method in ("poms", "poms-pinv", "poms-pca", "poms-no-jacobian", "dde") else {}
+    return RunConfig(**TINY, **model, method=method, **kw)
+
+
+def _check_sums(run):
+    previous = 0
+    for e in run.log:
+        made = sum(c[0] for c in e.operators.values())
+        assert made == (run.n_init if e.iteration == 0 else run.batch_size)
+        assert sum(c[1] for c in e.operators.values()) == e.size - previous == e.added
+        assert sum(c[2] for c in e.operators.values()) == e.replaced
+        assert sum(c[3] for c in e.operators.values()) == e.failed
+        previous = e.size
+
+
+@pytest.mark.parametrize("method", METHOD_NAMES)
+def test_every_method_counts_each_kind_and_the_counts_add_up(method):
+    run = make_run(_config(method, seed=2)).run_loops(2)
+    assert set(KINDS) == set(METHOD_NAMES)
+    assert set(run.log[0].operators) == {"initial"}
+    assert all(set(e.operators) == KINDS[method] for e in run.log[1:])
+    _check_sums(run)
+    if method in ("poms", "poms-pinv", "poms-pca"):  # the parameter-space share is the logged mixing ratio
+        for e in run.log[1:]:
+            assert e.operators["parameter"][0] / run.batch_size == pytest.approx(e.mixing_ratio)
+
+
+class _HalfBroken(IsoEmitter):
+    """Iso children, every other one made NaN (a policy whose evaluation fails), as a second kind."""
+
+    kind_names = ("iso", "broken")
+
+    def ask(self, archive, n, rng):
+        children, parents = super().ask(archive, n, rng)
+        children[1::2] = np.nan
+        return children, parents
+
+    def child_kinds(self, n):
+        return (np.arange(n) % 2).astype(np.int64)
+
+
+def test_failed_evaluations_are_counted_with_their_kind():
+    run = MapElites("striker2d", _HalfBroken(0.1), "fitness", batch_size=8, n_init=16, seed=0)
+    run.run(3)
+    for e in run.log[1:]:
+        assert e.operators["broken"] == [4, 0, 0, 4] and e.operators["iso"][3] == 0
+    _check_sums(run)
+
+
+def test_count_by_kind_rejects_what_does_not_fit():
+    status = np.array([AddStatus.NEW, AddStatus.REPLACED, AddStatus.NOT_ADDED], dtype=np.int8)
+    assert count_by_kind(("a", "b"), np.array([0, 1, 1]), status, np.array([1, 1, 0], bool)) == \
+        {"a": [1, 1, 0, 0], "b": [2, 0, 1, 1]}
+    with pytest.raises(ValueError, match="kinds must index the 2 kind names"):
+        count_by_kind(("a", "b"), np.array([0, 2, 1]), status, np.ones(3, bool))
+    with pytest.raises(ValueError, match="one entry per child"):
+        count_by_kind(("a",), np.zeros(2, int), status, np.ones(3, bool))
+
+
+def test_counts_survive_a_checkpoint_and_old_logs_read_as_unknown(tmp_path):
+    cfg = _config("dde", seed=1)
+    whole = make_run(cfg).run_loops(2)
+    run_loops(make_run(cfg), 1, tmp_path)
+    resumed = run_loops(resume(tmp_path, expect=cfg), 2, tmp_path)
+    assert [e.operators for e in resumed.log] == [e.operators for e in whole.log]
+    rates = loop_rates([e.to_dict() for e in whole.log])
+    assert [r["loop"] for r in rates] == [0, 1]
+    for r in rates:
+        assert sum(k["made"] for k in r["kinds"].values()) == 2 * 8
+        assert sum(k["share"] for k in r["kinds"].values()) == pytest.approx(1.0)
+        assert all(set(COUNTS) <= set(k) for k in r["kinds"].values())
+    state = json.loads((tmp_path / "state.json").read_text())  # a checkpoint written before the counts
+    for e in state["log"]:
+        del e["operators"]
+    (tmp_path / "state.json").write_text(json.dumps(state))
+    old = resume(tmp_path)
+    assert all(e.operators is None for e in old.log)
+    assert loop_rates([e.to_dict() for e in old.log]) is None  # unknown, not zero
+    assert loop_rates([{k: v for k, v in e.to_dict().items() if k != "operators"} for e in whole.log]) is None
+
+
+def test_the_authors_bookkeeping_trains_on_each_cells_first_find():
+    authors = make_run(_config("poms", seed=4, bookkeeping="authors"))
+    assert authors.config.held_out == "found" and authors.emitter.power == 1
+    assert make_run(_config("poms", seed=4)).emitter.power == 2  # squared errors against their mean
+    authors.initialise()
+    params = init_uniform(authors.info.policy, authors.n_init, initial_population_rng(4, "striker2d", "uniform"))
+    first = {}
+    for i, cell in enumerate(evaluate("striker2d", params).cells):
+        if cell >= 0:
+            first.setdefault(int(cell), i)
+    finds = authors.retraining.first_finds
+    for cell, i in first.items():
+        np.testing.assert_array_equal(finds[authors.archive.elite_at(cell)], params[i])
+    assert not np.array_equal(finds[: authors.archive.size], authors.archive.params)  # coin flips replaced some
+    X, order = authors.retraining.training_set(authors.archive)
+    assert order is None and np.array_equal(X, finds[: authors.archive.size])
+
+
+def test_latent_children_are_stored_with_error_zero_until_the_next_retraining():
+    run = make_run(_config("poms", seed=5, bookkeeping="authors", mixing="fixed"))
+    run.initialise()
+    entered_latent = 0
+    for _ in range(run.iterations_per_loop):
+        run.step()
+        assert run.emitter.decoded(run.batch_size).sum() == run.batch_size - run.batch_size // 2  # half latent
+        entered_latent += sum(run.log[-1].operators["latent"][1:3])
+    zeros = int((run.retraining.errors[: run.archive.size] == 0).sum())
+    assert entered_latent > 0 and 0 < zeros <= entered_latent
+    run.retraining.fit(run.archive, 1)  # the next retraining recomputes every elite's error
+    assert np.all(run.retraining.errors[: run.archive.size] > 0)
+    book = make_run(_config("poms", seed=5, mixing="fixed"))
+    book.run(run.iterations_per_loop)
+    assert np.all(book.retraining.errors[: book.archive.size] > 0)
+
+
+def test_the_held_out_set_of_the_cells_found_first():
+    cfg = _config("poms", seed=6, held_out="found")
+    run = make_run(cfg)
+    run.initialise()
+    for _ in range(3):
+        run.step()
+    X, order = run.retraining.training_set(run.archive)
+    assert order is None and np.array_equal(X, run.archive.params)  # rows: the order the cells were found
+    X, order = make_run(_config("poms", seed=6)).retraining.training_set(run.archive)
+    np.testing.assert_array_equal(order, run.archive.ids)  # the default: ids, renewed by every replacement
+    assert run.archive.ids.tolist() != sorted(run.archive.ids.tolist())  # so the two orders differ here
+
+
+def test_an_authors_bookkeeping_run_resumes_exactly(tmp_path):
+    cfg = _config("poms", seed=7, bookkeeping="authors")
+    whole = make_run(cfg).run_loops(2)
+    run_loops(make_run(cfg), 1, tmp_path)
+    assert (tmp_path / "loop-0001-retraining.npz").exists()
+    resumed = run_loops(resume(tmp_path, expect=cfg), 2, tmp_path)
+    np.testing.assert_array_equal(resumed.retraining.first_finds, whole.retraining.first_finds)
+    for k, v in whole.archive.elites().items():
+        np.testing.assert_array_equal(resumed.archive.elites()[k], v)
+    np.testing.assert_array_equal(resumed.retraining.errors, whole.retraining.errors)
+    assert not (tmp_path / "loop-0001-retraining.npz").exists() and (tmp_path / "loop-0002-retraining.npz").exists()
+    (tmp_path / "loop-0002-retraining.npz").unlink()
+    with pytest.raises(ValueError, match="loop-0002-retraining.npz is missing"):
+        resume(tmp_path)
+
+
+def test_the_variants_are_checked_and_named():
+    with pytest.raises(ValueError, match="mape-iso has no manifold model, so bookkeeping must be left unset"):
+        RunConfig(method="mape-iso", bookkeeping="authors")
+    with pytest.raises(ValueError, match="bookkeeping must be one of book, authors; got 'thesis'"):
+        RunConfig(bookkeeping="thesis")
+    with pytest.raises(ValueError, match="held_out must be found"):
+        RunConfig(bookkeeping="authors", held_out="replaced")
+    with pytest.raises(ValueError, match="held_out must be one of replaced, found"):
+        RunConfig(held_out="oldest")
+    with pytest.raises(ValueError, match="label must be a string of letters"):
+        RunConfig(label="thesis shape")
+    assert run_name(RunConfig(bookkeeping="authors")) == "kicker/poms-authors-bookkeeping/seed-0"
+    assert run_name(RunConfig(held_out="found")) == "kicker/poms-held-out-found/seed-0"
+    assert run_name(RunConfig(method="mape-iso", label="thesis-shape")) == "kicker/mape-iso-thesis-shape/seed-0"
+    assert run_name(RunConfig()) == "kicker/poms/seed-0"  # the defaults name no variant (older folders stay valid)
+
+
+@pytest.mark.parametrize("scale", ["smoke", "book"])
+def test_the_diagnosis_is_run_only_when_named(scale):
+    plan = chapter5_plan(scale)
+    assert not any(s.name.startswith("diagnose") for s in plan.studies)
+    assert [s.name for s in plan.on_demand] == list(DIAGNOSE_STUDIES)
+    diag = select(plan, list(DIAGNOSE_STUDIES))
+    jobs = chapter5_jobs(diag)
+    core = select(plan, ["core-kicker"], 5).core.budget
+    for st in diag.studies:
+        assert st.envs == ("kicker",) and st.seeds == core.seeds
+        assert st.budget.evaluations >= core.evaluations
+        assert st.budget.evaluations - core.evaluations < st.budget.batch_size * st.budget.iterations_per_loop
+    shape = diag.study("diagnose-shape")
+    assert shape.methods == ("poms", "mape-iso") and shape.budget.n_init > core.n_init
+    assert shape.budget.iterations_per_loop == 2 * core.iterations_per_loop
+    assert {c.train for c, _ in jobs if c.label == "thesis-training"} == {thesis_training(scale)}
+    assert len({run_name(c) for c, _ in jobs}) == len(jobs) == 6 * core.seeds  # rows (a), (d), (c) PoMS and MAPE-Iso, (b), (e)
+    if scale == "book":
+        assert shape.budget.n_init == 2000 and core.evaluations == 100_500 and shape.budget.evaluations == 102_000
+        assert thesis_training(scale) == TrainConfig(lr=1e-5, max_epochs=20_000)
+
+
+def test_summaries_carry_their_training():
+    run = make_run(_config("poms", seed=0)).run_loops(1)
+    assert summarise(run)["train"]["lr"] == 1e-3
+    assert summarise(make_run(_config("mape-iso", seed=0)).run_loops(1))["train"] is None
+
+
+def test_the_diagnosis_rows_pair_by_seed_and_keep_the_books_question_apart():
+    from thesislib import claims
+    from thesislib.qd.studies.diagnosis_report import diagnosis_groups, diagnosis_rows, kind_rates, thesis_reading
+
+    def fake(method, variant, seed, coverage):
+        return {"env": "kicker", "method": method, "variant": variant, "seed": seed,
+                "log": [{"evaluations": 100, "coverage": 0.0, "iteration": 0},
+                        {"evaluations": 100_500, "coverage": coverage, "iteration": 1},
+                        {"evaluations": 102_000, "coverage": 1.0, "iteration": 2}]}
+    core = [fake("poms", "", s, 0.20 + 0.01 * s) for s in range(5)] + [fake("mape-iso", "", s, 0.30) for s in range(5)]
+    diag = ([fake("poms", "authors-bookkeeping", s, 0.25 + 0.01 * s) for s in range(5)]
+            + [fake("poms", "thesis-shape", s, 0.10) for s in range(5)]
+            + [fake("mape-iso", "thesis-shape", s, 0.05) for s in range(5)])
+    groups = diagnosis_groups(diag, core)
+    assert list(groups) == ["book PoMS", "book MAPE-Iso", "(a) authors' bookkeeping", "(c) thesis' loop shape",
+                            "(c) MAPE-Iso, thesis' loop shape"]
+    table = claims.ClaimsTable("ch5_test")
+    out = diagnosis_rows(table, groups, 100_500)  # read at 100,500: the shape runs' later 100 % is not used
+    assert out["(a) authors' bookkeeping"]["verdict_vs_poms"] == "holds"  # above the book's PoMS in 5 of 5 seeds
+    assert out["(a) authors' bookkeeping"]["verdict_vs_iso"] == "contradicted"
+    assert out["(c) thesis' loop shape"]["verdict_vs_iso"] == "holds"  # against MAPE-Iso of its own shape
+    assert out["(c) thesis' loop shape"]["median_iso"] == 5.0
+    assert [c.kind for c in table.claims] == ["thesis", "self-check"] * 2 and all(c.precomputed for c in table.claims)
+    assert kind_rates(core) is None and thesis_reading(core) is None  # no counts: unknown
