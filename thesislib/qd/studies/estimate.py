@@ -75,6 +75,7 @@ from ..methods.build import make_run
 from ..methods.config import RunConfig
 from ..methods.registry import METHODS, table_latent
 from . import chapter4_files
+from .chapter5 import search_budget
 
 __all__ = ["Estimate", "calibration", "estimate_chapter4", "estimate_chapter5", "cache_path"]
 
@@ -458,8 +459,6 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
 def _training_key(train, scale: str) -> tuple[float, int]:
     """``(lr, max_epochs)`` of a run's training: ``train`` (a TrainConfig or its dict), else the scale's."""
     if train is None:
-        from .chapter5 import search_budget  # the plan module imports this one
-
         budget = search_budget(scale)
         return (float(budget.lr), int(budget.epochs))
     get = train.get if isinstance(train, dict) else lambda k: getattr(train, k)
