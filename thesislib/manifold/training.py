@@ -3,9 +3,10 @@
 Adam (beta = (0.9, 0.999), eps = 1e-8; torch's fused CPU kernel, whose square
 root is the correctly rounded one: the unfused step's ``torch.sqrt`` is MKL's
 vector maths, whose bits differ between Intel and AMD CPUs), batches of 64,
-30 % of the collection held out (the oldest elites, as the authors' code splits
-in insertion order),
-and early stopping once the held-out loss stops improving: after
+30 % of the collection held out (the first in the ``order`` given; the authors'
+code holds out the oldest of its dataset, which keeps each cell's first find: a
+PoMS run chooses what "oldest" means, see
+:class:`~thesislib.qd.core.retraining.Retraining`), and early stopping once the held-out loss stops improving: after
 ``min_epochs``, stop when the least-squares slope of the last ``window``
 held-out losses exceeds ``slope_tol`` (1e-5). The thesis trains with a
 learning rate of 1e-5 for up to 10^4 epochs; book-scale runs use a larger
@@ -34,7 +35,8 @@ class TrainConfig:
 
     lr: float = field(default=1e-5, metadata=_doc("Adam's learning rate"))
     batch_size: int = field(default=64, metadata=_doc("training batch size"))
-    test_fraction: float = field(default=0.3, metadata=_doc("share of the collection held out (the oldest elites)"))
+    test_fraction: float = field(default=0.3, metadata=_doc("share of the collection held out (the first in the "
+                                                            "training order: see the run's held_out)"))
     max_epochs: int = field(default=10_000, metadata=_doc("epochs at most"))
     min_epochs: int = field(default=100, metadata=_doc("epochs before the stopping rule may stop training"))
     window: int = field(default=100, metadata=_doc("held-out losses the stopping rule fits its slope to"))
@@ -82,8 +84,8 @@ def train(model: torch.nn.Module, X, config: TrainConfig = TrainConfig(), order=
     """Fit ``model`` on the collection ``X`` (N, P); returns the loss history.
 
     Args:
-        order: optional ``(N,)`` insertion order (e.g. archive ``ids``); the oldest
-            ``test_fraction`` are held out.
+        order: optional ``(N,)`` keys to sort ``X`` by (e.g. archive ``ids``); the first
+            ``test_fraction`` in that order are held out (without ``order``: the first rows of ``X``).
     """
     X = np.asarray(X, dtype=np.float32)
     if order is not None:
