@@ -75,9 +75,45 @@ def test_best_is_an_intersection_union_test():
     assert level.verdict == "inconclusive" and "against dde" in level.rule
     # significantly behind any one of them contradicts it, however far ahead of the others
     behind = best({"poms": poms, "dde": [10.0, 11.0, 12.0, 13.0, 14.0], "iso": iso}, "poms")
-    assert behind.verdict == "contradicted" and "against dde: the other direction" in behind.rule
+    assert behind.verdict == "contradicted" and "against dde: Holm-adjusted p = 0.0079" in behind.rule
+    assert behind.p == pytest.approx(2 / 252)  # the smallest p of 5 vs 5, times the two comparisons
     with pytest.raises(ValueError, match="claimed 'x' is not one of"):
         best({"a": [1.0], "b": [2.0]}, "x")
+
+
+def test_one_rival_ahead_at_an_unadjusted_005_among_several_is_no_contradiction():
+    """Holm's adjustment over the rivals (issue 40): 5 paired seeds all behind one rival give p = 1/32,
+    contradicting alone, not among three rivals (3/32 > 0.05); beyond 0.05 after adjustment it is."""
+    poms = [1.0, 2.0, 3.0, 4.0, 5.0]
+    ahead = [x + 1 for x in poms]
+    level = [3.0, 1.0, 5.0, 2.0, 4.0]
+    alone = best({"poms": poms, "dde": ahead}, "poms", paired=True)
+    assert alone.verdict == "contradicted" and alone.p == pytest.approx(1 / 32)
+    among = best({"poms": poms, "dde": ahead, "iso": level, "pca": level}, "poms", paired=True)
+    assert among.verdict == "inconclusive" and among.p == pytest.approx(3 / 32)
+    assert "leans against dde (p = 0.031 one-sided, Holm-adjusted over 3 comparisons 0.094 > 0.05)" in among.rule
+    far = best({"poms": poms, "dde": [x + 10 for x in poms], "iso": level}, "poms")  # unpaired: 1/252 x 2
+    assert far.verdict == "contradicted" and far.p == pytest.approx(2 / 252)
+
+
+@pytest.mark.parametrize("paired", [False, True])
+def test_best_over_rivals_of_one_distribution_rarely_holds_or_is_contradicted(paired):
+    """On random data from one distribution, "best" over 3-6 rivals at 3-5 seeds says "contradicted" in at
+    most 5 % of cases and "holds" in at most 5 % (issue 40; before Holm, contradicted in 12-16 %)."""
+    rng = np.random.default_rng(40)
+    for seeds in (3, 5):
+        for rivals in (3, 6):
+            verdicts = [best({f"m{i}": rng.standard_normal(seeds) for i in range(rivals + 1)}, "m0",
+                             paired=paired).verdict for _ in range(150)]
+            share = {v: verdicts.count(v) / len(verdicts) for v in ("holds", "contradicted")}
+            assert share["holds"] <= 0.05 and share["contradicted"] <= 0.05, (seeds, rivals, share)
+
+
+def test_holm_adjusts_step_down():
+    from thesislib.claims.verdicts import holm
+
+    assert holm({"a": 0.01, "b": 0.04, "c": 0.03}) == pytest.approx({"a": 0.03, "b": 0.06, "c": 0.06})
+    assert holm({"a": 0.5, "b": 0.9}) == pytest.approx({"a": 1.0, "b": 1.0})
 
 
 def test_all_of_joins_comparisons_and_needs_evidence():

@@ -5,13 +5,18 @@ the same written rules, symmetric in the two directions (the book's
 reproduction page shows them):
 
 * :func:`compare`: a direction between per-seed numbers (or paired units), by
-  an exact one-sided permutation test (:mod:`thesislib.claims.statistics`):
-  *holds* if the thesis' direction is significant at :data:`ALPHA`,
-  *contradicted* if the opposite direction is, *inconclusive* otherwise (with
-  the way it leans, its p-value and what would decide it);
+  an exact one-sided permutation test (:mod:`thesislib.claims.statistics`) of
+  the direction the data lean: *holds* if that is the thesis' direction and
+  significant at :data:`ALPHA`, *contradicted* if it is the opposite direction
+  and significant, *inconclusive* otherwise (with the way it leans, its p-value
+  and what would decide it). Testing whichever way the data lean at 0.05 makes
+  the two verdicts together a two-sided test at level 2 x :data:`ALPHA` (0.10):
+  each verdict alone errs at most 5 % of the time;
 * :func:`all_of` / :func:`best`: a claim made of several comparisons, e.g. "one
-  method beats each other" (an intersection-union test: holds if every part
-  holds, contradicted if any part is, its p the largest);
+  method beats each other": holds if every part holds (an intersection-union
+  test, its p the largest), contradicted if a part is contradicted after Holm's
+  adjustment over the parts (one rival beating the method at an unadjusted 0.05
+  among several is no evidence against the claim), its p the adjusted one;
 * :func:`similar`: an equivalence claim within a stated tolerance (two one-sided
   tests); lacking power is inconclusive, never holds;
 * :func:`exact`: a deterministic check;
@@ -32,7 +37,7 @@ import numpy as np
 from .statistics import permutation_p_signed, permutation_p_unpaired
 
 __all__ = ["VERDICTS", "ALPHA", "Evidence", "compare", "all_of", "best", "similar", "exact", "beyond_budget",
-           "seeds_needed"]
+           "seeds_needed", "holm"]
 
 VERDICTS = ("holds", "inconclusive", "not at this scale", "contradicted")
 #: significance level of every one-sided test, whatever the seeds allow (never raised to their smallest p)
@@ -274,11 +279,27 @@ def _range(x: np.ndarray, fmt: str, unit: str) -> str:
     return f"{_fmt(float(x.min()), fmt, unit)}–{_fmt(float(x.max()), fmt, unit)}"
 
 
+def holm(p_values: dict) -> dict:
+    """Holm's step-down adjustment of ``{label: p}`` (each p in [0, 1]): ``{label: adjusted p}``, so that
+    rejecting every adjusted p <= ALPHA keeps the chance of any false rejection at most ALPHA."""
+    order = sorted(p_values, key=lambda k: p_values[k])
+    m, running, out = len(order), 0.0, {}
+    for i, k in enumerate(order):
+        running = max(running, min(1.0, (m - i) * float(p_values[k])))
+        out[k] = running
+    return out
+
+
 def all_of(parts: dict, *, what: str = "every part") -> Evidence:
-    """A claim that holds only if each of ``parts`` (``{label: Evidence}``, from :func:`compare`) holds:
-    an intersection-union test. *holds* if every part holds (its p, the largest of theirs, is then
-    <= ALPHA); *contradicted* if any part is contradicted (significantly the other way); *not at
-    this scale* if any part is and none is contradicted; otherwise *inconclusive*, naming the weakest part."""
+    """A claim that holds only if each of ``parts`` (``{label: Evidence}``, from :func:`compare` or
+    :func:`similar`) holds. *holds* if every part holds (an intersection-union test: its p, the largest
+    of theirs, is then <= ALPHA); *contradicted* if a part is contradicted after Holm's adjustment over
+    the parts (:func:`holm`; a part not contradicted counts with p = 1), its p the smallest adjusted
+    one; *not at this scale* if any part is and none is contradicted; otherwise *inconclusive*,
+    naming the weakest part (and any part contradicted before the adjustment, with both p-values).
+
+    So with parts of one distribution the claim holds in at most ALPHA of the cases (every part must)
+    and is contradicted in at most ALPHA of them (Holm bounds the chance that any part is)."""
     if not parts:
         raise ValueError("parts is empty: give at least one comparison")
     bad = [k for k, v in parts.items() if not isinstance(v, Evidence)]
@@ -286,13 +307,21 @@ def all_of(parts: dict, *, what: str = "every part") -> Evidence:
         raise ValueError(f"parts must be Evidence from claims.compare; {bad[0]!r} is {type(parts[bad[0]]).__name__}")
     verdicts = {k: v.verdict for k, v in parts.items()}
     thesis_side = [v.p for v in parts.values() if v.lean == "thesis" and v.p is not None]
+    adjusted = holm({k: (v.p if v.verdict == "contradicted" and v.p is not None else 1.0) for k, v in parts.items()})
+    against = [k for k, v in verdicts.items() if v == "contradicted" and adjusted[k] <= ALPHA + 1e-12]
+    unadjusted = [k for k, v in verdicts.items() if v == "contradicted" and k not in against]
     if all(v == "holds" for v in verdicts.values()):
         p = max(v.p for v in parts.values())
         verdict, rule = "holds", f"{what}: each holds; largest p = {p:.2g} ≤ {ALPHA:g} (intersection-union)"
-    elif any(v == "contradicted" for v in verdicts.values()):
-        against = [k for k, v in verdicts.items() if v == "contradicted"]
-        p = min(parts[k].p for k in against)
-        verdict, rule = "contradicted", f"contradicted against {', '.join(against)}: {parts[against[0]].rule}"
+    elif against:
+        p = min(adjusted[k] for k in against)
+        verdict, rule = "contradicted", (f"contradicted against {', '.join(against)}: Holm-adjusted p = {p:.2g} ≤ "
+                                         f"{ALPHA:g} over {len(parts)} comparisons ({parts[against[0]].rule})")
+    elif unadjusted and not any(v == "not at this scale" for v in verdicts.values()):
+        k = min(unadjusted, key=lambda k: adjusted[k])
+        p = adjusted[k]
+        verdict, rule = "inconclusive", (f"leans against {k} (p = {parts[k].p:.2g} one-sided, Holm-adjusted over "
+                                         f"{len(parts)} comparisons {p:.2g} > {ALPHA:g})")
     elif any(v == "not at this scale" for v in verdicts.values()):
         p = max(thesis_side) if thesis_side else 1.0
         verdict, rule = "not at this scale", next(v.rule for v in parts.values() if v.verdict == "not at this scale")
