@@ -197,7 +197,7 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
 #: the diagnosis studies run the core Kicker comparison's loops this many times (kicker-5x.json's budget)
 DIAGNOSE_FACTOR = 5
 #: the studies of "Why PoMS trails at this budget" (issue 39), in the order they are best run
-DIAGNOSE_STUDIES = ("diagnose", "diagnose-shape", "diagnose-training", "diagnose-together")
+DIAGNOSE_STUDIES = ("diagnose", "diagnose-control", "diagnose-shape", "diagnose-training", "diagnose-together")
 
 
 def thesis_training(scale: str) -> TrainConfig:
@@ -217,7 +217,10 @@ def _diagnose_studies(scale: str, budget: SearchBudget) -> list[Study]:
     ``diagnose``: (a) the authors' bookkeeping, (d) the held-out set of the cells found first;
     ``diagnose-shape``: (c) the thesis' loop shape (2000 initial policies, loops of 100 x 200) for PoMS
     *and* MAPE-Iso, to the first loop at or past the same evaluations; ``diagnose-training``: (b) the
-    thesis' training (:func:`thesis_training`); ``diagnose-together``: (e) (a)-(c) at once.
+    thesis' training (:func:`thesis_training`); ``diagnose-together``: (e) (a)-(c) at once;
+    ``diagnose-control``: book PoMS itself, rerun by this code (``kicker-5x.json``'s PoMS ran an
+    earlier build of the autoencoder's training, issue 38's unfused Adam: the same algorithm with
+    other rounding), the reference every variant is paired with.
     """
     evaluations = budget.evaluations
     shape = _budget(budget, n_init=2000 if scale != "smoke" else 4 * budget.n_init,
@@ -227,6 +230,7 @@ def _diagnose_studies(scale: str, budget: SearchBudget) -> list[Study]:
     training = {"train": thesis_training(scale), "label": "thesis-training"}
     return [Study("diagnose", ("kicker",), ("poms",), budget.seeds, budget,
                   ({"bookkeeping": "authors"}, {"held_out": "found"})),
+            Study("diagnose-control", ("kicker",), ("poms",), budget.seeds, budget, ({"label": "rerun"},)),
             Study("diagnose-shape", ("kicker",), ("poms", "mape-iso"), budget.seeds, shape,
                   ({"label": "thesis-shape"},)),
             Study("diagnose-training", ("kicker",), ("poms",), budget.seeds, budget, (training,)),

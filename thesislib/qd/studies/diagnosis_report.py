@@ -155,9 +155,12 @@ def thesis_reading(rs) -> dict | None:
 
 # ---- the diagnosis study ----
 
+#: the label of the book's PoMS rerun by the study's code (``diagnose-control``), the reference of every row
+CONTROL = "(0) book PoMS, rerun"
 #: the study's rows: (label, what the ingredient is, method, variant name of its runs); the reference rows
-#: (the book's PoMS and MAPE-Iso) come from the core comparison at the same budget (kicker-5x.json)
+#: (the book's PoMS and MAPE-Iso as committed) come from the core comparison at the same budget (kicker-5x.json)
 DIAGNOSIS_ROWS = (
+    (CONTROL, "the book's PoMS, rerun by the study's code (fused Adam, issue 38)", "poms", "rerun"),
     ("(a) authors' bookkeeping", "unsquared threshold, latent children stored with error 0, training on first finds",
      "poms", "authors-bookkeeping"),
     ("(b) thesis' training", "Adam at lr 1e-5, up to 2·10⁴ epochs, the slope rule", "poms", "thesis-training"),
@@ -172,7 +175,8 @@ DIAGNOSIS_ROWS = (
 
 def diagnosis_groups(diag_runs, core_runs, env: str = "kicker") -> dict:
     """``{label: runs by seed}``: the book's PoMS and MAPE-Iso from ``core_runs`` (the core comparison at
-    the study's budget) and each row of :data:`DIAGNOSIS_ROWS` present in ``diag_runs``."""
+    the study's budget; MAPE-Iso trains no model, so a rerun gives it bit for bit) and each row of
+    :data:`DIAGNOSIS_ROWS` present in ``diag_runs``."""
     pick = lambda runs, m, v: sorted((r for r in runs if (r["env"], r["method"], r["variant"]) == (env, m, v)),  # noqa: E731
                                      key=lambda r: r["seed"])
     groups = {"book PoMS": pick(core_runs, "poms", ""), "book MAPE-Iso": pick(core_runs, "mape-iso", "")}
@@ -218,22 +222,24 @@ def diagnosis_rows(table, groups: dict, evaluations: int, measured: str = "", bu
 
     * against the MAPE-Iso of its own loop shape: A1 under that ingredient ("PoMS covers more than
       MAPE-Iso", the thesis' claim; a thesis row);
-    * against the book's PoMS: "the ingredient raises PoMS's coverage" (the book's question, not a
+    * against the book's PoMS (:data:`CONTROL`, the rerun by the study's code, where the file holds it;
+      else ``kicker-5x.json``'s): "the ingredient raises PoMS's coverage" (the book's question, not a
       thesis claim: a self-check row, shown apart and not tallied).
 
     Returns ``{label: {"median": ..., "p_vs_poms": ..., "p_vs_iso": ..., "verdict_vs_poms": ...,
     "verdict_vs_iso": ...}}`` for the prose."""
     cov = {label: {r["seed"]: coverage_at(r, evaluations) for r in rs} for label, rs in groups.items()}
     out = {}
+    poms = CONTROL if CONTROL in cov else "book PoMS"
     for label, _, method, variant in DIAGNOSIS_ROWS:
         if label not in cov or method != "poms":
             continue
         iso = "(c) MAPE-Iso, thesis' loop shape" if "shape" in variant else "book MAPE-Iso"
-        res = {"median": float(np.median(list(cov[label].values())))}
+        res = {"median": float(np.median(list(cov[label].values()))), "reference": poms}
         for key, ref, claim in (("iso", iso, f"A1, diagnosis {label}: PoMS covers more than MAPE-Iso on the Kicker"),
-                                ("poms", "book PoMS", f"Diagnosis {label}: the ingredient raises PoMS's coverage "
-                                                      "above the book's PoMS on the Kicker")):
-            if ref not in cov:
+                                ("poms", poms, f"Diagnosis {label}: the ingredient raises PoMS's coverage "
+                                                "above the book's PoMS on the Kicker")):
+            if ref not in cov or (key == "poms" and label == poms):
                 continue
             seeds = sorted(set(cov[label]) & set(cov[ref]))
             if len(seeds) < 1:
