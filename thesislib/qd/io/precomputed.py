@@ -235,16 +235,37 @@ def _jsonable(summary: dict) -> dict:
             keys = list(v[0]) if v else []
             if any(list(e) != keys for e in v):
                 raise PrecomputedError(f"{where}: its log entries do not all have the fields {keys}")
-            out[k] = {"columns": keys, "data": [[e[key] for e in v] for key in keys]}
+            out[k] = {"columns": keys, "data": [_operators_column([e[key] for e in v]) if key == "operators"
+                                                else [e[key] for e in v] for key in keys]}
         else:
             out[k] = v.tolist() if isinstance(v, np.ndarray) else v
     return out
+
+
+def _operators_column(rows: list) -> list | dict:
+    """The log's ``operators`` column (issue 39's counts, ``{kind: [made, new, replaced, failed]}`` per
+    row) in a compact form: ``{"kinds": names, "rows": [[kind index, made, new, replaced, failed, ...]]}``
+    (a third of the size; :func:`_operators_rows` gives it back exactly). Left as it is if a row has none."""
+    if any(r is None for r in rows):
+        return rows
+    kinds = list(dict.fromkeys(k for r in rows for k in r))
+    return {"kinds": kinds, "rows": [[x for k, c in r.items() for x in (kinds.index(k), *c)] for r in rows]}
+
+
+def _operators_rows(column) -> list:
+    """:func:`_operators_column`'s output back as one ``{kind: counts}`` per row."""
+    if not isinstance(column, dict):
+        return column
+    kinds = column["kinds"]
+    return [{kinds[int(flat[i])]: [int(x) for x in flat[i + 1: i + 5]] for i in range(0, len(flat), 5)}
+            for flat in column["rows"]]
 
 
 def _expanded(run: dict, fmt: int) -> dict:
     """A run of a summary file back as :func:`~thesislib.qd.io.runs.load_runs` gives it."""
     if fmt >= 2:
         log = run["log"]
+        log["data"] = [_operators_rows(c) if name == "operators" else c for name, c in zip(log["columns"], log["data"])]
         if len({len(column) for column in log["data"]}) > 1 or len(log["data"]) != len(log["columns"]):
             raise ValueError(f"its log has columns {log['columns']} of unequal lengths")
         run["log"] = [dict(zip(log["columns"], row)) for row in zip(*log["data"])]
