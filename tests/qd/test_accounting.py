@@ -233,8 +233,8 @@ def test_the_diagnosis_rows_pair_by_seed_and_keep_the_books_question_apart():
             + [fake("poms", "thesis-shape", s, 0.10) for s in range(5)]
             + [fake("mape-iso", "thesis-shape", s, 0.05) for s in range(5)])
     groups = diagnosis_groups(diag, core)
-    assert list(groups) == ["book PoMS", "book MAPE-Iso", "(a) authors' bookkeeping", "(c) thesis' loop shape",
-                            "(c) MAPE-Iso, thesis' loop shape"]
+    assert list(groups) == ["book PoMS (kicker-5x.json)", "book MAPE-Iso (kicker-5x.json)", "(a) authors' bookkeeping",
+                            "(c) thesis' loop shape", "(c) MAPE-Iso, thesis' loop shape"]
     table = claims.ClaimsTable("ch5_test")
     out = diagnosis_rows(table, groups, 100_500)  # read at 100,500: the shape runs' later 100 % is not used
     assert out["(a) authors' bookkeeping"]["verdict_vs_poms"] == "holds"  # above the book's PoMS in 5 of 5 seeds

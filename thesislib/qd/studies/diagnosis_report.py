@@ -28,7 +28,7 @@ from ...plotting import color, figure, linestyle
 from ..core.accounting import loop_rates
 from .stats import curve, quartiles
 
-__all__ = ["kind_rates", "operators_figure", "rates_rows", "thesis_reading", "DIAGNOSIS_ROWS", "diagnosis_groups",
+__all__ = ["BOOK_POMS", "BOOK_ISO", "CONTROL", "kind_rates", "operators_figure", "rates_rows", "thesis_reading", "DIAGNOSIS_ROWS", "diagnosis_groups",
            "coverage_at", "diagnosis_figure", "diagnosis_rows"]
 
 PCT = dict(unit=" %", fmt=".2f")
@@ -155,6 +155,8 @@ def thesis_reading(rs) -> dict | None:
 
 # ---- the diagnosis study ----
 
+#: the labels of the reference rows as committed (the core comparison at the study's budget)
+BOOK_POMS, BOOK_ISO = "book PoMS (kicker-5x.json)", "book MAPE-Iso (kicker-5x.json)"
 #: the label of the book's PoMS rerun by the study's code (``diagnose-control``), the reference of every row
 CONTROL = "(0) book PoMS, rerun"
 #: the study's rows: (label, what the ingredient is, method, variant name of its runs); the reference rows
@@ -179,7 +181,7 @@ def diagnosis_groups(diag_runs, core_runs, env: str = "kicker") -> dict:
     :data:`DIAGNOSIS_ROWS` present in ``diag_runs``."""
     pick = lambda runs, m, v: sorted((r for r in runs if (r["env"], r["method"], r["variant"]) == (env, m, v)),  # noqa: E731
                                      key=lambda r: r["seed"])
-    groups = {"book PoMS": pick(core_runs, "poms", ""), "book MAPE-Iso": pick(core_runs, "mape-iso", "")}
+    groups = {BOOK_POMS: pick(core_runs, "poms", ""), BOOK_ISO: pick(core_runs, "mape-iso", "")}
     for label, _, method, variant in DIAGNOSIS_ROWS:
         rs = pick(diag_runs, method, variant)
         if rs:
@@ -206,7 +208,7 @@ def diagnosis_figure(groups: dict, evaluations: int):
         grid, vals = curve(logs)
         med, lo, hi = quartiles(100.0 * vals)
         book = label.startswith("book")
-        c = color("poms" if label == "book PoMS" else "mape-iso") if book else palette[i % len(palette)]
+        c = color("poms" if label == BOOK_POMS else "mape-iso") if book else palette[i % len(palette)]
         ax.plot(grid, med, label=f"{label} ({len(rs)})", color=c, lw=2.4 if book else 1.3,
                 ls="--" if "MAPE-Iso" in label else "-")
         if len(rs) > 1:
@@ -230,11 +232,11 @@ def diagnosis_rows(table, groups: dict, evaluations: int, measured: str = "", bu
     "verdict_vs_iso": ...}}`` for the prose."""
     cov = {label: {r["seed"]: coverage_at(r, evaluations) for r in rs} for label, rs in groups.items()}
     out = {}
-    poms = CONTROL if CONTROL in cov else "book PoMS"
+    poms = CONTROL if CONTROL in cov else BOOK_POMS
     for label, _, method, variant in DIAGNOSIS_ROWS:
         if label not in cov or method != "poms":
             continue
-        iso = "(c) MAPE-Iso, thesis' loop shape" if "shape" in variant else "book MAPE-Iso"
+        iso = "(c) MAPE-Iso, thesis' loop shape" if "shape" in variant else BOOK_ISO
         res = {"median": float(np.median(list(cov[label].values()))), "reference": poms}
         for key, ref, claim in (("iso", iso, f"A1, diagnosis {label}: PoMS covers more than MAPE-Iso on the Kicker"),
                                 ("poms", poms, f"Diagnosis {label}: the ingredient raises PoMS's coverage "
