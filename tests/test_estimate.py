@@ -25,6 +25,7 @@ def test_the_calibration_is_measured_once_per_machine_and_then_read(cache, monke
     first = estimate.calibration("kicker-mixed")
     assert first["evaluations_per_core_second"] > 0 and 0.5 < first["scaling_2"] < 2.5
     assert first["seconds_per_epoch_row"] > 0 and first["seconds_per_tz_point"] > 0
+    assert 0 < estimate.mutation_seconds_per_child("kicker-mixed", 20) < 1.0  # PoMS's latent children
     stored = json.loads(cache.read_text())
     assert list(stored) == [estimate.machine_key()]
 
@@ -46,6 +47,8 @@ def _fake_rates(monkeypatch, rate=100.0, scaling=1.8):
             return rate
         if name.startswith("scaling/"):
             return scaling
+        if name.startswith("mutation/"):
+            return 1e-3
         return {"seconds_per_epoch_row": 1e-4, "seconds_per_tz_point": 1e-3}
 
     monkeypatch.setattr(estimate, "_cached", fake)
@@ -224,3 +227,17 @@ def test_chapter5_retrainings_take_the_epochs_of_runs_with_the_same_training(mon
     assert [estimate._epochs5("kicker", "poms", k, "book", thesis, pilot) for k in range(4)] == [20_000, 125, 125, 125]
     assert estimate._training_key(None, "book") == book
     assert estimate._training_key({"lr": 1e-5, "max_epochs": 20_000, "batch_size": 64}, "book") == thesis
+
+
+def test_a_latent_methods_children_cost_their_mutation_at_the_counted_share(monkeypatch):
+    """Latent children cost the calibrated mutation each, at the share of latent children that runs with
+    counts (issue 39) show, else all children (a bound)."""
+    log = [{"iteration": 0, "operators": {"initial": [10, 5, 0, 0]}},
+           {"iteration": 1, "operators": {"latent": [150, 1, 0, 0], "parameter": [50, 3, 0, 0]}}]
+    assert estimate._share_of(log, "latent") == 0.75
+    assert estimate._share_of([{"iteration": 1}], "latent") is None  # a log made before the counts
+    runs = ({"env": "kicker", "method": "poms", "latent_share": 0.75},
+            {"env": "kicker", "method": "poms", "latent_share": None})
+    monkeypatch.setattr(estimate, "_committed_runs5", lambda: runs)
+    assert estimate._latent_share("kicker", "poms") == 0.75
+    assert estimate._latent_share("striker2d", "poms") == 1.0

@@ -18,7 +18,10 @@ versions, so a new machine or a rebuilt engine calibrates again:
   chunks, one round trip per iteration): a cluster's own network is not measured;
 * **training**: seconds per epoch per training policy of the environment's
   autoencoder (batch 64; chapter 4's four models each apart: an AE-CNN epoch
-  costs about six AE-FC epochs), and one T(z) map, each after an untimed warm-up.
+  costs about six AE-FC epochs), and one T(z) map, each after an untimed warm-up;
+* **latent mutation** (chapter 5's latent methods): seconds per latent child of
+  PoMS's Jacobian-scaled mutation (eq. 5.7) through the environment's
+  autoencoder, one torch thread, in batches of 150 parents.
 
 Each figure is the median of :data:`ROUNDS` rounds, each repeating its work for
 :data:`ROUND_SECONDS` (the scaling: the ratio of the same batches run serially
@@ -40,7 +43,9 @@ task and training (learning rate and epoch cap) stopped at (the slope rule); a
 retraining later than any such run reached takes the epochs of the last one
 recorded (a pilot's: ``--out`` may hold runs of the plan made so far, which count
 as committed ones); without any such run, the cap. Chapter 4's are counted at the
-cap, an upper bound.
+cap, an upper bound. A latent method's children cost the calibrated mutation each,
+at the share of latent children the committed (or made) runs of the method counted
+(issue 39's accounting), else all of them (a bound).
 A chapter-4 study with a stop size costs each collection the mean of the evaluations
 its committed logs take to reach that size (past their end, extrapolated; see
 :func:`_to_size`), each committed collection counted once.
@@ -69,6 +74,7 @@ from ...paths import REPO_ROOT
 from ...policies import init_uniform
 from ...pool import process_pool
 from ...seeding import seeded_torch
+from ..core.latent import LatentMutation
 from ..io.precomputed import read as read_precomputed
 from ..io.runs import RunsError, load_runs
 from ..methods.build import make_run
@@ -77,7 +83,8 @@ from ..methods.registry import METHODS, table_latent
 from . import chapter4_files
 from .chapter5 import search_budget
 
-__all__ = ["Estimate", "calibration", "estimate_chapter4", "estimate_chapter5", "cache_path"]
+__all__ = ["Estimate", "calibration", "estimate_chapter4", "estimate_chapter5", "cache_path",
+           "mutation_seconds_per_child"]
 
 CALIBRATION_VERSION = 2  # 2: the median of ROUNDS rounds (1: one timing)
 ROUNDS = 3
@@ -221,6 +228,32 @@ def _train_rate(env: str, model: str, latent: int) -> dict:
     return {"seconds_per_epoch_row": float(per_epoch_row), "seconds_per_tz_point": float(per_point)}
 
 
+def _mutation_rate(env: str, latent: int) -> float:
+    """Seconds per latent child of PoMS's mutation (eq. 5.7, ``transpose``) through a Xavier-initialised
+    AE-FC of ``env`` with ``latent`` codes, one torch thread, 150 parents a batch: the median of
+    :data:`ROUNDS` timed rounds after one untimed batch."""
+    import torch
+
+    spec = env_info(env).policy
+    parents = np.random.default_rng(0).uniform(-1, 1, (150, spec.n_params))
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        with seeded_torch(0):
+            m = make_model("ae-fc", spec, latent)
+        mutate = LatentMutation(m, 0.01, "transpose")
+        rng = np.random.default_rng(1)
+        mutate(parents, rng)
+        return float(np.median([t / (n * len(parents)) for t, n in _timed_rounds(lambda: mutate(parents, rng))]))
+    finally:
+        torch.set_num_threads(before)
+
+
+def mutation_seconds_per_child(env: str, latent: int) -> float:
+    """This machine's :func:`_mutation_rate` (measured once, then read from :func:`cache_path`)."""
+    return _cached(f"mutation/{env}/{latent}", lambda: _mutation_rate(env, latent))
+
+
 def calibration(env: str, dask: bool = False, model: str = "ae-fc", latent: int = 20) -> dict:
     """This machine's rates for ``env`` (measured once, then read from :func:`cache_path`)."""
     out = {"evaluations_per_core_second": _cached(f"rate/{env}", lambda: _rate(env)),
@@ -268,14 +301,16 @@ class Estimate:
             lines.append(f"  {r['env']}: {r['evaluations']:,} evaluations in {r['runs']} runs; "
                          f"{r['rate']:.0f} evaluations per core-second here, x{r['speedup']:.2f} on {self.workers} -> "
                          f"{_hours(r['evaluation_seconds'])}; training {_hours(r['training_seconds'])} "
-                         f"({r['trainings']} trainings, epoch cap {r['epochs']})")
+                         f"({r['trainings']} trainings, epoch cap {r['epochs']}"
+                         + (f"; of it {_hours(r['mutation_seconds'])} of latent mutation"
+                            if r.get("mutation_seconds") else "") + ")")
         evals = sum(r["evaluation_seconds"] for r in self.rows)
         trains = sum(r["training_seconds"] for r in self.rows)
-        lines.append(f"  wall time: about {_hours(evals)} of evaluations, plus at most {_hours(trains)} of training "
-                     f"(epochs and archive sizes as noted): {_hours(evals)} to {_hours(evals + trains)}")
+        lines.append(f"  wall time: about {_hours(evals)} of evaluations, plus at most {_hours(trains)} of training and "
+                     f"latent mutation (epochs and archive sizes as noted): {_hours(evals)} to {_hours(evals + trains)}")
         if len(self.studies) > 1:
-            lines += [f"    study {name}: {_hours(e)} of evaluations + {_hours(t)} of training = {_hours(e + t)}"
-                      for name, e, t in self.studies]
+            lines += [f"    study {name}: {_hours(e)} of evaluations + {_hours(t)} of training and mutation = "
+                      f"{_hours(e + t)}" for name, e, t in self.studies]
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -429,13 +464,18 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
                                           "trainings": 0, "epochs": st.budget.epochs})
             n_cells = env_class(env).descriptor.n_cells
             per_loop = st.budget.batch_size * st.budget.iterations_per_loop
-            spent = [0.0, 0.0]
+            spent = [0.0, 0.0, 0.0]  # evaluations, training, latent mutation
             for method in st.methods:
                 for variant in st.variants:
                     runs = st.seeds
                     row["runs"] += runs
                     row["evaluations"] += runs * st.budget.evaluations
                     spent[0] += runs * st.budget.evaluations / (row["rate"] * speed)
+                    if METHODS[method].latent and METHODS[method].model != "pca":
+                        share = _latent_share(env, method, made)
+                        latent = table_latent(base) if st.budget.latent is None else st.budget.latent
+                        children = runs * st.budget.loops * per_loop * share
+                        spent[2] += children * mutation_seconds_per_child(env, latent)
                     if not (METHODS[method].uses_model and METHODS[method].model != "pca"):
                         continue
                     train = _training_key(variant.get("train"), plan.scale)
@@ -445,8 +485,9 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
                         spent[1] += runs * epochs * 0.7 * size * cal["seconds_per_epoch_row"]
                         row["trainings"] += runs
             row["evaluation_seconds"] += spent[0]
-            row["training_seconds"] += spent[1]
-            est.studies.append((st.name, spent[0], spent[1]))
+            row["training_seconds"] += spent[1] + spent[2]
+            row["mutation_seconds"] = row.get("mutation_seconds", 0.0) + spent[2]
+            est.studies.append((st.name, spent[0], spent[1] + spent[2]))
     est.rows = list(by_env.values())
     est.notes.append("archive sizes at each retraining from the committed runs' logs where they reach that far, "
                      "else the evaluations so far (an upper bound); epochs per retraining as many as the committed "
@@ -475,6 +516,14 @@ def _runs_made(folder) -> tuple[dict, ...]:
         return ()
 
 
+def _latent_share(env: str, method: str, made=()) -> float:
+    """The share of latent children in the committed (and ``made``) runs of ``method`` on ``env`` that
+    counted them (issue 39's accounting; the median over runs), else 1 (every child: a bound)."""
+    shares = [r["latent_share"] for r in _committed_runs5() + tuple(made)
+              if (r["env"], r["method"]) == (env, method) and r.get("latent_share") is not None]
+    return float(np.median(shares)) if shares else 1.0
+
+
 def _epochs5(env: str, method: str, loop: int, scale: str, train: tuple[float, int], made=()) -> int:
     """The epochs the ``loop``-th retraining of a ``method`` run on ``env`` with training ``train``
     (:func:`_training_key`) takes: the median the committed runs (and ``made``) of the same scale, method,
@@ -500,7 +549,17 @@ def _what_estimates_read(r: dict) -> dict:
     return {"env": r["env"], "method": r["method"], "scale": r["scale"],
             "train": _training_key(r.get("train"), r["scale"]),
             "log": [(e["evaluations"], e["size"]) for e in r["log"]],
-            "epochs": [int(t["epochs"]) for t in r.get("reconstruction") or []]}
+            "epochs": [int(t["epochs"]) for t in r.get("reconstruction") or []],
+            "latent_share": _share_of(r["log"], "latent")}
+
+
+def _share_of(log: list[dict], kind: str) -> float | None:
+    """The share of ``kind`` among a run's children after the initial batch (``None`` without counts)."""
+    rows = [e.get("operators") for e in log if e.get("iteration", 0) > 0]
+    if not rows or any(r is None for r in rows):
+        return None
+    made = sum(sum(c[0] for c in r.values()) for r in rows)
+    return sum(r.get(kind, [0])[0] for r in rows) / made if made else None
 
 
 @functools.cache
