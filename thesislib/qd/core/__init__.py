@@ -11,6 +11,7 @@ built from an emitter and an optional retraining hook, whatever made them.
 * :mod:`.emitters`    ask / tell emitters: Iso, Iso+LineDD, random, DDE, PoMS's latent emitter
 * :mod:`.retraining`  the loop hook that retrains the manifold model and keeps reconstruction errors
 * :mod:`.loop`        :class:`MapElites` (ask / evaluate / tell, loops) and :class:`LogEntry`
+* :mod:`.accounting`  what each kind of child did in an iteration (made, new cell, replaced, failed)
 * :mod:`.metrics`     coverage, neighbour distances, parameter correlations, average fitness, QD score
 """
 

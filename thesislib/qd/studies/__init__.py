@@ -10,4 +10,6 @@
 * :mod:`.estimate`  what a plan costs on this machine, from cached calibrations (``--estimate``)
 * :mod:`.chapter4_report`, :mod:`.chapter5_report`  the figures and summaries the chapters' notebooks show
   (the notebooks keep only the calls and the claims beside them)
+* :mod:`.diagnosis_report`  chapter 5's "Why PoMS trails": what each kind of child found, the diagnosis
+  study's curves and rows
 """
