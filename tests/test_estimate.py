@@ -236,8 +236,12 @@ def test_a_latent_methods_children_cost_their_mutation_at_the_counted_share(monk
            {"iteration": 1, "operators": {"latent": [150, 1, 0, 0], "parameter": [50, 3, 0, 0]}}]
     assert estimate._share_of(log, "latent") == 0.75
     assert estimate._share_of([{"iteration": 1}], "latent") is None  # a log made before the counts
-    runs = ({"env": "kicker", "method": "poms", "latent_share": 0.75},
-            {"env": "kicker", "method": "poms", "latent_share": None})
+    runs = ({"env": "kicker", "method": "poms", "variant": "", "latent_share": 0.75},
+            {"env": "kicker", "method": "poms", "variant": "", "latent_share": None},
+            {"env": "kicker", "method": "poms", "variant": "ucb", "latent_share": 0.2})
     monkeypatch.setattr(estimate, "_committed_runs5", lambda: runs)
     assert estimate._latent_share("kicker", "poms") == 0.75
+    assert estimate._latent_share("kicker", "poms", "ucb") == 0.2  # another mixing, another share
+    assert estimate._latent_share("kicker", "poms", "authors-bookkeeping") == 1.0  # none counted: the bound
     assert estimate._latent_share("striker2d", "poms") == 1.0
+    assert estimate._variant_of("kicker", "poms", {"bookkeeping": "authors"}) == "authors-bookkeeping"

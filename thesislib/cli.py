@@ -82,7 +82,7 @@ from .qd.studies.batch import Batch, start_or_resume
 from .qd.studies import chapter4_files as ch4_files
 from .qd.studies.chapter4 import chapter4_plan, collection_run, model_jobs, select4, study_folder, study_jobs
 from .qd.studies.chapter4_models import run_model_jobs
-from .qd.studies.chapter5 import chapter5_jobs, chapter5_plan, run_config, search_budget, select
+from .qd.studies.chapter5 import chapter5_jobs, chapter5_plan, planned_jobs, run_config, search_budget, select
 from .qd.studies.estimate import estimate_chapter4, estimate_chapter5
 
 _REQUIRED = {"env": "kicker", "method": "poms", "seed": 0}  # RunConfig fields run_config takes positionally
@@ -327,15 +327,8 @@ def _plan_record(plan, args) -> dict:
 
 
 def _planned_jobs5(prov_path: Path):
-    """The jobs of the chapter-5 plan a runs folder's provenance names (``None`` if it names none: a
-    folder made before the plan was recorded)."""
-    if not prov_path.exists():
-        return None
-    plan = json.loads(prov_path.read_text(encoding="utf-8"))
-    if "studies" not in plan:
-        return None
-    return chapter5_jobs(select(chapter5_plan(plan["scale"], seeds=plan["seeds"]), plan["studies"],
-                                plan["budget_factor"], plan.get("budget_factor_multiplies", "iterations")))
+    """The jobs the calls recorded in ``prov_path`` planned (:func:`~thesislib.qd.studies.chapter5.planned_jobs`)."""
+    return planned_jobs(json.loads(prov_path.read_text(encoding="utf-8"))) if prov_path.exists() else None
 
 
 def cmd_summarise(args) -> int:

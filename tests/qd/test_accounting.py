@@ -110,25 +110,39 @@ def test_counts_survive_a_checkpoint_and_old_logs_read_as_unknown(tmp_path):
     assert loop_rates([{k: v for k, v in e.to_dict().items() if k != "operators"} for e in whole.log]) is None
 
 
-def test_the_authors_bookkeeping_trains_on_each_cells_first_find():
+def test_the_authors_bookkeeping_keeps_first_policies_and_trains_on_its_dataset():
     authors = make_run(_config("poms", seed=4, bookkeeping="authors"))
     assert authors.config.held_out == "found" and authors.emitter.power == 1
     assert make_run(_config("poms", seed=4)).emitter.power == 2  # squared errors against their mean
     authors.initialise()
+    # the initial archive: each cell's first policy (the authors' code builds it from its dataset)
     params = init_uniform(authors.info.policy, authors.n_init, initial_population_rng(4, "striker2d", "uniform"))
     first = {}
     for i, cell in enumerate(evaluate("striker2d", params).cells):
         if cell >= 0:
             first.setdefault(int(cell), i)
-    finds = authors.retraining.first_finds
+    assert len(first) < authors.n_init  # some cells were hit twice
     for cell, i in first.items():
-        np.testing.assert_array_equal(finds[authors.archive.elite_at(cell)], params[i])
-    assert not np.array_equal(finds[: authors.archive.size], authors.archive.params)  # coin flips replaced some
-    X, order = authors.retraining.training_set(authors.archive)
-    assert order is None and np.array_equal(X, finds[: authors.archive.size])
+        np.testing.assert_array_equal(authors.archive.params[authors.archive.elite_at(cell)], params[i])
+    r = authors.retraining
+    np.testing.assert_array_equal(r.dataset, authors.archive.params)  # loop 0 trained on the initial archive
+    size0 = authors.archive.size
+    authors.run_loop()
+    # the next fit added the cells found in the loop, each as its elite stood at the end of the loop
+    assert r.dataset.shape[0] == authors.archive.size
+    np.testing.assert_array_equal(r.dataset[size0:], authors.archive.params[size0:])
+    X, order = r.training_set(authors.archive)
+    assert order is None and X is r.dataset
+    for _ in range(authors.iterations_per_loop):
+        authors.step()
+    assert r.dataset.shape[0] < authors.archive.size  # cells found since the last fit wait for the next one
+    book = make_run(_config("poms", seed=4))
+    book.initialise()
+    assert book.archive.size == authors.log[0].size  # the same cells, but coin flips chose among duplicates
+    assert not np.array_equal(book.archive.params, authors.archive.params[: book.archive.size])
 
 
-def test_latent_children_are_stored_with_error_zero_until_the_next_retraining():
+def test_latent_children_are_stored_with_error_zero_and_errors_are_never_refreshed():
     run = make_run(_config("poms", seed=5, bookkeeping="authors", mixing="fixed"))
     run.initialise()
     entered_latent = 0
@@ -136,13 +150,18 @@ def test_latent_children_are_stored_with_error_zero_until_the_next_retraining():
         run.step()
         assert run.emitter.decoded(run.batch_size).sum() == run.batch_size - run.batch_size // 2  # half latent
         entered_latent += sum(run.log[-1].operators["latent"][1:3])
-    zeros = int((run.retraining.errors[: run.archive.size] == 0).sum())
+    errors = run.retraining.errors[: run.archive.size].copy()
+    zeros = int((errors == 0).sum())
     assert entered_latent > 0 and 0 < zeros <= entered_latent
-    run.retraining.fit(run.archive, 1)  # the next retraining recomputes every elite's error
-    assert np.all(run.retraining.errors[: run.archive.size] > 0)
+    run.retraining.fit(run.archive, 1)  # a retraining refreshes no stored error (the authors' code)
+    np.testing.assert_array_equal(run.retraining.errors[: run.archive.size], errors)
+    assert run.retraining.history[-1]["relative_error_median"] > 0  # the history still measures every elite
     book = make_run(_config("poms", seed=5, mixing="fixed"))
-    book.run(run.iterations_per_loop)
+    book.run(book.iterations_per_loop)
     assert np.all(book.retraining.errors[: book.archive.size] > 0)
+    before = book.retraining.errors.copy()
+    book.retraining.fit(book.archive, 1)
+    assert not np.array_equal(book.retraining.errors, before)  # the book's bookkeeping recomputes them
 
 
 def test_the_held_out_set_of_the_cells_found_first():
@@ -164,7 +183,7 @@ def test_an_authors_bookkeeping_run_resumes_exactly(tmp_path):
     run_loops(make_run(cfg), 1, tmp_path)
     assert (tmp_path / "loop-0001-retraining.npz").exists()
     resumed = run_loops(resume(tmp_path, expect=cfg), 2, tmp_path)
-    np.testing.assert_array_equal(resumed.retraining.first_finds, whole.retraining.first_finds)
+    np.testing.assert_array_equal(resumed.retraining.dataset, whole.retraining.dataset)
     for k, v in whole.archive.elites().items():
         np.testing.assert_array_equal(resumed.archive.elites()[k], v)
     np.testing.assert_array_equal(resumed.retraining.errors, whole.retraining.errors)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from thesislib.cli import main
-from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan, select
+from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan, planned_jobs, select
 from thesislib.qd.io.precomputed import PrecomputedError, missing_runs, read, settings_differ
 from thesislib.qd.io.runs import load_runs, run_name
 from thesislib.paths import REPO_ROOT
@@ -76,9 +76,7 @@ def test_committed_summaries_match_their_provenance(path):
     if path is None:
         pytest.skip("no precomputed results are committed yet (book/precomputed/ is empty)")
     runs, prov = read(path)
-    plan = select(chapter5_plan(prov["scale"], seeds=prov["seeds"]), prov["studies"], prov["budget_factor"],
-                  prov.get("budget_factor_multiplies", "iterations"))  # files written before issue 21: iterations
-    jobs = {run_name(c): (c, n) for c, n in chapter5_jobs(plan)}
+    jobs = {run_name(c): (c, n) for c, n in planned_jobs(prov)}  # files written before issue 21: iterations
     missing = missing_runs(path)  # a study made in parts lists the runs it does not hold yet
     assert len(runs) + len(missing) == len(jobs) and set(missing) <= set(jobs)
     for r in runs:
@@ -312,3 +310,16 @@ def test_a_chapter5_study_made_in_parts_lists_what_it_lacks(tmp_path, capsys):
     assert all(r["loops"] == study.budget.loops for r in got)
     assert [c["command"].endswith("--loops 1 --run") for c in prov["calls"]] == [True, False]
     assert all(e["operators"] is not None for r in got for e in r["log"])  # the counts are in the file
+
+
+def test_calls_of_other_studies_into_one_folder_plan_their_union():
+    """Each call records its plan; summarise plans the union of its calls' plans (a study made in parts)."""
+    one = {"scale": "smoke", "studies": ["diagnose-control"], "budget_factor": 1, "budget_factor_multiplies": "loops",
+           "seeds": 1}
+    two = dict(one, studies=["diagnose-shape"], seeds=2)
+    prov = {"calls": [{"plan": one}, {"plan": two}], **two}
+    names = sorted(run_name(c) for c, _ in planned_jobs(prov))
+    assert names == ["kicker/mape-iso-thesis-shape/seed-0", "kicker/mape-iso-thesis-shape/seed-1",
+                     "kicker/poms-rerun/seed-0", "kicker/poms-thesis-shape/seed-0", "kicker/poms-thesis-shape/seed-1"]
+    old = {"calls": [{}, {"plan": one}], **two}  # a call recorded before calls kept their plan: the folder's last
+    assert len(planned_jobs(old)) == 5 and planned_jobs({"calls": [{}]}) is None

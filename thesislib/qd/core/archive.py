@@ -178,8 +178,7 @@ class GridArchive:
         return float(np.linalg.norm(self.params[rows] - params[None, :], axis=1).mean())
 
     # -- adding ------------------------------------------------------------
-    def _newcomer_wins(self, row: int, params: np.ndarray, fitness: float, cell: int) -> bool:
-        cond = self.add_condition
+    def _newcomer_wins(self, row: int, params: np.ndarray, fitness: float, cell: int, cond: str) -> bool:
         if cond == "timing-first":
             return False
         if cond == "timing-last":
@@ -197,7 +196,8 @@ class GridArchive:
             return d_new < d_old
         return d_new > d_old  # neighbour-different, hybrid tie-break
 
-    def add(self, params, cells, values, fitness, iteration: int = 0, parents=None) -> np.ndarray:
+    def add(self, params, cells, values, fitness, iteration: int = 0, parents=None,
+            condition: str | None = None) -> np.ndarray:
         """Offer a batch to the archive, in order.
 
         Args:
@@ -206,6 +206,7 @@ class GridArchive:
             values: ``(B, k)`` descriptor values; fitness: ``(B,)``.
             iteration: the MAP-Elites iteration, stored with each added elite.
             parents: ``(B,)`` ids of the parents (-1 for none).
+            condition: the add condition of this batch, if not the archive's (one of :data:`ADD_CONDITIONS`).
 
         Returns:
             ``(B,)`` int8 status, the values of :class:`AddStatus`: ``NOT_ADDED`` (0), ``NEW`` (1, an
@@ -219,6 +220,9 @@ class GridArchive:
         parents = np.full(B, -1, dtype=np.int64) if parents is None else np.asarray(parents, dtype=np.int64).reshape(B)
         if np.any(cells >= self.descriptor.n_cells):
             raise ValueError(f"cell indices must be below {self.descriptor.n_cells}")
+        condition = self.add_condition if condition is None else condition
+        if condition not in ADD_CONDITIONS:
+            raise ValueError(f"condition {condition!r} does not exist; allowed: {', '.join(ADD_CONDITIONS)}")
         status = np.full(B, AddStatus.NOT_ADDED, dtype=np.int8)
         self._reserve(self.size + B)
         for i in range(B):
@@ -231,7 +235,7 @@ class GridArchive:
                 self.size += 1
                 self._slot[cell] = row
                 status[i] = AddStatus.NEW
-            elif self._newcomer_wins(row, params[i], fitness[i], cell):
+            elif self._newcomer_wins(row, params[i], fitness[i], cell, condition):
                 status[i] = AddStatus.REPLACED
             else:
                 continue

@@ -27,7 +27,7 @@ from ...evaluate import evaluate
 from ...policies import init_glorot, init_uniform
 from ...seeding import make_rng
 from .accounting import INITIAL, count_by_kind
-from .archive import AddStatus, GridArchive
+from .archive import ADD_CONDITIONS, AddStatus, GridArchive
 from .retraining import Retraining
 
 __all__ = ["LogEntry", "MapElites", "initial_population_rng"]
@@ -76,13 +76,15 @@ class MapElites:
             ``init`` only, so every run of a comparison on the same environment and seed starts from
             the same ``n_init`` policies, whatever its method or add condition).
         torch_threads: torch threads while :meth:`run_loops` trains and mutates.
+        initial_add_condition: the add condition of the initial batch, if not the archive's (the
+            authors' code builds its first archive from each cell's first policy: ``timing-first``).
     """
 
     def __init__(self, env: str, emitter, add_condition: str = "fitness", batch_size: int = 200, n_init: int = 2000,
                  init: str = "uniform", seed: int = 0, executor=None, *, iterations_per_loop: int = 100,
                  retraining: Retraining | None = None, rng: np.random.Generator | None = None,
                  archive_rng: np.random.Generator | None = None, init_rng: np.random.Generator | None = None,
-                 torch_threads: int = 1):
+                 torch_threads: int = 1, initial_add_condition: str | None = None):
         if init not in ("uniform", "glorot"):
             raise ValueError(f"init must be 'uniform' or 'glorot'; got {init!r}")
         for name, v in (("batch_size", batch_size), ("n_init", n_init), ("iterations_per_loop", iterations_per_loop)):
@@ -95,6 +97,10 @@ class MapElites:
         self.executor = executor
         self.retraining = retraining
         self.torch_threads = int(torch_threads)
+        if initial_add_condition is not None and initial_add_condition not in ADD_CONDITIONS:
+            raise ValueError(f"initial_add_condition must be one of {', '.join(ADD_CONDITIONS)} or None; "
+                             f"got {initial_add_condition!r}")
+        self.initial_add_condition = initial_add_condition
         self.rng = rng if rng is not None else make_rng(seed, "map-elites", env, add_condition)
         self.init_rng = init_rng if init_rng is not None else initial_population_rng(seed, self.info.name, init)
         self.archive = GridArchive(env_class(self.info.name).descriptor, self.info.policy.n_params, add_condition,
@@ -138,7 +144,9 @@ class MapElites:
         t1 = time.perf_counter()
         batch = evaluate(self.info.name, params, self.executor, trace=False)
         t2 = time.perf_counter()
-        status = self.archive.add(params, batch.cells, batch.descriptors, batch.fitness, self.iteration, parents)
+        condition = self.initial_add_condition if not self.iteration else None
+        status = self.archive.add(params, batch.cells, batch.descriptors, batch.fitness, self.iteration, parents,
+                                  condition=condition)
         self.evaluations += len(batch)
         if self.iteration:
             names, kinds = self.emitter.kind_names, self.emitter.child_kinds(len(batch))
@@ -148,7 +156,6 @@ class MapElites:
         if self.iteration:
             self.emitter.tell(status)
         if self.retraining is not None:
-            self.retraining.record_finds(self.archive, params, batch.cells, status)
             if self.iteration:
                 self.retraining.added(self.archive, params, batch.cells, status, self.emitter.decoded(len(batch)))
             else:

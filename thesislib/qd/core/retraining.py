@@ -6,8 +6,7 @@ elite, row-aligned with the archive. The MAP-Elites loop calls :meth:`fit` after
 the initial batch and after every loop (the model continues from its previous
 weights with a fresh optimiser; PCA is refitted in closed form), and
 :meth:`added` after every batch, so that new and replacing elites get their own
-error (the authors' code never refreshed the errors and stored 0 for latent
-children). The weights are checkpointed through :meth:`torch.nn.Module.state_dict`.
+error. The weights are checkpointed through :meth:`torch.nn.Module.state_dict`.
 
 The first model (loop 0) trains on the whole initial collection, without a
 held-out set, for ``max_epochs`` (the authors' code: its loop 0 has no test set);
@@ -24,15 +23,20 @@ code had it:
                  replacement takes a new id, so the elites *replaced least recently*;
                  ``found`` the elites of the cells *found first* (the archive's row order:
                  a replaced elite keeps its row)
-``bookkeeping``  ``book`` (default): train on the archive's elites, every new or
-                 replacing elite gets its own error; ``authors`` (the authors' code, which
-                 the thesis' figures were made with): train on the *first* policy found
-                 for each cell (their dataset keeps first finds; coin-flip replacements
-                 never reach it), held out in the order the cells were found, and a child
-                 that is a decoder output (a latent child) is stored with error 0 until
-                 the next retraining recomputes every elite's error. Region mixing then
-                 compares unsquared errors (:class:`~thesislib.qd.core.emitters.LatentEmitter`,
-                 ``threshold="norm"``).
+``bookkeeping``  ``book`` (default): train on the archive's elites; every new or
+                 replacing elite gets its own error, and every fit recomputes all of them.
+                 ``authors`` (the authors' code, which the thesis' figures were made with):
+                 train on a *dataset* that gains, at each retraining, the elites of the
+                 cells found since the last one, as they stand then (a later coin-flip
+                 replacement never reaches it), held out oldest first; an elite's error is
+                 computed when it enters the archive, 0 for a child that is a decoder
+                 output (a latent child), and never refreshed (the initial elites get theirs
+                 after the first fit). Region mixing then compares unsquared errors
+                 (:class:`~thesislib.qd.core.emitters.LatentEmitter`, ``threshold="norm"``),
+                 and the initial batch keeps each cell's first policy
+                 (:class:`~thesislib.qd.core.loop.MapElites`' ``initial_add_condition``).
+                 Within one loop the authors' dataset orders the new cells by their
+                 descriptor; this one keeps the order they were found in.
 """
 
 from __future__ import annotations
@@ -79,8 +83,8 @@ class Retraining:
         self.seed = int(seed)
         self.bookkeeping, self.held_out = bookkeeping, held_out
         self.errors = np.zeros(0)  # (size,) one per archive row
-        #: ``authors`` bookkeeping: ``(size, P)`` the first policy found for each archive row (its cell)
-        self.first_finds: np.ndarray | None = None
+        #: ``authors`` bookkeeping: ``(N, P)`` the training dataset (see the module docstring)
+        self.dataset: np.ndarray | None = None
         self.history: list[dict] = []  # one row per fit (see the module docstring)
         self.dtype = next(itertools.chain(model.parameters(), model.buffers())).dtype  # float32 AE, float64 PCA
 
@@ -89,31 +93,20 @@ class Retraining:
 
     def training_set(self, archive) -> tuple[np.ndarray, np.ndarray | None]:
         """``(X (N, P), order (N,) or None)``: what a fit trains on, and the order whose first
-        ``test_fraction`` is held out (``None``: the rows' order, the cells found first)."""
+        ``test_fraction`` is held out (``None``: the rows' order, oldest first). Under the ``authors``
+        bookkeeping it first adds the cells found since the last call to the dataset."""
         if self.bookkeeping == "authors":
-            if self.first_finds is None or self.first_finds.shape[0] < archive.size:
-                raise RuntimeError("the first finds of the archive's cells were not recorded (record_finds)")
-            return self.first_finds[: archive.size], None
+            known = 0 if self.dataset is None else self.dataset.shape[0]
+            if self.dataset is None:
+                self.dataset = np.zeros((0, archive.n_params))
+            if archive.size > known:  # rows are cells in the order they were found
+                self.dataset = np.concatenate([self.dataset, archive.params[known:]])
+            return self.dataset, None
         return archive.params, (archive.ids if self.held_out == "replaced" else None)
 
-    def record_finds(self, archive, children: np.ndarray, cells: np.ndarray, status: np.ndarray) -> None:
-        """Keep the batch's children that filled an empty cell (``status`` ``NEW``), in their archive
-        rows: the first finds the ``authors`` bookkeeping trains on (a no-op for ``book``). Called for
-        every batch, the initial one included, before a later child of the same batch may replace them."""
-        if self.bookkeeping != "authors":
-            return
-        if self.first_finds is None:
-            self.first_finds = np.zeros((0, archive.n_params))
-        if archive.size > self.first_finds.shape[0]:
-            grown = np.zeros((archive.size, archive.n_params))
-            grown[: self.first_finds.shape[0]] = self.first_finds
-            self.first_finds = grown
-        for i in np.flatnonzero(status == AddStatus.NEW):
-            self.first_finds[archive.elite_at(int(cells[i]))] = children[i]
-
     def fit(self, archive, loop: int) -> None:
-        """Fit the model on the archive (its elites, or their cells' first finds), then recompute every
-        elite's error."""
+        """Fit the model on the archive (its elites, or the ``authors`` dataset), then recompute every
+        elite's error (under ``authors``: only at the first fit; the history records them all)."""
         X = archive.params
         norms = np.maximum(np.linalg.norm(X, axis=1), 1e-12)
         before = self.reconstruction_errors(X) / norms
@@ -123,8 +116,10 @@ class Retraining:
             self.model.fit(data, allow_fewer=True)  # early collections may hold fewer policies than M
         else:
             epochs = train(self.model, data, self.loop_train_config(loop), order=order).epochs
-        self.errors = self.reconstruction_errors(X)
-        after = self.errors / norms
+        errors = self.reconstruction_errors(X)
+        if self.bookkeeping == "book" or not self.history:
+            self.errors = errors
+        after = errors / norms
         self.history.append({"loop": int(loop), "elites": int(X.shape[0]), "epochs": int(epochs),
                              "relative_error_before_median": float(np.median(before)),
                              "relative_error_before_mean": float(before.mean()),
@@ -164,29 +159,28 @@ class Retraining:
             self.errors = np.resize(self.errors, archive.size)
         changed = np.flatnonzero(entered)
         rows = np.array([archive.elite_at(int(cells[i])) for i in changed])
-        self.errors[rows] = self.reconstruction_errors(children[changed])
+        errors = self.reconstruction_errors(children[changed])
         if self.bookkeeping == "authors" and decoded is not None:
-            zero = np.asarray(decoded, dtype=bool)[changed]
-            errors = self.errors[rows]  # in batch order: a later child of a cell overwrites an earlier one
-            errors[zero] = 0.0
-            self.errors[rows] = errors
+            errors[np.asarray(decoded, dtype=bool)[changed]] = 0.0
+        for row, e in zip(rows, errors):  # in batch order: a later child of a cell overwrites an earlier one
+            self.errors[row] = e
 
     def state_dict(self) -> dict:
-        """The errors (JSON-ready); the weights go through ``self.model.state_dict()``, the first finds
-        through :meth:`arrays`."""
+        """The errors (JSON-ready); the weights go through ``self.model.state_dict()``, the ``authors``
+        dataset through :meth:`arrays`."""
         return {"errors": self.errors.tolist(), "history": self.history}
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The state too large for JSON (a checkpoint stores it as ``.npz``): ``first_finds (size, P)``
-        under the ``authors`` bookkeeping, nothing otherwise."""
-        return {} if self.first_finds is None else {"first_finds": self.first_finds}
+        """The state too large for JSON (a checkpoint stores it as ``.npz``): ``dataset (N, P)`` under
+        the ``authors`` bookkeeping, nothing otherwise."""
+        return {} if self.dataset is None else {"dataset": self.dataset}
 
     def load_arrays(self, arrays: dict) -> None:
         """Restore :meth:`arrays`' output."""
         if self.bookkeeping == "authors":
-            if "first_finds" not in arrays:
-                raise KeyError("first_finds (the authors' bookkeeping trains on them)")
-            self.first_finds = np.asarray(arrays["first_finds"], dtype=np.float64)
+            if "dataset" not in arrays:
+                raise KeyError("dataset (the authors' bookkeeping trains on it)")
+            self.dataset = np.asarray(arrays["dataset"], dtype=np.float64)
 
     def load_state_dict(self, state: dict) -> None:
         self.errors = np.array(state["errors"], dtype=np.float64)

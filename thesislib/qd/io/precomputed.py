@@ -191,7 +191,7 @@ class Call:
                   "commit": self.code_commit, "started": self.started.isoformat(timespec="seconds"),
                   "finished": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                   "wall_seconds": round(float(wall_seconds), 1), "machine": self._machine,
-                  "runs_done": int(done), "runs_failed": int(failed)}
+                  "runs_done": int(done), "runs_failed": int(failed), **({"plan": self.extra} if self.extra else {})}
         self.folder.mkdir(parents=True, exist_ok=True)
         with open(self.folder / (PROVENANCE + ".lock"), "w") as lock:  # calls into one folder: one at a time
             fcntl.flock(lock, fcntl.LOCK_EX)

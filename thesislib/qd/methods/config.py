@@ -53,15 +53,17 @@ class RunConfig:
         "torch (PyTorch's default) (default: xavier)", ("xavier", "torch")))
     bookkeeping: str | None = field(default=None, metadata=_doc(
         "how a method with a manifold model keeps its training set and errors: book (train on the archive's "
-        "elites, every new or replacing elite gets its own error, region mixing compares squared errors, as "
+        "elites, every elite's error recomputed at each retraining, region mixing compares squared errors, as "
         "the algorithms are written) or authors (the authors' code, which the thesis' figures were made with: "
-        "train on each cell's first find, latent children stored with error 0 until the next retraining, "
-        "unsquared errors against their mean) (default: book)", BOOKKEEPINGS))
+        "the initial archive keeps each cell's first policy, the model trains on a dataset that gains each new "
+        "cell's elite at the retraining after it was found, an elite's error is computed when it enters, 0 for "
+        "a latent child, and never refreshed, unsquared errors against their mean) (default: book)",
+        BOOKKEEPINGS))
     held_out: str | None = field(default=None, metadata=_doc(
         "which elites a retraining holds out: replaced (the oldest by id; a replacement takes a new id, so "
         "those replaced least recently) or found (those of the cells found first); the authors' bookkeeping "
-        "always holds out the first finds of the cells found first (default: replaced; found with "
-        "bookkeeping authors)", HELD_OUT))
+        "holds out its dataset's oldest, the cells found first (default: replaced; found with bookkeeping "
+        "authors)", HELD_OUT))
     label: str = field(default="", metadata=_doc(
         "a name part for the run's folder and summary, for a variant whose difference lies in fields that "
         "its scale sets (the loop shape, the training): e.g. thesis-shape"))
@@ -135,8 +137,8 @@ class RunConfig:
             if self.held_out not in HELD_OUT:
                 raise ValueError(f"held_out must be one of {', '.join(HELD_OUT)}; got {self.held_out!r}")
             if self.bookkeeping == "authors" and self.held_out != "found":
-                raise ValueError("bookkeeping authors trains on first finds held out in the order their cells were "
-                                 f"found, so held_out must be found (or unset); got {self.held_out!r}")
+                raise ValueError("bookkeeping authors holds out its dataset's oldest entries, the cells found first, "
+                                 f"so held_out must be found (or unset); got {self.held_out!r}")
         else:
             for name in ("bookkeeping", "held_out"):
                 if getattr(self, name) is not None:

@@ -22,7 +22,7 @@ from .plans import check_budget_factor, chosen_names, study_named
 __all__ = ["SearchBudget", "search_budget", "run_config", "run_search", "run_searches", "Study", "Chapter5Plan",
            "chapter5_plan", "select", "chapter5_jobs", "CH5_CORE_METHODS", "CH5_OTHER_METHODS", "CH5_ALL_METHODS",
            "CH5_OTHER_MIXINGS", "CH5_SWEEP_FACTORS", "SMALL_SEED", "THESIS_LOOP_EVALUATIONS", "DIAGNOSE_FACTOR",
-           "DIAGNOSE_STUDIES", "thesis_training"]
+           "DIAGNOSE_STUDIES", "thesis_training", "planned_jobs"]
 
 
 @dataclass(frozen=True)
@@ -277,6 +277,28 @@ def chapter5_jobs(plan: Chapter5Plan) -> list[tuple[RunConfig, int]]:
                         names[name] = study.name
                         jobs.append((config, study.budget.loops))
     return jobs
+
+
+def planned_jobs(provenance: dict) -> list[tuple[RunConfig, int]] | None:
+    """The jobs of the plans a runs folder's ``chapter5 --run`` calls ran (``provenance.json`` as a dict):
+    each call records its plan, and a study made in parts (calls of other studies into one folder)
+    plans their union, each run at the most loops any plan gives it. Calls recorded before calls kept
+    their own plan count with the folder's last plan; ``None`` if no plan is recorded at all."""
+    calls = provenance.get("calls", [])
+    plans = [c["plan"] for c in calls if "plan" in c]
+    if "studies" in provenance and len(plans) < len(calls):
+        plans.append({k: provenance[k] for k in ("scale", "studies", "budget_factor", "budget_factor_multiplies",
+                                                 "seeds") if k in provenance})
+    if not plans:
+        return None
+    jobs: dict[str, tuple[RunConfig, int]] = {}
+    for plan in plans:
+        chosen = select(chapter5_plan(plan["scale"], seeds=plan["seeds"]), plan["studies"], plan["budget_factor"],
+                        plan.get("budget_factor_multiplies", "iterations"))
+        for config, loops in chapter5_jobs(chosen):
+            name = run_name(config)
+            jobs[name] = (config, max(loops, jobs[name][1])) if name in jobs else (config, loops)
+    return list(jobs.values())
 
 
 def _run_search(job):

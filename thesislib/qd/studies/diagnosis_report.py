@@ -127,7 +127,8 @@ def thesis_reading(rs) -> dict | None:
       batch, ``later``: of the share in the rest; a *spike towards parameter space early* is
       ``early > later``, *then the latent space* is ``later < 0.5``;
     * ``rho``: the median over runs of Spearman's correlation, over the iterations, between the share
-      and the new cells of the iteration; *dips that go with jumps in discovery* is ``rho < 0`` (fewer
+      and the new cells of the iteration, each taken from its loop's mean (both drift over a run, which
+      alone would correlate them); *dips that go with jumps in discovery* is ``rho < 0`` (fewer
       parameter-space children where more cells are found), ``rho_runs`` how many runs have it below 0;
     * ``latent_rate`` / ``parameter_rate``: the median over runs of each kind's new cells per 100
       children over the whole run.
@@ -143,7 +144,9 @@ def thesis_reading(rs) -> dict | None:
         cut = max(1, len(log) // 10)
         early.append(share[:cut].mean())
         later.append(share[cut:].mean() if len(share) > cut else np.nan)
-        rho.append(spearmanr(share, new).statistic if np.ptp(share) > 0 and np.ptp(new) > 0 else np.nan)
+        loops = np.array([e["loop"] for e in log])
+        within = [x - np.array([x[loops == k].mean() for k in loops]) for x in (share, new)]
+        rho.append(spearmanr(*within).statistic if all(np.ptp(w) > 0 for w in within) else np.nan)
         totals = {k: np.sum([e["operators"][k][:2] for e in log], axis=0) for k in ("latent", "parameter")}
         lat.append(100 * totals["latent"][1] / max(totals["latent"][0], 1))
         par.append(100 * totals["parameter"][1] / max(totals["parameter"][0], 1))
@@ -168,8 +171,8 @@ DIAGNOSIS_ROWS = (
     ("(b) thesis' training", "Adam at lr 1e-5, up to 2·10⁴ epochs, the slope rule", "poms", "thesis-training"),
     ("(c) thesis' loop shape", "2000 initial policies, loops of 100 × 200", "poms", "thesis-shape"),
     ("(c) MAPE-Iso, thesis' loop shape", "MAPE-Iso in the same shape, on the same seeds", "mape-iso", "thesis-shape"),
-    ("(d) held-out set of the first-found cells", "the oldest finds held out, as the documentation says", "poms",
-     "held-out-found"),
+    ("(d) held-out set: the cells found first", "the elites of the cells found first held out, as the "
+     "documentation said", "poms", "held-out-found"),
     ("(e) (a)-(c) together", "the authors' bookkeeping, the thesis' training and loop shape", "poms",
      "authors-bookkeeping-thesis-shape-training"),
 )
@@ -229,7 +232,9 @@ def diagnosis_rows(table, groups: dict, evaluations: int, measured: str = "", bu
       thesis claim: a self-check row, shown apart and not tallied).
 
     Returns ``{label: {"median": ..., "p_vs_poms": ..., "p_vs_iso": ..., "verdict_vs_poms": ...,
-    "verdict_vs_iso": ...}}`` for the prose."""
+    "verdict_vs_iso": ..., "p_raises_adjusted": ...}}`` for the prose; ``p_raises_adjusted`` is the
+    one-sided p that the row raises PoMS's coverage, Holm-adjusted over the rows (a statement that
+    picks which rows do needs it)."""
     cov = {label: {r["seed"]: coverage_at(r, evaluations) for r in rs} for label, rs in groups.items()}
     out = {}
     poms = CONTROL if CONTROL in cov else BOOK_POMS
@@ -254,5 +259,10 @@ def diagnosis_rows(table, groups: dict, evaluations: int, measured: str = "", bu
                                f"against {ref}{measured}", self_check=key == "poms", budget=budget, precomputed=True)
             res[f"p_vs_{key}"], res[f"verdict_vs_{key}"] = ev.p, ev.verdict
             res[f"median_{key}"] = float(np.median(b))
+            if key == "poms":
+                res["p_raises"] = ev.p if ev.lean == "thesis" else 1.0
         out[label] = res
+    raises = {k: v["p_raises"] for k, v in out.items() if "p_raises" in v}
+    for k, p in claims.holm(raises).items() if raises else ():
+        out[k]["p_raises_adjusted"] = p
     return out

@@ -77,6 +77,7 @@ from ...seeding import seeded_torch
 from ..core.latent import LatentMutation
 from ..io.precomputed import read as read_precomputed
 from ..io.runs import RunsError, load_runs
+from ..io.runs import variant as variant_tag
 from ..methods.build import make_run
 from ..methods.config import RunConfig
 from ..methods.registry import METHODS, table_latent
@@ -471,15 +472,16 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
                     row["runs"] += runs
                     row["evaluations"] += runs * st.budget.evaluations
                     spent[0] += runs * st.budget.evaluations / (row["rate"] * speed)
-                    if METHODS[method].latent and METHODS[method].model != "pca":
-                        share = _latent_share(env, method, made)
+                    if METHODS[method].latent and METHODS[method].model != "pca" and \
+                            METHODS[method].scalings[0] != "none":  # PoMS-no-jacobian: no Jacobian to compute
+                        share = _latent_share(env, method, _variant_of(env, method, variant), made)
                         latent = table_latent(base) if st.budget.latent is None else st.budget.latent
                         children = runs * st.budget.loops * per_loop * share
                         spent[2] += children * mutation_seconds_per_child(env, latent)
                     if not (METHODS[method].uses_model and METHODS[method].model != "pca"):
                         continue
                     train = _training_key(variant.get("train"), plan.scale)
-                    for loop in range(st.budget.loops):  # retrained before each loop, on the archive so far
+                    for loop in range(st.budget.loops + 1):  # after the initial batch and after each loop
                         size = _size5(env, st.budget.n_init + loop * per_loop, n_cells, made)
                         epochs = _epochs5(env, method, loop, plan.scale, train, made)
                         spent[1] += runs * epochs * 0.7 * size * cal["seconds_per_epoch_row"]
@@ -516,11 +518,18 @@ def _runs_made(folder) -> tuple[dict, ...]:
         return ()
 
 
-def _latent_share(env: str, method: str, made=()) -> float:
-    """The share of latent children in the committed (and ``made``) runs of ``method`` on ``env`` that
-    counted them (issue 39's accounting; the median over runs), else 1 (every child: a bound)."""
+def _variant_of(env: str, method: str, overrides: dict) -> str:
+    """The variant name (:func:`~thesislib.qd.io.runs.variant`) of a study's variant ``overrides``."""
+    return variant_tag(RunConfig(env=env, method=method, **overrides))
+
+
+def _latent_share(env: str, method: str, variant_name: str = "", made=()) -> float:
+    """The share of latent children in the committed (and ``made``) runs of ``method`` and its variant on
+    ``env`` that counted them (issue 39's accounting; the median over runs), else 1 (every child: a
+    bound; a mixing or a bookkeeping changes the share, so other variants' runs are not used)."""
     shares = [r["latent_share"] for r in _committed_runs5() + tuple(made)
-              if (r["env"], r["method"]) == (env, method) and r.get("latent_share") is not None]
+              if (r["env"], r["method"], r.get("variant", "")) == (env, method, variant_name)
+              and r.get("latent_share") is not None]
     return float(np.median(shares)) if shares else 1.0
 
 
@@ -546,7 +555,7 @@ def _size5(env: str, evaluations: int, n_cells: int, made=()) -> int:
 
 
 def _what_estimates_read(r: dict) -> dict:
-    return {"env": r["env"], "method": r["method"], "scale": r["scale"],
+    return {"env": r["env"], "method": r["method"], "scale": r["scale"], "variant": r.get("variant", ""),
             "train": _training_key(r.get("train"), r["scale"]),
             "log": [(e["evaluations"], e["size"]) for e in r["log"]],
             "epochs": [int(t["epochs"]) for t in r.get("reconstruction") or []],
