@@ -229,7 +229,7 @@ def _diagnose_studies(scale: str, budget: SearchBudget) -> list[Study]:
     shape = _budget(shape, loops=-(-(evaluations - shape.n_init) // per_loop))  # at or past the same budget
     training = {"train": thesis_training(scale), "label": "thesis-training"}
     return [Study("diagnose", ("kicker",), ("poms",), budget.seeds, budget,
-                  ({"bookkeeping": "authors"}, {"held_out": "found"})),
+                  ({"held_out": "found"}, {"bookkeeping": "authors"})),
             Study("diagnose-control", ("kicker",), ("poms",), budget.seeds, budget, ({"label": "rerun"},)),
             Study("diagnose-shape", ("kicker",), ("poms", "mape-iso"), budget.seeds, shape,
                   ({"label": "thesis-shape"},)),
