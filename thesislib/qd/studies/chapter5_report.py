@@ -31,7 +31,7 @@ import numpy as np
 
 from ... import claims
 from ...plotting import color, failed_cmap, figure, linestyle
-from .stats import curve, quartiles
+from .stats import curve, mann_whitney, quartiles
 
 __all__ = ["PCT", "Chapter5Runs", "plan_evaluations", "final_coverage", "median", "quartile_text", "median_per_loop",
            "plot_band", "steps_figure", "coverage_figure", "reconstruction_by_loop", "reconstruction_figure",
@@ -419,6 +419,13 @@ def fitness_trend(rs) -> list[float]:
             for r in rs]
 
 
+def _thesis_test(p: float, which: str) -> str:
+    """The p of the thesis' own test on a row's runs, beside the book's (issue 40): what decides it."""
+    shown = "needs 2 runs a side" if not np.isfinite(p) else f"p = {p:.2g}"
+    return (f"the thesis' own test (two-sided Mann-Whitney-Wilcoxon, normal approximation) on these runs: {shown} "
+            f"({which}); the verdict follows the book's exact one-sided test")
+
+
 def _row_budget(evaluations, env):
     """A row's ``budget=`` for :meth:`ClaimsTable.add`: the runs' evaluations against the thesis' (None if unknown)."""
     evals = evaluations.get(env) if isinstance(evaluations, dict) else evaluations
@@ -455,13 +462,15 @@ def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluat
         latent = [m for m in LATENT_METHODS if m in methods]
         if "mape-iso" in methods and latent and e not in STRIKERS:
             missing = [m for m in LATENT_METHODS if m not in methods]
+            thesis_p = max(mann_whitney(values[m], values["mape-iso"]) for m in latent)
             table.add(f"§5.4.4{label}: each latent-space method covers more than MAPE-Iso on {e}",
                       f"one-sided Mann-Whitney-Wilcoxon, highest p of PoMS, MAPE-IsoLineDD and DDE against "
                       f"MAPE-Iso: p = {THESIS_LATENT_VS_ISO_P[e]:g}" + (" (PoMS alone: 0.047)" if e == "walker" else ""),
                       claims.all_of({m: claims.compare(values[m], values["mape-iso"], ">", names=(m, "MAPE-Iso"), **PCT)
                                      for m in latent}, what=f"{', '.join(latent)} against MAPE-Iso"),
                       measured=f"final coverage{measured}"
-                      + (f"; {', '.join(missing)} not in this comparison" if missing else ""), **row)
+                      + (f"; {', '.join(missing)} not in this comparison" if missing else "")
+                      + f"; {_thesis_test(thesis_p, 'highest of the pairs')}", **row)
         if "poms-pinv" in methods:
             table.add(f"§5.3.3.1{label}: both Jacobian scalings achieve similar performance on {e}",
                       "§5.3.3.1 (eq. 5.7 and its pseudo-inverse)",
@@ -492,7 +501,9 @@ def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluat
                       claims.similar(values[top], values[low], tolerance=SIMILAR, names=(top, low),
                                      budget=(evals, THESIS_EVALUATIONS) if evals else None, **PCT),
                       measured=f"highest against lowest median; at this budget {top} leads {low}: "
-                               f"{lead.summary.split(';')[0]}, {lead.verdict} (p = {lead.p:.2g}){measured}", **row)
+                               f"{lead.summary.split(';')[0]}, {lead.verdict} (p = {lead.p:.2g}){measured}; "
+                               f"{_thesis_test(mann_whitney(values[top], values[low]), f'{top} against {low}')}",
+                      **row)
 
 
 def quality_rows(table, trend_of, envs, methods, label="", measured="", evaluations=None, precomputed=False):

@@ -1,4 +1,4 @@
-"""Statistics over seeds for chapter 5: curves against evaluations, final values, Mann-Whitney U."""
+"""Statistics over seeds for chapter 5: curves against evaluations, final values, the thesis' Mann-Whitney U."""
 
 from __future__ import annotations
 
@@ -32,8 +32,10 @@ def quartiles(values: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray
 
 
 def mann_whitney(a, b) -> float:
-    """Two-sided Mann-Whitney U p-value of samples ``a`` vs ``b`` (NaN with fewer than 2 each)."""
+    """Two-sided Mann-Whitney U p-value of samples ``a`` vs ``b``, by the normal approximation with a
+    continuity correction: the test §5.4.4 reports, as the thesis ran it (the book's verdicts use exact
+    one-sided tests, :mod:`thesislib.claims.statistics`). NaN with fewer than 2 numbers on a side."""
     a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
     if a.size < 2 or b.size < 2:
         return float("nan")
-    return float(mannwhitneyu(a, b, alternative="two-sided").pvalue)
+    return float(mannwhitneyu(a, b, alternative="two-sided", method="asymptotic").pvalue)
