@@ -197,7 +197,7 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
 #: the diagnosis studies run the core Kicker comparison's loops this many times (kicker-5x.json's budget)
 DIAGNOSE_FACTOR = 5
 #: the studies of "Why PoMS trails at this budget" (issue 39), in the order they are best run
-DIAGNOSE_STUDIES = ("diagnose", "diagnose-control", "diagnose-shape", "diagnose-training", "diagnose-together")
+DIAGNOSE_STUDIES = ("diagnose-control", "diagnose", "diagnose-shape", "diagnose-training", "diagnose-together")
 
 
 def thesis_training(scale: str) -> TrainConfig:
@@ -228,9 +228,9 @@ def _diagnose_studies(scale: str, budget: SearchBudget) -> list[Study]:
     per_loop = shape.batch_size * shape.iterations_per_loop
     shape = _budget(shape, loops=-(-(evaluations - shape.n_init) // per_loop))  # at or past the same budget
     training = {"train": thesis_training(scale), "label": "thesis-training"}
-    return [Study("diagnose", ("kicker",), ("poms",), budget.seeds, budget,
+    return [Study("diagnose-control", ("kicker",), ("poms",), budget.seeds, budget, ({"label": "rerun"},)),
+            Study("diagnose", ("kicker",), ("poms",), budget.seeds, budget,
                   ({"held_out": "found"}, {"bookkeeping": "authors"})),
-            Study("diagnose-control", ("kicker",), ("poms",), budget.seeds, budget, ({"label": "rerun"},)),
             Study("diagnose-shape", ("kicker",), ("poms", "mape-iso"), budget.seeds, shape,
                   ({"label": "thesis-shape"},)),
             Study("diagnose-training", ("kicker",), ("poms",), budget.seeds, budget, (training,)),
