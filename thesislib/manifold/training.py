@@ -4,7 +4,7 @@ Adam (beta = (0.9, 0.999), eps = 1e-8; torch's fused CPU kernel, whose square
 root is the correctly rounded one: the unfused step's ``torch.sqrt`` is MKL's
 vector maths, whose bits differ between Intel and AMD CPUs), batches of 64,
 30 % of the collection held out (the first in the ``order`` given; the authors'
-code holds out the oldest of its dataset, which keeps each cell's first find: a
+code holds out the oldest of its dataset, which gains each cell once, when it is found: a
 PoMS run chooses what "oldest" means, see
 :class:`~thesislib.qd.core.retraining.Retraining`), and early stopping once the held-out loss stops improving: after
 ``min_epochs``, stop when the least-squares slope of the last ``window``

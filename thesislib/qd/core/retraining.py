@@ -69,7 +69,7 @@ class Retraining:
         seed: the run seed; loop ``k``'s training draws its batches from ``(seed, "train", k)``.
         bookkeeping: ``book`` or ``authors`` (the module docstring).
         held_out: ``replaced`` or ``found`` (the module docstring; ``authors`` bookkeeping holds out
-            the first finds of the cells found first, whatever this says).
+            its dataset's oldest entries, the cells found first, whatever this says).
     """
 
     def __init__(self, model: torch.nn.Module, train_config: TrainConfig, seed: int, bookkeeping: str = "book",

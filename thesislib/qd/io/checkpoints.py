@@ -6,8 +6,8 @@ configuration, generator states, the emitter's and the model hook's state, the
 log), the archive (``loop-NNNN.npz``, no pickle) and, for runs with a manifold
 model, its weights (``loop-NNNN.pt``, ``state_dict``, read with
 ``weights_only=True``) and, if its bookkeeping keeps arrays too large for JSON (the
-first finds of the ``authors`` bookkeeping), those (``loop-NNNN-retraining.npz``). :func:`save` writes the new loop's files under new names
-first and replaces ``state.json`` last, atomically, then deletes the previous
+dataset of the ``authors`` bookkeeping), those (``loop-NNNN-retraining.npz``).
+:func:`save` writes the new loop's files under new names first and replaces ``state.json`` last, atomically, then deletes the previous
 loop's files: whatever fails (a full disk, a folder made read-only, an
 interrupt), ``state.json`` names a complete set of files. SIGINT and SIGTERM
 that arrive while a checkpoint is written wait until it is complete

@@ -166,7 +166,8 @@ CONTROL = "(0) book PoMS, rerun"
 #: (the book's PoMS and MAPE-Iso as committed) come from the core comparison at the same budget (kicker-5x.json)
 DIAGNOSIS_ROWS = (
     (CONTROL, "the book's PoMS, rerun by the study's code (fused Adam, issue 38)", "poms", "rerun"),
-    ("(a) authors' bookkeeping", "unsquared threshold, latent children stored with error 0, training on first finds",
+    ("(a) authors' bookkeeping", "unsquared threshold, latent children stored with error 0, errors never refreshed, training on the "
+     "dataset of found cells",
      "poms", "authors-bookkeeping"),
     ("(b) thesis' training", "Adam at lr 1e-5, up to 2·10⁴ epochs, the slope rule", "poms", "thesis-training"),
     ("(c) thesis' loop shape", "2000 initial policies, loops of 100 × 200", "poms", "thesis-shape"),
