@@ -35,7 +35,7 @@ from ... import dispatch
 from ...interrupts import Interrupted
 from ...files import atomic_write_text
 from ...paths import REPO_ROOT
-from .runs import load_runs, run_name
+from .runs import load_runs, run_name, summary_name
 
 __all__ = ["PROVENANCE", "FORMAT", "SUMMARY_FORMAT", "PrecomputedError", "machine", "settings_differ", "commit",
            "Call", "CALL_STATES", "heartbeat_seconds", "record_call", "wall_seconds", "write", "read", "load_checked",
@@ -296,11 +296,11 @@ def write(runs_folder, out, jobs=None) -> Path:
     missing: list[str] = []
     if jobs is not None:
         planned = {run_name(c): n for c, n in jobs}
-        stray = sorted(set(_name(r) for r in runs) - set(planned))
+        stray = sorted(set(summary_name(r) for r in runs) - set(planned))
         if stray:
             raise PrecomputedError(f"{runs_folder} holds runs its provenance's plan does not: {', '.join(stray)}")
-        runs = [r for r in runs if r["loops"] >= planned[_name(r)]]
-        missing = sorted(set(planned) - {_name(r) for r in runs})
+        runs = [r for r in runs if r["loops"] >= planned[summary_name(r)]]
+        missing = sorted(set(planned) - {summary_name(r) for r in runs})
         if not runs:
             raise PrecomputedError(f"{runs_folder}: none of its runs has finished the loops of its plan yet "
                                    f"({len(missing)} to go)")
@@ -311,11 +311,6 @@ def write(runs_folder, out, jobs=None) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out, json.dumps(data, separators=(",", ":")))
     return out
-
-
-def _name(r: dict) -> str:
-    """A summary's run name (:func:`~thesislib.qd.io.runs.run_name` of its configuration)."""
-    return f"{r['env']}/{r['method']}{'-' + r['variant'] if r['variant'] else ''}/seed-{r['seed']}"
 
 
 def missing_runs(path) -> list[str]:

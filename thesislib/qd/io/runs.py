@@ -29,7 +29,7 @@ from pathlib import Path
 from ..methods.config import RunConfig
 from .checkpoints import resume
 
-__all__ = ["RunsError", "summarise", "run_name", "variant", "load_run", "load_runs", "missing_runs", "runs_scale",
+__all__ = ["RunsError", "summarise", "run_name", "summary_name", "variant", "load_run", "load_runs", "missing_runs", "runs_scale",
            "load_model"]
 
 
@@ -78,8 +78,16 @@ def summarise(run, scale: str | None = None) -> dict:
 def run_name(config) -> str:
     """The folder of ``config``'s run inside a runs folder, e.g. ``kicker/poms/seed-0``, or
     ``striker2d/poms-ucb/seed-0`` for a variant (:func:`variant`)."""
-    tag = variant(config)
-    return f"{config.env}/{config.method}{'-' + tag if tag else ''}/seed-{config.seed}"
+    return _name(config.env, config.method, variant(config), config.seed)
+
+
+def summary_name(summary: dict) -> str:
+    """:func:`run_name` of the run a summary (:func:`summarise`) comes from."""
+    return _name(summary["env"], summary["method"], summary["variant"], summary["seed"])
+
+
+def _name(env: str, method: str, tag: str, seed: int) -> str:
+    return f"{env}/{method}{'-' + tag if tag else ''}/seed-{seed}"
 
 
 def _resume(folder: Path):
