@@ -4,7 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from thesislib.claims import VERDICTS, ClaimsTable, Evidence, all_of, best, compare, exact, seeds_needed
+from thesislib.claims import VERDICTS, ClaimsTable, Evidence, all_of, best, compare, exact, seeds_needed, similar
+from thesislib.claims.designs import Design
+
+EXACT = Design("t.exact", "a computation", "eq. 1", "exact")
+THREE = Design("t.three", "a is larger", "Fig. 1", "unpaired", ">", units={"": 3})
 
 
 # --- the verdict rules (book/reproduction.md) -------------------------------------------------
@@ -36,19 +40,21 @@ def test_a_non_significant_difference_is_inconclusive_in_both_directions(expect)
     assert "more seeds" in ev.rule
 
 
-def test_one_seed_is_inconclusive_either_way_and_says_how_many_seeds_would_decide():
+def test_one_seed_is_undecidable_either_way_and_says_how_many_seeds_would_decide():
     for a, b in (([2.48], [2.35]), ([1.30], [1.68])):
         ev = compare(a, b, ">")
-        assert ev.verdict == "inconclusive" and ev.seeds == "1 seed each"
+        assert ev.verdict == "undecidable" and ev.seeds == "1 seed each" and ev.p_min == pytest.approx(0.5)
         assert "smallest possible p = 0.5" in ev.rule and "3 per side can" in ev.rule
 
 
 def test_the_level_is_never_inflated_to_the_smallest_p_the_seeds_allow():
     # 3 paired units or 3 seeds against a constant: p >= 1/8, so never significant at 0.05
     ev = compare([1.0, 2.0, 3.0], [1.5, 2.6, 3.1], "<", paired=True)
-    assert ev.verdict == "inconclusive" and ev.p == pytest.approx(1 / 8)
-    assert "(paired)" in ev.seeds and "5 pairs can" in ev.rule
-    assert compare([1.0, 2.0, 3.0], 0.0, ">").verdict == "inconclusive"
+    assert ev.verdict == "undecidable" and ev.p == pytest.approx(1 / 8)
+    assert "(paired)" in ev.seeds and "5 pairs can" in ev.rule and "undecidable at this design" in ev.rule
+    assert compare([1.0, 2.0, 3.0], 0.0, ">").verdict == "undecidable"
+    # a design that can decide but did not: inconclusive, not undecidable
+    assert compare([1.0, 2.0, 3.0, 4.0, 5.0], [1.5, 1.6, 3.1, 3.9, 5.2], ">", paired=True).verdict == "inconclusive"
     assert compare([1.0, 2.0, 3.0, 4.0, 5.0], 0.0, ">").verdict == "holds"  # 5 seeds: p = 1/32
     assert seeds_needed(paired=True) == 5 and seeds_needed(paired=False) == 3
 
@@ -118,7 +124,16 @@ def test_holm_adjusts_step_down():
 
 def test_all_of_joins_comparisons_and_needs_evidence():
     parts = {"iso": compare([3.0, 4.0, 5.0], [1.0, 1.5, 2.0], ">"), "pca": compare([3.0], [2.0], ">")}
-    assert all_of(parts).verdict == "inconclusive"
+    # "pca" cannot hold at 1 seed a side, and neither part could be contradicted after Holm over two
+    # (2 x 1/20 > 0.05): undecidable
+    assert all_of(parts).verdict == "undecidable"
+    # no part can reach 0.05 after Holm over two: undecidable, whatever the data
+    tiny = {"a": compare([3.0], [2.0], ">"), "b": compare([1.0, 2.0], [3.0, 4.0], ">")}
+    assert all_of(tiny).verdict == "undecidable" and all_of(tiny).p_min == pytest.approx(0.5)
+    # 3 + 3 seeds can hold (every part at p_min 1/20), though a Holm-adjusted contradiction over 2 cannot be
+    # reached: inconclusive
+    three = {"a": compare([3.0, 4.0, 5.0], [1.0, 1.5, 2.0], ">"), "b": compare([3.0, 4.0, 5.0], [2.5, 3.5, 4.5], ">")}
+    assert all_of(three).verdict == "inconclusive"
     with pytest.raises(ValueError, match="parts must be Evidence"):
         all_of({"x": 0.3})
     with pytest.raises(ValueError, match="parts is empty"):
@@ -178,18 +193,20 @@ def test_add_needs_evidence():
 
 def test_save_load_round_trip_html_and_anchors(tmp_path):
     table = ClaimsTable("ch9_test", scale="smoke")
-    table.add("a <b> claim", "Fig. 1: 16", compare([2.48], [2.35], ">"), measured="11 | 12")
-    table.add("exact", "eq. 1", exact(True, "ok"))
+    table.add("a <b> claim", "Fig. 1: 16", compare([2.48, 2.5, 2.6], [2.35, 2.7, 2.2], ">"), measured="11 | 12",
+              design=THREE)
+    table.add("exact", "eq. 1", exact(True, "ok"), design=EXACT)
     path = table.save(tmp_path)
     assert path.name == "claims_ch9_test.json"
     row = json.loads(path.read_text())["claims"][0]
-    assert "11 | 12" in row["measured"] and row["seeds"] == "1 seed each"
+    assert "11 | 12" in row["measured"] and row["seeds"] == "3 seeds each"
     assert row["anchor"] == "claim-ch9-1" and row["verdict"] == "inconclusive" and row["kind"] == "thesis"
     again = ClaimsTable.load(path)
     assert again.to_dict() == table.to_dict()
     html = table._repr_html_()
     assert "a &lt;b&gt; claim" in html and "verdict-inconclusive" in html
-    assert 'id="claim-ch9-2"' in html
+    assert 'id="claim-ch9-2"' in html and "design t.three; smallest reachable p 0.05" in html
+    assert row["design"] == "t.three" and row["p_min"] == pytest.approx(0.05)
     assert "11 \\| 12" in table.to_markdown()
 
 
@@ -210,13 +227,13 @@ def test_similarity_needs_an_equivalence_test():
     few = similar([10.0, 10.9, 9.2], [10.1, 9.6, 10.4], tolerance=0.1)
     assert few.verdict == "inconclusive" and few.lean == "thesis"
     one = similar([10.0], [10.2], tolerance=0.1)
-    assert one.verdict == "inconclusive" and "cannot show it" in one.rule
+    assert one.verdict == "undecidable" and "cannot show it" in one.rule
     # significantly beyond the margin, either side: contradicted
     for far in ([20.0, 21.0, 22.0, 23.0, 24.0], [1.0, 2.0, 3.0, 4.0, 5.0]):
         apart = similar(far, [10.0, 10.1, 10.2, 10.3, 10.4], tolerance=0.1)
         assert apart.verdict == "contradicted" and "significantly" in apart.rule
     # noisy and apart, but not significantly beyond the margin: inconclusive
-    assert similar([10.0, 30.0], [14.0, 16.0], tolerance=0.1).verdict == "inconclusive"
+    assert similar([10.0, 30.0, 20.0], [14.0, 16.0, 15.0], tolerance=0.1).verdict == "inconclusive"
     # against a constant, with an absolute margin
     against = similar([1.0, 1.01, 0.99, 1.02, 0.98], 1.0, tolerance=0.1, relative=False)
     assert against.verdict == "holds" and against.n == 5 and against.seeds == "5 seeds"
@@ -229,8 +246,8 @@ def test_similarity_needs_an_equivalence_test():
 
 def test_self_checks_are_kept_apart_from_thesis_claims(tmp_path):
     table = ClaimsTable("ch9_test", scale="smoke")
-    table.add("claim", "Fig. 1", exact(True, "ok"))
-    table.add("the two runs used matched steps", "(this book)", exact(False, "no"), self_check=True)
+    table.add("claim", "Fig. 1", exact(True, "ok"), design=EXACT)
+    table.add("the two runs used matched steps", "(this book)", exact(False, "no"), self_check=True, design=EXACT)
     assert [c.kind for c in table.claims] == ["thesis", "self-check"]
     assert table.thesis_claims == table.claims[:1] and table.self_checks == table.claims[1:]
     html = table._repr_html_()
@@ -241,3 +258,50 @@ def test_self_checks_are_kept_apart_from_thesis_claims(tmp_path):
 def test_numbers_rounded_to_zero_carry_no_sign():
     ev = compare([-0.2, -0.1, -0.3], 0.5, "<", fmt=".0f")
     assert "-0" not in ev.summary and "−0" not in ev.summary
+
+
+def test_every_row_is_checked_against_its_declared_design():
+    table = ClaimsTable("ch9_test", scale="book")
+    with pytest.raises(ValueError, match="design is required"):
+        table.add("c", "t", exact(True))
+    with pytest.raises(ValueError, match="'ch9.nothing' is not declared"):
+        table.add("c", "t", exact(True), design="ch9.nothing")
+    with pytest.raises(ValueError, match="declares test='unpaired', but the row is an exact check"):
+        table.add("c", "t", exact(True), design=THREE)
+    # other seeds than declared: the design must change first
+    with pytest.raises(ValueError, match="declares 3 per side at book scale"):
+        table.add("c", "t", compare([1.0, 2.0, 3.0, 4.0], [0.0, 1.0, 2.0, 3.0], ">"), design=THREE)
+    # seeds by scale, and rivals: the number of comparisons joined must match
+    by_scale = Design("t.scaled", "a beats each rival", "Fig. 2", "paired", ">", rivals=("b", "c"),
+                      units={"": {"smoke": 2, "book": 5}})
+    assert by_scale.p_min("smoke") == 0.25 and by_scale.p_min("book") == 1 / 32 and not by_scale.decidable("smoke")
+    five = [1.0, 2.0, 3.0, 4.0, 5.0]
+    with pytest.raises(ValueError, match="declares 2 comparison"):
+        table.add("c", "t", compare(five, [0.0] * 5, ">", paired=True), design=by_scale)
+    row = table.add("c", "t", best({"a": five, "b": [0.0] * 5, "c": [0.5] * 5}, "a", paired=True), design=by_scale)
+    assert row.verdict == "holds" and row.design == "t.scaled"
+    # NaN seeds dropped: fewer than declared is allowed, and said in the row
+    assert table.add("c", "t", compare([1.0, 2.0, float("nan")], [0.0, 0.5, 1.0], ">"), design=THREE).p_min == 0.1
+    with pytest.raises(ValueError, match="variant 'walker' is not declared"):
+        table.add("c", "t", compare([1.0, 2.0, 3.0], [0.0, 0.5, 1.0], ">"), design=THREE, variant="walker")
+    with pytest.raises(ValueError, match="say where the margin"):
+        Design("t.m", "alike", "Fig. 3", "equivalence", units={"": 3}, margin=0.1)
+
+
+def test_a_claim_at_convergence_is_not_at_this_scale_below_the_thesis_budget():
+    converged = Design("t.conv", "all converge to the same value", "§5.4.4", "equivalence", units={"": 5},
+                       margin=0.1, margin_source="the book's 10 %", at_convergence=True)
+    table = ClaimsTable("ch9_test", scale="book", budget=(100, 1000, "evaluations"))
+    same = [10.0, 10.1, 9.9, 10.05, 9.95]
+    row = table.add("c", "t", similar(same, same, tolerance=0.1), design=converged)
+    assert row.verdict == "not at this scale" and "at convergence" in row.rule and "here: holds" in row.rule
+    assert table.add("c", "t", similar(same, same, tolerance=0.1), design=converged, budget=None).verdict == "holds"
+
+
+def test_the_registry_declares_every_design_once_with_its_smallest_p():
+    from thesislib.claims import designs
+
+    rows = designs.rows()
+    assert len({r["key"] for r in rows}) == len(rows)
+    for r in rows:
+        assert set(r["p_min"]) == {"smoke", "book", "full"}

@@ -1,7 +1,8 @@
 """A chapter's closing table: one row per claim, rendered in the notebook and the book, saved as JSON.
 
-``table.add(claim, thesis, evidence)`` appends a row whose verdict comes from
-:mod:`thesislib.claims.verdicts`; ``self_check=True`` marks a row that checks
+``table.add(claim, thesis, evidence, design="ch5.A1")`` appends a row whose verdict comes from
+:mod:`thesislib.claims.verdicts` and whose design (test, rivals, margin, seeds per scale) was declared
+before the data in :mod:`thesislib.claims.designs` (checked here); ``self_check=True`` marks a row that checks
 this project rather than a claim of the thesis (matched step sizes, a time
 budget): such rows are shown apart and left out of the chapter's tallies; the table renders as HTML (``_repr_html_``) and
 as Markdown, and :meth:`ClaimsTable.save` writes ``claims_<chapter>.json`` through
@@ -21,6 +22,7 @@ from .. import dispatch
 from .. import scale as _scale
 from ..files import atomic_write_text
 from ..paths import results_dir
+from . import designs as _designs
 from .verdicts import VERDICTS, Evidence
 
 __all__ = ["Claim", "ClaimsTable", "KINDS"]
@@ -45,6 +47,8 @@ class Claim:
     budget: str = ""  # the run's budget against the thesis' ("20,500 of 1e+06 evaluations per run"); "" if none
     fraction: float | None = None  # the run's budget as a fraction of the thesis'
     precomputed: bool = False  # from a committed results file, not computed by this build
+    design: str = ""  # the key of its declared design (thesislib.claims.designs), with its variant: "ch5.A1[kicker]"
+    p_min: float | None = None  # the smallest p its design can reach at this scale (0: exact; None: a budget row)
 
     def __post_init__(self):
         if self.verdict not in VERDICTS:
@@ -83,15 +87,28 @@ class ClaimsTable:
         self.claims: list[Claim] = []
 
     def add(self, claim: str, thesis: str, evidence: Evidence, measured: str = "", self_check: bool = False,
-            budget: tuple | None | str = "table", precomputed: bool = False) -> Claim:
+            budget: tuple | None | str = "table", precomputed: bool = False, *,
+            design: "str | _designs.Design | None" = None, variant: str = "") -> Claim:
         """Append one row; ``measured`` (optional) adds context to the evidence's summary; ``self_check``
         marks a check of this project, not a thesis claim (shown apart, not tallied); ``budget``
         ``(run, thesis, what)`` is the row's own, ``None`` none, and by default the table's (none for an
         exact check: a computation, not a search); ``precomputed`` marks a row computed from a committed
-        results file rather than by this build."""
+        results file rather than by this build.
+
+        ``design`` (required) is the key of the row's declared design in :mod:`thesislib.claims.designs`
+        (or a :class:`~thesislib.claims.designs.Design` declared in a reader's own notebook before its
+        runs), ``variant`` the task or results file it is declared for. The row is checked against it
+        (:func:`thesislib.claims.designs.check`: the test, the rivals, the seeds at this scale), and a
+        claim the design marks *at convergence* is *not at this scale* when the row's budget is below
+        the thesis'."""
         if not isinstance(evidence, Evidence):
             raise ValueError("evidence must come from claims.compare(...) or claims.exact(...); "
                              f"got {type(evidence).__name__}")
+        if design is None:
+            raise ValueError(f"row {claim!r}: design is required (the key of its declared design in "
+                             "thesislib/claims/designs, or a claims.designs.Design)")
+        plan = design if isinstance(design, _designs.Design) else _designs.get(str(design))
+        _designs.check(plan, str(variant), self.scale, evidence)
         text = "; ".join(x for x in (evidence.summary, str(measured)) if x)
         if isinstance(budget, str):
             if budget != "table":
@@ -99,9 +116,15 @@ class ClaimsTable:
             spent = None if evidence.seeds == "exact" else self.budget
         else:
             spent = _budget(budget)
-        row = Claim(str(claim), str(thesis), text, evidence.verdict, evidence.rule, evidence.seeds,
+        verdict, rule = evidence.verdict, evidence.rule
+        if plan.at_convergence and spent and spent[1] < 1 and verdict != "not at this scale":
+            rule = (f"a claim at convergence (the thesis' budget); this run had {spent[1]:.1%} of it; here: "
+                    f"{verdict}, {rule}")
+            verdict = "not at this scale"
+        row = Claim(str(claim), str(thesis), text, verdict, rule, evidence.seeds,
                     evidence.spread, evidence.p, f"claim-{_slug(self.chapter.split('_', 1)[0])}-{len(self.claims) + 1}",
-                    "self-check" if self_check else "thesis", *(spent or ("", None)), bool(precomputed))
+                    "self-check" if self_check else "thesis", *(spent or ("", None)), bool(precomputed),
+                    plan.key + (f"[{variant}]" if variant else ""), evidence.p_min)
         self.claims.append(row)
         return row
 
@@ -144,6 +167,10 @@ class ClaimsTable:
             cells = "".join(f"<td>{html.escape(x)}</td>" for x in (c.claim, c.thesis, c.measured, c.seeds))
             badge = (f'<span class="verdict-badge verdict-{c.verdict.replace(" ", "-")}">{c.verdict}</span>'
                      f'<br><small>{html.escape(c.rule)}</small>')
+            if c.design:
+                floor = ("" if c.p_min is None else "; exact" if c.p_min == 0 else
+                         f"; smallest reachable p {c.p_min:.2g}")
+                badge += f'<br><small class="claim-design">design {html.escape(c.design)}{floor}</small>'
             out.append(f'<tr id="{c.anchor}"><td>{i}</td>{cells}'
                        f'<td class="verdict verdict-{c.verdict.replace(" ", "-")}">{badge}</td></tr>')
         return "".join(out)

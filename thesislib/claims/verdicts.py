@@ -1,4 +1,5 @@
-"""The verdict rules: how a row's numbers become "holds", "inconclusive", "not at this scale" or "contradicted".
+"""The verdict rules: how a row's numbers become "holds", "inconclusive", "undecidable", "not at this scale" or
+"contradicted".
 
 Every chapter judges its claims with these functions, so that every row follows
 the same written rules, symmetric in the two directions (the book's
@@ -9,9 +10,10 @@ reproduction page shows them):
   the direction the data lean: *holds* if that is the thesis' direction and
   significant at :data:`ALPHA`, *contradicted* if it is the opposite direction
   and significant, *inconclusive* otherwise (with the way it leans, its p-value
-  and what would decide it). Testing whichever way the data lean at 0.05 makes
-  the two verdicts together a two-sided test at level 2 x :data:`ALPHA` (0.10):
-  each verdict alone errs at most 5 % of the time;
+  and what would decide it), or *undecidable* when the design (its seeds or
+  pairs) cannot reach :data:`ALPHA` at all, whatever the data. Testing whichever
+  way the data lean at 0.05 makes the two verdicts together a two-sided test at
+  level 2 x :data:`ALPHA` (0.10): each verdict alone errs at most 5 % of the time;
 * :func:`all_of` / :func:`best`: a claim made of several comparisons, e.g. "one
   method beats each other": holds if every part holds (an intersection-union
   test, its p the largest), contradicted if a part is contradicted after Holm's
@@ -39,7 +41,7 @@ from .statistics import permutation_p_signed, permutation_p_unpaired
 __all__ = ["VERDICTS", "ALPHA", "Evidence", "compare", "all_of", "best", "similar", "exact", "beyond_budget",
            "seeds_needed", "holm"]
 
-VERDICTS = ("holds", "inconclusive", "not at this scale", "contradicted")
+VERDICTS = ("holds", "inconclusive", "undecidable", "not at this scale", "contradicted")
 #: significance level of every one-sided test, whatever the seeds allow (never raised to their smallest p)
 ALPHA = 0.05
 _EXPECT = {">": 1, "<": -1}
@@ -51,7 +53,9 @@ class Evidence:
 
     Made by :func:`compare` (per-seed numbers) or :func:`exact` (a deterministic check). ``lean`` is
     the direction of the measured difference: ``"thesis"``, ``"other"`` or ``"none"`` (``""`` for an
-    exact check); ``p`` is the one-sided p-value of that direction.
+    exact check); ``p`` is the one-sided p-value of that direction; ``p_min`` the smallest p the
+    row's design (its seeds or pairs) can reach, whatever the data (0 for an exact check, ``None``
+    for a number at a budget); a design whose ``p_min`` exceeds :data:`ALPHA` is *undecidable*.
     """
 
     verdict: str
@@ -62,6 +66,8 @@ class Evidence:
     p: float | None = None
     n: int = 0
     lean: str = ""
+    p_min: float | None = None
+    parts: int = 1  # comparisons joined (all_of / best), for the design check
 
     def __post_init__(self):
         if self.verdict not in VERDICTS:
@@ -78,7 +84,8 @@ def exact(passed, detail: str = "") -> Evidence:
     if not isinstance(passed, (bool, np.bool_)):
         raise ValueError(f"passed must be a bool (the outcome of an exact check); got {type(passed).__name__}")
     ok = bool(passed)
-    return Evidence("holds" if ok else "contradicted", "exact check " + ("passed" if ok else "failed"), str(detail))
+    return Evidence("holds" if ok else "contradicted", "exact check " + ("passed" if ok else "failed"), str(detail),
+                    p_min=0.0)
 
 
 def beyond_budget(run_budget, thesis_budget, detail: str = "", what: str = "evaluations") -> Evidence:
@@ -145,8 +152,8 @@ def _leans(lean: str, p: float) -> str:
 def _undecided(lean: str, p: float, p_min: float, n: int, per: str, paired: bool, constant: bool = False) -> str:
     if p_min > ALPHA + 1e-12:
         unit = " pairs" if paired and not constant else (" seeds" if constant else " per side")
-        need = (f"{_count(n, per)} cannot reach p ≤ {ALPHA:g} (smallest possible p = {p_min:.2g}); "
-                f"{seeds_needed(paired or constant)}{unit} can")
+        need = (f"undecidable at this design: {_count(n, per)} cannot reach p ≤ {ALPHA:g} (smallest possible "
+                f"p = {p_min:.2g}); {seeds_needed(paired or constant)}{unit} can")
     else:
         need = "more seeds, or a larger budget, would decide it"
     return f"{_leans(lean, p)}, needs ≤ {ALPHA:g}; {need}"
@@ -168,7 +175,10 @@ def compare(a, b, expect: str, *, paired: bool = False, names: tuple[str, str] =
     * ``"holds"``: ``d`` in the thesis' direction, significant.
     * ``"contradicted"``: ``d`` in the other direction, significant by the same rule.
     * ``"inconclusive"``: neither; the rule says which way it leans, the p-value of
-      that way, and what would decide it (the seeds it needs, or more budget).
+      that way, and what would decide it (more seeds, or more budget).
+    * ``"undecidable"``: neither, and the design cannot reach ``ALPHA`` whatever the data (e.g.
+      1 seed a side, or 4 pairs: the smallest p they allow is above 0.05); the rule names the seeds
+      it needs. Such rows are counted apart from the inconclusive ones.
     * ``"not at this scale"``: only with ``budget=(run, thesis)`` and ``run < thesis``,
       for a claim about a state the thesis reached at its budget (a convergence, a count
       at trial 50): the run's lean and p are shown, but cannot confirm or refute it.
@@ -253,9 +263,12 @@ def compare(a, b, expect: str, *, paired: bool = False, names: tuple[str, str] =
         verdict, rule = "holds", f"the thesis' direction, p = {p_thesis:.2g} ≤ {ALPHA:g} (one-sided)"
     elif lean == "other" and p_other <= ALPHA + 1e-12:
         verdict, rule = "contradicted", f"the other direction, p = {p_other:.2g} ≤ {ALPHA:g} (one-sided)"
+    elif p_min > ALPHA + 1e-12:
+        verdict, rule = "undecidable", _undecided(lean, p, p_min, n, per, paired, constant)
     else:
         verdict, rule = "inconclusive", _undecided(lean, p, p_min, n, per, paired, constant)
-    return Evidence(verdict, rule, f"{summary}; {spread}", seeds=seeds, spread=spread, p=float(p), n=n, lean=lean)
+    return Evidence(verdict, rule, f"{summary}; {spread}", seeds=seeds, spread=spread, p=float(p), n=n, lean=lean,
+                    p_min=float(p_min))
 
 
 def _short_budget(budget) -> str:
@@ -295,8 +308,10 @@ def all_of(parts: dict, *, what: str = "every part") -> Evidence:
     :func:`similar`) holds. *holds* if every part holds (an intersection-union test: its p, the largest
     of theirs, is then <= ALPHA); *contradicted* if a part is contradicted after Holm's adjustment over
     the parts (:func:`holm`; a part not contradicted counts with p = 1), its p the smallest adjusted
-    one; *not at this scale* if any part is and none is contradicted; otherwise *inconclusive*,
-    naming the weakest part (and any part contradicted before the adjustment, with both p-values).
+    one; *not at this scale* if any part is and none is contradicted; *undecidable* if the design can
+    reach neither verdict (a part cannot hold, and no part could be contradicted after Holm's
+    adjustment: ``len(parts)`` times its smallest p exceeds ALPHA); otherwise *inconclusive*, naming
+    the weakest part (and any part contradicted before the adjustment, with both p-values).
 
     So with parts of one distribution the claim holds in at most ALPHA of the cases (every part must)
     and is contradicted in at most ALPHA of them (Holm bounds the chance that any part is)."""
@@ -310,6 +325,10 @@ def all_of(parts: dict, *, what: str = "every part") -> Evidence:
     adjusted = holm({k: (v.p if v.verdict == "contradicted" and v.p is not None else 1.0) for k, v in parts.items()})
     against = [k for k, v in verdicts.items() if v == "contradicted" and adjusted[k] <= ALPHA + 1e-12]
     unadjusted = [k for k, v in verdicts.items() if v == "contradicted" and k not in against]
+    floors = [v.p_min for v in parts.values() if v.p_min is not None]
+    p_min = max(floors) if len(floors) == len(parts) else None  # the smallest p of "holds": every part's
+    cannot_hold = any(v.p_min is not None and v.p_min > ALPHA + 1e-12 for v in parts.values())
+    cannot_refute = all(v.p_min is not None and len(parts) * v.p_min > ALPHA + 1e-12 for v in parts.values())
     if all(v == "holds" for v in verdicts.values()):
         p = max(v.p for v in parts.values())
         verdict, rule = "holds", f"{what}: each holds; largest p = {p:.2g} ≤ {ALPHA:g} (intersection-union)"
@@ -329,13 +348,18 @@ def all_of(parts: dict, *, what: str = "every part") -> Evidence:
         weakest = max((k for k in parts if verdicts[k] != "holds"), key=lambda k: (parts[k].lean != "thesis",
                                                                                     parts[k].p))
         p = parts[weakest].p
-        verdict, rule = "inconclusive", f"not yet against {weakest}: {parts[weakest].rule}"
+        if cannot_hold and cannot_refute:
+            verdict, rule = "undecidable", (f"undecidable at this design: no part can reach p ≤ {ALPHA:g} (after "
+                                            f"Holm's adjustment over {len(parts)}); against {weakest}: "
+                                            f"{parts[weakest].rule}")
+        else:
+            verdict, rule = "inconclusive", f"not yet against {weakest}: {parts[weakest].rule}"
     lean = "thesis" if all(v.lean == "thesis" for v in parts.values()) else \
         ("other" if any(v.lean == "other" for v in parts.values()) else "none")
     summary = "; ".join(f"vs {k}: {v.summary.split(';')[0]} (p = {v.p:.2g})" for k, v in parts.items())
     first = next(iter(parts.values()))
     return Evidence(verdict, rule, summary, seeds=first.seeds, spread="", p=float(p), n=min(v.n for v in parts.values()),
-                    lean=lean)
+                    lean=lean, p_min=p_min, parts=len(parts))
 
 
 def best(values: dict, claimed: str, expect: str = ">", **options) -> Evidence:
@@ -361,7 +385,8 @@ def similar(a, b, tolerance: float, *, names: tuple[str, str] = ("a", "b"), unit
 
     * ``"holds"``: both significant at ``ALPHA`` (the p shown is the larger of the two);
     * ``"contradicted"``: ``a`` significantly above ``b + delta`` or below ``b - delta``;
-    * ``"inconclusive"``: neither, e.g. too few seeds to show equivalence (lacking power never holds);
+    * ``"inconclusive"``: neither (lacking power never holds);
+    * ``"undecidable"``: neither, and too few seeds to show equivalence or a difference at all;
     * ``"not at this scale"``: with ``budget=(run, thesis)`` below the claim's budget.
 
     Args:
@@ -416,11 +441,13 @@ def similar(a, b, tolerance: float, *, names: tuple[str, str] = ("a", "b"), unit
         side = "above" if above_high <= below_low else "below"
         verdict, rule, p = "contradicted", f"{names[0]} significantly {side} the margin {margin} (p = {p_out:.2g})", p_out
     else:
-        need = (f"; {_count(n, per)} cannot show it (smallest possible p = {p_min:.2g})" if p_min > ALPHA + 1e-12
-                else "; more seeds would decide it")
+        undecidable = p_min > ALPHA + 1e-12
+        need = (f"; undecidable at this design: {_count(n, per)} cannot show it (smallest possible p = {p_min:.2g})"
+                if undecidable else "; more seeds would decide it")
         where = "within" if lean == "thesis" else "outside"
-        verdict, rule, p = "inconclusive", f"medians {where} the margin {margin}, equivalence p = {p_equiv:.2g}{need}", \
-            p_equiv
+        verdict, rule, p = ("undecidable" if undecidable else "inconclusive"), \
+            f"medians {where} the margin {margin}, equivalence p = {p_equiv:.2g}{need}", p_equiv
     summary = (f"{names[0]} {_fmt(ma, fmt, unit)} vs {names[1]} {_fmt(mb, fmt, unit)}"
                f"{'' if constant else ' (medians)'}; margin {margin} = {_fmt(delta, fmt, unit)}")
-    return Evidence(verdict, rule, f"{summary}; {spread}", seeds=seeds, spread=spread, p=float(p), n=n, lean=lean)
+    return Evidence(verdict, rule, f"{summary}; {spread}", seeds=seeds, spread=spread, p=float(p), n=n, lean=lean,
+                    p_min=float(p_min))
