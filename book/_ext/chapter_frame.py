@@ -27,7 +27,7 @@ from pathlib import Path
 from docutils import nodes
 from sphinx.util.docutils import SphinxDirective
 
-VERDICTS = ("holds", "inconclusive", "not at this scale", "contradicted")
+VERDICTS = ("holds", "inconclusive", "undecidable", "not at this scale", "contradicted")
 _TABLE_CALL = re.compile(r"ClaimsTable\(\s*[\"']([^\"']+)[\"']")
 
 

@@ -28,7 +28,7 @@ from pathlib import Path
 from docutils import nodes
 from sphinx.util.docutils import SphinxDirective
 
-VERDICTS = ("holds", "inconclusive", "not at this scale", "contradicted")
+VERDICTS = ("holds", "inconclusive", "undecidable", "not at this scale", "contradicted")
 _TABLE_CALL = re.compile(r"ClaimsTable\(\s*[\"']([^\"']+)[\"']")
 
 
@@ -95,6 +95,10 @@ def _line(data: dict, row: dict, link) -> str:
     text = f'<a href="{html.escape(url)}">{claim}</a>' if url else claim
     meta = [f"thesis: {html.escape(row['thesis'])}", f"measured: {html.escape(row['measured'])}"]
     meta += [html.escape(x) for x in (_p_text(row.get("p")), row.get("seeds") or "exact") if x]
+    if row.get("design"):
+        floor = row.get("p_min")
+        meta.append(html.escape(f"design {row['design']}" + ("" if floor is None else "" if floor == 0 else
+                                                              f", smallest reachable p {floor:.2g}")))
     if row.get("budget"):
         meta.append(html.escape(f"{row['budget']} ({_percent(row['fraction'])})" if row.get("fraction")
                                 else row["budget"]))
@@ -251,8 +255,36 @@ def _fill(app, doctree, docname):
         node.replace_self(nodes.raw("", summary_html(tables, link), format="html"))
 
 
+class ClaimsDesignsDirective(SphinxDirective):
+    """``claims-designs``: the registry of designs (:mod:`thesislib.claims.designs`) as a table: each
+    row's test, direction, rivals, margin and its source, whether it is a claim at convergence, and
+    the smallest p it can reach at each scale (above 0.05: undecidable at that scale)."""
+
+    has_content = False
+
+    def run(self):
+        from thesislib.claims import designs
+
+        cells = ("key", "claim", "source", "test", "expect", "rivals", "margin", "at_convergence")
+        head = "".join(f"<th>{h}</th>" for h in ("design", "the thesis' claim", "where", "test", "direction", "rivals",
+                                                  "margin (where it comes from)", "at convergence", "smallest p: smoke",
+                                                  "book", "full"))
+        body = []
+        for r in designs.rows():
+            tds = [html.escape(str(r[c])) if c != "at_convergence" else ("yes" if r[c] else "") for c in cells]
+            tds += [html.escape(r["p_min"][s] or "—") for s in ("smoke", "book", "full")]
+            note = f'<br><small>{html.escape(r["note"])}</small>' if r["note"] else ""
+            body.append(f'<tr id="design-{html.escape(r["key"].replace(".", "-"))}"><td><code>{tds[0]}</code></td>'
+                        f"<td>{tds[1]}{note}</td>" + "".join(f"<td>{t}</td>" for t in tds[2:]) + "</tr>")
+        table = (f'<div class="claims-matrix-wrap"><table class="claims-matrix claims-designs"><caption>Every claims '
+                 f"row's design, declared in thesislib/claims/designs before the runs it judges ({len(body)} designs)"
+                 f"</caption><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table></div>")
+        return [nodes.raw("", table, format="html")]
+
+
 def setup(app):
     app.add_node(claims_summary)
     app.add_directive("claims-summary", ClaimsSummaryDirective)
+    app.add_directive("claims-designs", ClaimsDesignsDirective)
     app.connect("doctree-resolved", _fill)
     return {"version": "0.2", "parallel_read_safe": True, "parallel_write_safe": True}

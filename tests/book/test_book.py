@@ -42,7 +42,7 @@ CHROMIUM_FLAGS = [
 ]
 MAX_IMAGE_BYTES = 500_000
 SLIDER_PAGES = ("notebooks/01_background_kernels", "notebooks/02_informed_search", "notebooks/04_policy_manifold_search")
-VERDICTS = ("holds", "inconclusive", "not at this scale", "contradicted")
+VERDICTS = ("holds", "inconclusive", "undecidable", "not at this scale", "contradicted")
 
 # Everything on the page that must fit the text column.
 _WIDE_JS = """() => {

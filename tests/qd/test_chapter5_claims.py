@@ -1,38 +1,59 @@
 """Chapter 5's claim rows (thesislib.qd.studies.chapter5_report) on constructed per-seed coverages:
-which rule each row applies, on the tasks where the thesis makes it."""
+which rule each row applies, on the tasks where the thesis makes it, framed as the thesis frames it
+(issue 40), each against its declared design (thesislib.claims.designs.ch5)."""
 
 from __future__ import annotations
 
 import pytest
 
 from thesislib.claims import ClaimsTable
-from thesislib.qd.studies.chapter5_report import THESIS_EVALUATIONS, coverage_rows, quality_rows
+from thesislib.qd.studies.chapter5_report import (THESIS_EVALUATIONS, coverage_rows, quality_rows,
+                                                  relative_increase)
 
 METHODS = ("poms", "poms-pinv", "dde", "mape-iso")
 
 
 def _rows(final_of, envs, evaluations=20_500, paired=False):
-    table = ClaimsTable("ch9_test", scale="smoke")
+    table = ClaimsTable("ch9_test", scale="book")
     coverage_rows(table, final_of, envs, METHODS, evaluations=evaluations, paired=paired)
     return table
 
 
-def test_a_clear_poms_lead_on_the_kicker_holds_against_each_method():
-    final = {("kicker", "poms"): [9.0, 9.5, 10.0, 10.5, 11.0], ("kicker", "poms-pinv"): [9.2, 9.6, 10.1, 10.4, 10.9],
-             ("kicker", "dde"): [7.0, 7.2, 7.4, 7.6, 7.8], ("kicker", "mape-iso"): [5.0, 5.1, 5.2, 5.3, 5.4]}
-    table = _rows(final, ["kicker"])
-    claims = [c.claim for c in table.claims]
-    assert any(c.startswith("§5.4.4") and "each latent-space method" in c for c in claims)
-    best = next(c for c in table.claims if c.claim.startswith("A1"))
-    # poms-pinv is level with PoMS: PoMS is not significantly the best, and not contradicted
-    assert best.verdict == "inconclusive" and "poms-pinv" in best.rule
-    latent = next(c for c in table.claims if "each latent-space method" in c.claim)
-    assert latent.verdict == "holds" and "mape-isolinedd not in this comparison" in latent.measured
-    assert next(c for c in table.claims if c.claim.startswith("§5.3.3.1")).verdict == "holds"
-    # paired by seed (shared initial populations): the signed-rank test; the thesis' own row stays unpaired
-    paired = _rows(final, ["kicker"], paired=True)
-    assert "(paired)" in next(c for c in paired.claims if c.claim.startswith("A1")).seeds
-    assert "(paired)" not in next(c for c in paired.claims if "each latent-space method" in c.claim).seeds
+def _row(table, start):
+    return next(c for c in table.claims if c.claim.startswith(start))
+
+
+KICKER = {("kicker", "poms"): [9.0, 9.5, 10.0, 10.5, 11.0], ("kicker", "poms-pinv"): [9.2, 9.6, 10.1, 10.4, 10.9],
+          ("kicker", "dde"): [7.0, 7.2, 7.4, 7.6, 7.8], ("kicker", "mape-iso"): [5.0, 5.1, 5.2, 5.3, 5.4]}
+
+
+def test_a1_and_a4_judge_poms_against_the_thesis_rivals_only():
+    table = _rows(KICKER, ["kicker"], paired=True)
+    # A1 is PoMS against MAPE-Iso; PoMS-pinv level with PoMS no longer stops it (it is the book's variant)
+    a1 = _row(table, "A1")
+    assert a1.verdict == "holds" and "MAPE-Iso" in a1.claim and "(paired)" in a1.seeds and a1.design == "ch5.A1[core]"
+    a4 = _row(table, "A4")
+    assert a4.verdict == "holds" and "poms-pinv" not in a4.measured.split("not in this comparison")[0]
+    assert "relative increase over the next best (dde) +35 %" in a4.measured and "the thesis' 9 % is outside" in a4.measured
+    assert "mape-isolinedd not in this comparison" in a4.measured
+    # §5.4.4 is the thesis' own unpaired test and a claim at convergence: not at this scale at 20,500
+    latent = _row(table, "§5.4.4")
+    assert latent.verdict == "not at this scale" and "at convergence" in latent.rule and "here: holds" in latent.rule
+    assert "(paired)" not in latent.seeds
+    at_budget = ClaimsTable("ch9_test", scale="book")
+    coverage_rows(at_budget, KICKER, ["kicker"], METHODS, evaluations=THESIS_EVALUATIONS, paired=True)
+    assert _row(at_budget, "§5.4.4").verdict == "holds"
+
+
+def test_a4_is_contradicted_when_a_rival_leads_and_its_interval_says_so():
+    behind = dict(KICKER)
+    behind[("kicker", "mape-iso")] = [12.0, 12.5, 13.0, 13.5, 14.0]
+    a4 = _row(_rows(behind, ["kicker"], paired=True), "A4")
+    # 5 pairs: p = 1/32 for the rival, Holm over 2 rivals gives 1/16 > 0.05: inconclusive, not contradicted
+    assert a4.verdict == "inconclusive" and "Holm" in a4.rule
+    inc, low, high, nxt = relative_increase(behind[("kicker", "poms")], {"mape-iso": behind[("kicker", "mape-iso")],
+                                                                          "dde": behind[("kicker", "dde")]}, True)
+    assert nxt == "mape-iso" and low <= inc <= high < 0
 
 
 def test_the_strikers_are_judged_for_parity_and_convergence_not_for_a_winner():
@@ -41,16 +62,24 @@ def test_the_strikers_are_judged_for_parity_and_convergence_not_for_a_winner():
     table = _rows(final, ["striker2d"], evaluations=10_500)
     claims = {c.claim.rsplit(" on ", 1)[0]: c for c in table.claims}
     assert not any(c.startswith("A1") for c in claims)  # the thesis claims no winner there
-    assert claims["A4: PoMS is on par with every other method"].verdict == "contradicted"  # DDE far above
+    # both at convergence: not at this scale at 1 % of the thesis' budget, whatever the run shows
+    par = claims["A4: PoMS is on par with the state-of-the-art methods"]
+    assert par.verdict == "not at this scale" and "here: contradicted" in par.rule  # DDE far above
     converge = claims["§5.4.4: all methods converge to the same coverage"]
-    assert converge.verdict == "not at this scale" and f"{THESIS_EVALUATIONS:.3g}" in converge.rule
-    assert "dde leads" in converge.measured and "holds" in converge.measured  # the run's own disagreement
+    assert converge.verdict == "not at this scale" and "at convergence" in converge.rule
+    assert "dde 6.20 %" in converge.measured  # medians of every method, none picked from the data
+    at_budget = ClaimsTable("ch9_test", scale="book")
+    coverage_rows(at_budget, final, ["striker2d"], METHODS, evaluations=THESIS_EVALUATIONS)
+    assert _row(at_budget, "§5.4.4").verdict == "contradicted"  # DDE beyond ±10 % of MAPE-Iso
 
 
-@pytest.mark.parametrize("change, verdict", [(-0.05, "holds"), (0.30, "contradicted")])
-def test_fig_5_8_no_upward_trend_of_the_average_fitness(change, verdict):
-    trend = {("kicker", m): [change + 0.01 * i for i in range(5)] for m in METHODS}
-    table = ClaimsTable("ch9_test", scale="smoke")
+# every method falling: 1/32 each, but Holm over the 3 methods needs 3/32 <= 0.05: no contradiction at 5 seeds
+@pytest.mark.parametrize("change, verdict", [(0.05, "holds"), (-0.30, "inconclusive"), (0.0, "inconclusive")])
+def test_fig_5_8_a_slight_upward_trend_per_method_on_the_kicker(change, verdict):
+    trend = {("kicker", m): [change + 0.01 * (i - 2) for i in range(5)] for m in METHODS}
+    table = ClaimsTable("ch9_test", scale="book")
     quality_rows(table, trend, ["kicker"], METHODS)
     (row,) = table.claims
-    assert row.verdict == verdict and "no upward trend" in row.claim
+    assert "slight upward trend" in row.claim and "upwards trend" in row.thesis
+    assert row.verdict == verdict and "poms-pinv" not in row.measured  # the thesis' methods only
+    assert row.design == "ch5.fig5.8-up[core]"

@@ -96,7 +96,10 @@ def test_bad_command_line_values_are_named_with_what_is_allowed(argv, says, caps
 def test_the_full_plan_is_the_thesis_comparison():
     plan = chapter5_plan("full")
     tasks = ("walker", "kicker", "striker2d", "panda")
-    assert plan.study("core-tasks").envs == plan.study("mixing").envs == tasks and plan.seeds == 5
+    assert plan.study("core-tasks").envs == tasks and plan.seeds == 5
+    # Fig. 5.4: the mixings on the mixed-scale Kicker, not the normal one (issue 40)
+    assert plan.study("mixing").envs == ("walker", "kicker-mixed", "striker2d", "panda")
+    assert chapter5_plan("book").study("mixing").envs == ("kicker-mixed", "striker2d")
     assert plan.core.name == "core-tasks"
     jobs = chapter5_jobs(plan)
     assert len(jobs) == 4 * 9 * 5 + 4 * 4 * 5 + 2 * 2 * 5 + 4 + 1  # + the sigma sweep and the variance run

@@ -47,14 +47,19 @@ class Design:
         key: ``"<chapter>.<name>"``, what ``ClaimsTable.add(design=...)`` names.
         claim: what the thesis claims, in its words (the row's text may add the task).
         source: where the thesis says it (section, figure, table).
-        test: one of :data:`TESTS`.
+        test: one of :data:`TESTS`, or ``{variant: test}`` where the variants differ (runs paired by
+            seed in one source, unpaired in another).
         expect: the direction the thesis states (``">"``, ``"<"``), fixed here, never by the data;
             ``""`` for exact checks, equivalences and budget rows.
         rivals: the other sides of a claim made of several comparisons ("beats each of ..."), joined
-            by :func:`thesislib.claims.all_of` (Holm's adjustment over them); empty for one comparison.
+            by :func:`thesislib.claims.all_of` (Holm's adjustment over them); empty for one comparison;
+            ``{variant: rivals}`` or ``{variant: {scale: rivals}}`` where they differ (the methods a
+            comparison runs at that scale).
         units: seeds (or pairs, collections, ...) per side, by variant: ``{variant: n}``, ``n`` an int,
             a pair ``(n, m)`` for unpaired sides of different sizes, or ``{scale: n}``; the variant
-            ``""`` is the default. ``None`` for a test without seeds (exact, budget).
+            ``""`` is the default. A string (``"parents"``) declares units the data size (the elites
+            of a collection): their number is not fixed in advance, only what they are. ``None`` for a
+            test without seeds (exact, budget).
         margin: the tolerance of an equivalence or the margin of a comparison (relative, e.g. 0.1).
         margin_source: where the margin comes from (the thesis' words, or the book's choice and why).
         at_convergence: the thesis words the claim at its budget (at convergence): *not at this scale*
@@ -65,9 +70,9 @@ class Design:
     key: str
     claim: str
     source: str
-    test: str
+    test: str | dict
     expect: str = ""
-    rivals: tuple = ()
+    rivals: tuple | dict = ()
     units: dict | None = None
     margin: float | None = None
     margin_source: str = ""
@@ -76,24 +81,46 @@ class Design:
     variants: tuple = field(default=(), init=False, repr=False)
 
     def __post_init__(self):
-        if self.test not in TESTS:
-            raise ValueError(f"{self.key}: test must be one of {', '.join(TESTS)}; got {self.test!r}")
+        tests = set(self.test.values()) if isinstance(self.test, dict) else {self.test}
+        bad = tests - set(TESTS)
+        if bad:
+            raise ValueError(f"{self.key}: test must be one of {', '.join(TESTS)}; got {sorted(bad)}")
         if self.expect not in ("", ">", "<"):
             raise ValueError(f"{self.key}: expect must be '>', '<' or ''; got {self.expect!r}")
-        if self.test in ("exact", "budget") and self.units is not None:
+        if tests <= {"exact", "budget"} and self.units is not None:
             raise ValueError(f"{self.key}: a {self.test} row has no seeds; units must be None")
-        if self.test not in ("exact", "budget") and not self.units:
+        if not tests <= {"exact", "budget"} and not self.units:
             raise ValueError(f"{self.key}: a {self.test} row needs units (seeds per side, by variant)")
-        if self.test.startswith("equivalence") and self.margin is None:
+        if any(t.startswith("equivalence") for t in tests) and self.margin is None:
             raise ValueError(f"{self.key}: an equivalence needs a margin (and margin_source)")
         if self.margin is not None and not self.margin_source:
             raise ValueError(f"{self.key}: say where the margin {self.margin:g} comes from (margin_source)")
         object.__setattr__(self, "variants", tuple(self.units or ()))
 
-    @property
-    def parts(self) -> int:
+    def test_of(self, variant: str = "") -> str:
+        """The test of ``variant``."""
+        if not isinstance(self.test, dict):
+            return self.test
+        if variant not in self.test:
+            raise ValueError(f"design {self.key}: no test declared for variant {variant!r}; declared: "
+                             f"{', '.join(map(repr, self.test))}")
+        return self.test[variant]
+
+    def rivals_of(self, scale: str, variant: str = "") -> tuple:
+        """The rivals of ``variant`` at ``scale`` (empty: one comparison)."""
+        r = self.rivals
+        if isinstance(r, dict):
+            if variant not in r:
+                raise ValueError(f"design {self.key}: no rivals declared for variant {variant!r}; declared: "
+                                 f"{', '.join(map(repr, r))}")
+            r = r[variant]
+            if isinstance(r, dict):
+                r = r[scale]
+        return tuple(r)
+
+    def parts(self, scale: str, variant: str = "") -> int:
         """How many comparisons the row joins (1, or one per rival)."""
-        return max(1, len(self.rivals))
+        return max(1, len(self.rivals_of(scale, variant)))
 
     def n(self, scale: str, variant: str = ""):
         """Seeds per side at ``scale`` for ``variant`` (an int, or ``(n, m)``); None without seeds."""
@@ -113,12 +140,15 @@ class Design:
     def p_min(self, scale: str, variant: str = "") -> float | None:
         """The smallest p one comparison of this design can reach at ``scale`` (0 for an exact check,
         None at a budget): ``1/C(n+m, n)`` unpaired, ``1/2^n`` paired or against a constant."""
-        if self.test == "exact":
+        test = self.test_of(variant)
+        if test == "exact":
             return 0.0
-        if self.test == "budget":
+        if test == "budget":
             return None
         n = self.n(scale, variant)
-        if self.test in ("unpaired", "equivalence"):
+        if isinstance(n, str):  # as many as the data has
+            return None
+        if test in ("unpaired", "equivalence"):
             a, b = n if isinstance(n, (tuple, list)) else (n, n)
             return 1.0 / math.comb(int(a) + int(b), int(a))
         return 0.5 ** int(n)
@@ -161,22 +191,26 @@ def check(design: Design, variant: str, scale: str, evidence) -> None:
     """Raise ValueError if ``evidence`` was not made by ``design`` at ``scale`` (another test, other
     seeds, another number of rivals): the row must be judged as declared."""
     where = f"design {design.key}" + (f"[{variant!r}]" if variant else "")
+    test = design.test_of(variant)
     exact_row, budget_row = evidence.seeds == "exact", evidence.seeds == "budget"
-    if (design.test == "exact") != exact_row:
-        raise ValueError(f"{where} declares test={design.test!r}, but the row is "
+    if (test == "exact") != exact_row:
+        raise ValueError(f"{where} declares test={test!r}, but the row is "
                          f"{'an exact check' if exact_row else 'not an exact check'}")
-    if (design.test == "budget") != budget_row:
-        raise ValueError(f"{where} declares test={design.test!r}, but the row is "
+    if (test == "budget") != budget_row:
+        raise ValueError(f"{where} declares test={test!r}, but the row is "
                          f"{'a number at a budget' if budget_row else 'not a number at a budget'}")
-    if design.test in ("exact", "budget"):
+    if test in ("exact", "budget"):
         return
-    parts = getattr(evidence, "parts", 1)
-    if parts != design.parts:
-        raise ValueError(f"{where} declares {design.parts} comparison(s) ({', '.join(design.rivals) or 'one'}); "
+    parts, declared_parts = getattr(evidence, "parts", 1), design.parts(scale, variant)
+    if parts != declared_parts:
+        rivals = ", ".join(design.rivals_of(scale, variant)) or "one"
+        raise ValueError(f"{where} declares {declared_parts} comparison(s) at {scale} scale ({rivals}); "
                          f"the row joins {parts}")
     declared, got = design.p_min(scale, variant), evidence.p_min
     if got is None:
         raise ValueError(f"{where}: the row's evidence has no smallest p (made by an old version?)")
+    if declared is None:  # units sized by the data (e.g. every parent of a collection)
+        return
     dropped = "NaN dropped" in (evidence.seeds or "")
     if abs(got - declared) > 1e-12 * max(1.0, declared) and not (dropped and got > declared):
         raise ValueError(f"{where} declares {design.n(scale, variant)} per side at {scale} scale (smallest p "
@@ -200,9 +234,17 @@ def rows(scales=_SCALES) -> list[dict]:
                 except ValueError:
                     continue
                 label = f"{v}: " if v else ""
-                cells.append(f"{label}{'—' if p is None else ('exact' if p == 0 else f'{p:.2g}')}")
+                n = d.n(s, v) if d.units else None
+                shown = (f"per {n}" if isinstance(n, str) else "—" if p is None else "exact" if p == 0
+                         else f"{p:.2g}")
+                cells.append(f"{label}{shown}")
             per[s] = "; ".join(cells)
-        out.append({"key": d.key, "claim": d.claim, "source": d.source, "test": d.test, "expect": d.expect,
-                    "rivals": ", ".join(d.rivals), "margin": "" if d.margin is None else f"{d.margin:g} ({d.margin_source})",
+        tests = d.test if isinstance(d.test, dict) else {"": d.test}
+        rivals = d.rivals if isinstance(d.rivals, dict) else {"": d.rivals}
+        rivals_text = "; ".join((f"{v}: " if v else "") + (", ".join(r) if not isinstance(r, dict) else
+                                " / ".join(f"{s} {', '.join(x)}" for s, x in r.items())) for v, r in rivals.items() if r)
+        out.append({"key": d.key, "claim": d.claim, "source": d.source,
+                    "test": "; ".join((f"{v}: " if v else "") + t for v, t in tests.items()), "expect": d.expect,
+                    "rivals": rivals_text, "margin": "" if d.margin is None else f"{d.margin:g} ({d.margin_source})",
                     "at_convergence": d.at_convergence, "p_min": per, "note": d.note})
     return out

@@ -85,6 +85,8 @@ CH5_ALL_METHODS = CH5_CORE_METHODS + CH5_OTHER_METHODS
 CH5_OTHER_MIXINGS = ("none", "fixed", "ucb", "improvement")
 #: the sigma sweep: factors applied to Table 5.1's Sigma_theta, for ``poms`` and ``poms-pinv``
 CH5_SWEEP_FACTORS = (0.1, 10.0)
+#: the tasks of the mixing study at full scale, as in thesis Fig. 5.4: the Kicker in its mixed-scale version
+MIXING_ENVS = ("walker", "kicker-mixed", "striker2d", "panda")
 #: the first seed of the small-budget studies (their runs are independent of the core's seeds 0, 1, ...)
 SMALL_SEED = 100
 
@@ -119,8 +121,8 @@ class Chapter5Plan:
     ``core-<env>``: :data:`CH5_CORE_METHODS` on the Kicker and the 2D-Striker, each at its own budget,
     >= 3 seeds; ``small``: every method (:data:`CH5_ALL_METHODS`) on both, one seed, a small budget;
     ``pairs``: PoMS and MAPE-Iso on the other tasks; ``mixing``: PoMS with each of
-    :data:`CH5_OTHER_MIXINGS` on the Kicker (where the thesis finds region mixing best) and the 2D-Striker
-    (on par) (the ``small`` PoMS run is the region-based one); ``mixed``:
+    :data:`CH5_OTHER_MIXINGS` on the mixed-scale Kicker (thesis Fig. 5.4b, where it finds region mixing
+    best) and the 2D-Striker (on par) (the ``small`` PoMS run is the region-based one); ``mixed``:
     PoMS and PoMS-PCA on the mixed-scale Kicker (§5.4.1); ``sweep``: ``poms`` and ``poms-pinv`` at
     Table 5.1's Sigma_theta times :data:`CH5_SWEEP_FACTORS`; ``param-noise``: PoMS with Sigma_theta read
     as a variance for its parameter-space children. The small-budget studies share one budget and
@@ -172,7 +174,7 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
         envs = ("walker", "kicker", "striker2d", "panda")
         small = _budget(core, seeds=1)
         studies = [Study("core-tasks", envs, CH5_ALL_METHODS, n, core),
-                   Study("mixing", envs, ("poms",), n, core, tuple({"mixing": m} for m in CH5_OTHER_MIXINGS)),
+                   Study("mixing", MIXING_ENVS, ("poms",), n, core, tuple({"mixing": m} for m in CH5_OTHER_MIXINGS)),
                    Study("mixed", ("walker-mixed", "kicker-mixed"), ("poms", "poms-pca"), n, core)]
     else:
         striker = _budget(core, iterations_per_loop=core.iterations_per_loop // 2) if scale == "book" else core
@@ -181,7 +183,7 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
                    Study("core-striker2d", ("striker2d",), CH5_CORE_METHODS, n, striker),
                    Study("small", ("kicker", "striker2d"), CH5_ALL_METHODS, 1, small, first_seed=SMALL_SEED),
                    Study("pairs", ("walker", "panda"), ("poms", "mape-iso"), 1, small, first_seed=SMALL_SEED),
-                   Study("mixing", ("kicker", "striker2d"), ("poms",), 1, small,
+                   Study("mixing", ("kicker-mixed", "striker2d"), ("poms",), 1, small,
                          tuple({"mixing": m} for m in CH5_OTHER_MIXINGS), first_seed=SMALL_SEED),
                    Study("mixed", ("kicker-mixed",), ("poms", "poms-pca"), 1, small, first_seed=SMALL_SEED)]
     sigma = TABLE_5_1["kicker"][1]

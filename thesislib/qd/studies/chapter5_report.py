@@ -432,102 +432,179 @@ def _row_budget(evaluations, env):
     return (evals, THESIS_EVALUATIONS, "evaluations per run") if evals else None
 
 
+#: the thesis' state-of-the-art methods (§5.4.3): A4's rivals (PoMS-pinv is the book's own variant)
+SOTA_METHODS = ("mape-iso", "mape-isolinedd", "dde")
+#: the thesis' relative increase of PoMS's median coverage over the next best state-of-the-art method (A4)
+THESIS_A4_INCREASE = {"walker": 0.15, "kicker": 0.09}
+#: Fig. 5.8's trend of the elites' average fitness by task, in the thesis' words (§5.4.5)
+FIG_5_8 = {"kicker": ("up", "a slight upwards trend of the fitness"),
+           "striker2d": ("up", "a slight upwards trend of the fitness"),
+           "walker": ("down", "clear fitness deterioration"),
+           "panda": ("constant", "mostly constant average fitness values")}
+
+
+def relative_increase(poms, rivals: dict, paired: bool, draws: int = 2000) -> tuple[float, float, float, str]:
+    """A4's quantity: PoMS's median coverage over the next best rival's median, minus 1, with a 95 %
+    percentile bootstrap interval over the seeds (resampled jointly when ``paired``; a fixed seed, so
+    the interval is the same on every machine); returns ``(increase, low, high, next_best)``."""
+    rng = np.random.default_rng(20240540)
+    a = np.asarray(poms, float)
+    rs = {k: np.asarray(v, float) for k, v in rivals.items()}
+    nxt = max(rs, key=lambda k: np.median(rs[k]))
+    point = float(np.median(a) / max(np.median(rs[nxt]), 1e-12) - 1)
+    boot = np.empty(draws)
+    for i in range(draws):
+        if paired:
+            idx = rng.integers(0, a.size, a.size)
+            top = max(np.median(v[idx]) for v in rs.values())
+            boot[i] = np.median(a[idx]) / max(top, 1e-12) - 1
+        else:
+            top = max(np.median(v[rng.integers(0, v.size, v.size)]) for v in rs.values())
+            boot[i] = np.median(a[rng.integers(0, a.size, a.size)]) / max(top, 1e-12) - 1
+    low, high = np.percentile(boot, [2.5, 97.5])
+    return point, float(low), float(high), nxt
+
+
 def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluations=None, paired=False,
-                  precomputed=False):
+                  precomputed=False, source="core"):
     """The core comparison's coverage claims on ``envs`` into ``table``, from the per-seed final
     coverages ``final_of[(env, m)]`` of ``methods``; ``label`` marks the rows of another scale,
     ``measured`` says where the runs come from, ``evaluations`` is the runs' budget (for the
-    convergence claim and every row's budget: a number, or ``{env: number}``); ``precomputed`` marks the rows
-    as computed from a committed results file. ``paired``: the i-th run of every method
-    started from the same initial population (the same seed), so method-against-method comparisons
-    are paired by seed (Wilcoxon signed ranks); the thesis' own §5.4.4 test stays unpaired
+    convergence claims and every row's budget: a number, or ``{env: number}``); ``precomputed`` marks the rows
+    as computed from a committed results file; ``source`` is the variant of the rows' designs
+    (:mod:`thesislib.claims.designs.ch5`: ``core``, or a committed file's name). ``paired``: the i-th run
+    of every method started from the same initial population (the same seed), so method-against-method
+    comparisons are paired by seed (Wilcoxon signed ranks); the thesis' own §5.4.4 test stays unpaired
     (Mann-Whitney-Wilcoxon), as the thesis ran it.
 
-    * A1, all tasks but the Strikers: PoMS beats *each* other method (:func:`thesislib.claims.best`).
-    * §5.4.4: each latent-space method of the comparison covers more than MAPE-Iso (the thesis'
-      own test; its p is the largest of the pairs, as the thesis reports it).
+    Rows as the thesis frames them (issue 40):
+
+    * A1, every task but the 2D-Striker: PoMS covers more than MAPE-Iso.
+    * §5.4.4, the Kicker and the Panda: each latent-space method of the comparison covers more than
+      MAPE-Iso (the thesis reports the highest p of the pairs); the Walker: PoMS alone (p = 0.047).
+      A claim at convergence.
     * §5.3.3.1: the two Jacobian scalings perform alike (equivalence within 10 %).
-    * A4: PoMS at least 5 % above each other method (bipedal tasks) / on par with each (Strikers).
-    * §5.4.4, Strikers: all methods converge to the same coverage (a claim at convergence).
+    * A4, the bipedal tasks: PoMS above each state-of-the-art method (so above the next best), with
+      the relative increase over the next best and its interval beside the thesis' 15 % / 9 %; the
+      Strikers: on par with each (at convergence).
+    * §5.4.4, the 2D-Striker: every method converges to MAPE-Iso's coverage (at convergence).
     """
-    others = [m for m in methods if m != "poms"]
+    if source == "core" and not paired:
+        source = "core-unpaired"
+    variant = source
     for e in envs:
         values = {m: final_of[(e, m)] for m in methods}
-        row = {"budget": _row_budget(evaluations, e), "precomputed": precomputed}
-        names_all = ", ".join(others)
-        if e not in STRIKERS:
-            table.add(f"A1{label}: PoMS reaches the highest coverage on {e}", "Fig. 5.3",
-                      claims.best(values, "poms", paired=paired, **PCT),
-                      measured=f"final coverage; against each of {names_all}{measured}", **row)
+        row = {"budget": _row_budget(evaluations, e), "precomputed": precomputed, "variant": variant}
+        if e != "striker2d" and "mape-iso" in methods:
+            table.add(f"A1{label}: PoMS reaches a higher coverage than MAPE-Iso on {e}", "Fig. 5.3, §5.4.4 A1",
+                      claims.compare(values["poms"], values["mape-iso"], ">", paired=paired, names=("PoMS", "MAPE-Iso"),
+                                     **PCT),
+                      measured=f"final coverage{measured}", design="ch5.A1", **row)
         latent = [m for m in LATENT_METHODS if m in methods]
-        if "mape-iso" in methods and latent and e not in STRIKERS:
+        if "mape-iso" in methods and latent and e in ("kicker", "panda"):
             missing = [m for m in LATENT_METHODS if m not in methods]
             thesis_p = max(mann_whitney(values[m], values["mape-iso"]) for m in latent)
             table.add(f"§5.4.4{label}: each latent-space method covers more than MAPE-Iso on {e}",
-                      f"one-sided Mann-Whitney-Wilcoxon, highest p of PoMS, MAPE-IsoLineDD and DDE against "
-                      f"MAPE-Iso: p = {THESIS_LATENT_VS_ISO_P[e]:g}" + (" (PoMS alone: 0.047)" if e == "walker" else ""),
+                      f"one-sided Mann-Whitney-Wilcoxon at convergence, highest p of PoMS, MAPE-IsoLineDD and DDE "
+                      f"against MAPE-Iso: p = {THESIS_LATENT_VS_ISO_P[e]:g}",
                       claims.all_of({m: claims.compare(values[m], values["mape-iso"], ">", names=(m, "MAPE-Iso"), **PCT)
                                      for m in latent}, what=f"{', '.join(latent)} against MAPE-Iso"),
                       measured=f"final coverage{measured}"
                       + (f"; {', '.join(missing)} not in this comparison" if missing else "")
-                      + f"; {_thesis_test(thesis_p, 'highest of the pairs')}", **row)
+                      + f"; {_thesis_test(thesis_p, 'highest of the pairs')}", design="ch5.5.4.4", **row)
+        elif "mape-iso" in methods and "poms" in methods and e == "walker":
+            table.add(f"§5.4.4{label}: PoMS covers more than MAPE-Iso on {e}",
+                      "one-sided Mann-Whitney-Wilcoxon at convergence: PoMS p = 0.047 (the other latent methods: "
+                      "inconclusive, highest p 0.25)",
+                      claims.compare(values["poms"], values["mape-iso"], ">", names=("PoMS", "MAPE-Iso"), **PCT),
+                      measured=f"final coverage{measured}; "
+                               f"{_thesis_test(mann_whitney(values['poms'], values['mape-iso']), 'PoMS against MAPE-Iso')}",
+                      design="ch5.5.4.4-walker", **row)
         if "poms-pinv" in methods:
             table.add(f"§5.3.3.1{label}: both Jacobian scalings achieve similar performance on {e}",
                       "§5.3.3.1 (eq. 5.7 and its pseudo-inverse)",
                       claims.similar(values["poms"], values["poms-pinv"], tolerance=SIMILAR,
                                      names=("eq. 5.7", "pseudo-inverse"), **PCT),
                       measured=f"final coverage; the pseudo-inverse form at eq. 5.7's median decoded step{measured}",
-                      **row)
-        if e not in STRIKERS:
-            table.add(f"A4{label}: PoMS is well above (here: at least 5 %) every other method in median coverage "
-                      f"on {e}", "§5.4.4: Walker +15 %, Kicker +9 % over the next best",
-                      claims.all_of({m: claims.compare(values["poms"], [1.05 * v for v in values[m]], ">",
-                                                       names=("PoMS", f"1.05 × {m}"), paired=paired, **PCT)
-                                     for m in others},
-                                    what="PoMS against 1.05 × each other method"),
-                      measured=f"final coverage{measured}", **row)
-        else:
-            table.add(f"A4{label}: PoMS is on par with every other method on {e}", "§5.4.4: on par on the Strikers",
+                      design="ch5.5.3.3.1", **row)
+        sota = [m for m in SOTA_METHODS if m in methods]
+        absent = [m for m in SOTA_METHODS if m not in methods]
+        if e not in STRIKERS and sota:
+            inc, low, high, nxt = relative_increase(values["poms"], {m: values[m] for m in sota}, paired)
+            thesis = THESIS_A4_INCREASE.get(e)
+            where = ("" if thesis is None else
+                     f"; the thesis' {100 * thesis:.0f} % is {'inside' if low <= thesis <= high else 'outside'} the interval")
+            table.add(f"A4{label}: PoMS covers more than the next best state-of-the-art method on {e}",
+                      "§5.4.4 A4: +15 % (Walker) and +9 % (Kicker) median coverage over the next best",
+                      claims.all_of({m: claims.compare(values["poms"], values[m], ">", names=("PoMS", m), paired=paired,
+                                                       **PCT) for m in sota},
+                                    what="PoMS against each state-of-the-art method"),
+                      measured=f"final coverage; relative increase over the next best ({nxt}) {100 * inc:+.0f} % "
+                               f"(95 % bootstrap interval {100 * low:+.0f} % to {100 * high:+.0f} %){where}"
+                               + (f"; {', '.join(absent)} not in this comparison" if absent else "") + measured,
+                      design="ch5.A4", **row)
+        elif sota:
+            table.add(f"A4{label}: PoMS is on par with the state-of-the-art methods on {e}",
+                      "§5.4.4 A4: on par in both Striker environments at convergence",
                       claims.all_of({m: claims.similar(values["poms"], values[m], tolerance=SIMILAR,
-                                                       names=("PoMS", m), **PCT) for m in others},
-                                    what=f"PoMS within ±{SIMILAR:.0%} of each other method"),
-                      measured=f"final coverage{measured}", **row)
-            top = max(methods, key=lambda m: median(values[m]))
-            low = min(methods, key=lambda m: median(values[m]))
-            lead = claims.compare(values[top], values[low], ">", names=(top, low), **PCT)
-            evals = evaluations.get(e) if isinstance(evaluations, dict) else evaluations
+                                                       names=("PoMS", m), **PCT) for m in sota},
+                                    what=f"PoMS within ±{SIMILAR:.0%} of each state-of-the-art method"),
+                      measured=f"final coverage" + (f"; {', '.join(absent)} not in this comparison" if absent else "")
+                               + measured, design="ch5.A4-strikers", **row)
+        if e == "striker2d" and "mape-iso" in methods:
+            others = [m for m in methods if m != "mape-iso"]
+            spread = ", ".join(f"{m} {median(values[m]):.2f} %" for m in methods)
             table.add(f"§5.4.4{label}: all methods converge to the same coverage on {e}",
                       f"§5.4.4: p = {THESIS_LATENT_VS_ISO_P[e]:g}, \"all approaches converging to the same value\"",
-                      claims.similar(values[top], values[low], tolerance=SIMILAR, names=(top, low),
-                                     budget=(evals, THESIS_EVALUATIONS) if evals else None, **PCT),
-                      measured=f"highest against lowest median; at this budget {top} leads {low}: "
-                               f"{lead.summary.split(';')[0]}, {lead.verdict} (p = {lead.p:.2g}){measured}; "
-                               f"{_thesis_test(mann_whitney(values[top], values[low]), f'{top} against {low}')}",
-                      **row)
+                      claims.all_of({m: claims.similar(values[m], values["mape-iso"], tolerance=SIMILAR,
+                                                       names=(m, "MAPE-Iso"), **PCT) for m in others},
+                                    what=f"each method within ±{SIMILAR:.0%} of MAPE-Iso"),
+                      measured=f"final coverage, medians: {spread}{measured}; "
+                               f"{_thesis_test(max(mann_whitney(values[m], values['mape-iso']) for m in others), 'highest p against MAPE-Iso')}",
+                      design="ch5.5.4.4-converge", **row)
 
 
-def quality_rows(table, trend_of, envs, methods, label="", measured="", evaluations=None, precomputed=False):
-    """The Fig. 5.8 claim on ``envs`` into ``table``: the elites' average fitness shows no upward trend
-    (fitness is not what the search maximises). ``trend_of[(env, m)]``: per-run relative changes from
-    :func:`fitness_trend`; every run of ``methods`` is one unit, and the claim holds if their change is
-    significantly below a rise of 10 %. ``evaluations`` and ``precomputed``: as for :func:`coverage_rows`."""
+def quality_rows(table, trend_of, envs, methods, label="", measured="", evaluations=None, precomputed=False,
+                 source="core", paired=True):
+    """The Fig. 5.8 claims on ``envs`` into ``table`` (:data:`FIG_5_8`, in the thesis' words): on the
+    Kicker and the 2D-Striker a slight upward trend of the elites' average fitness, on the Walker a
+    deterioration, on the Panda a constant value. ``trend_of[(env, m)]``: per-run relative changes from
+    :func:`fitness_trend` (each run against its own initial archive); each of the thesis' methods in
+    ``methods`` is tested against no change (signed ranks over its runs), joined over the methods
+    (Holm). ``source``, ``evaluations`` and ``precomputed``: as for :func:`coverage_rows`; ``paired``
+    False names the unpaired variant of the core's design (runs read from elsewhere)."""
+    variant = "core-unpaired" if source == "core" and not paired else source
+    thesis_methods = [m for m in methods if m != "poms-pinv"]
     for e in envs:
-        units = [v for m in methods for v in trend_of[(e, m)]]
-        per_method = ", ".join(f"{m} {100 * median(trend_of[(e, m)]):+.0f} %" for m in methods)
-        table.add(f"The elites' average fitness shows no upward trend on {e}{label}",
-                  "Fig. 5.8 (\"no upward trend, as the fitness is not maximised\")",
-                  claims.compare([100 * v for v in units], 10.0, "<", names=("change of the average fitness",
-                                                                            "a 10 % rise"), unit=" %", fmt=".0f",
-                                 per="runs"),
-                  measured=f"from the initial archive to the end, every run of {', '.join(methods)}; medians: "
-                           f"{per_method}{measured}", budget=_row_budget(evaluations, e), precomputed=precomputed)
+        if e not in FIG_5_8:
+            continue
+        kind, words = FIG_5_8[e]
+        per_method = ", ".join(f"{m} {100 * median(trend_of[(e, m)]):+.0f} %" for m in thesis_methods)
+        change = {m: [100 * v for v in trend_of[(e, m)]] for m in thesis_methods}
+        names = lambda m: (f"{m}: change of the average fitness", "no change")  # noqa: E731
+        if kind == "constant":
+            evidence = claims.all_of({m: claims.similar(change[m], 0.0, tolerance=10.0, relative=False, unit=" %",
+                                                        fmt=".0f", per="runs", names=names(m))
+                                      for m in thesis_methods}, what="each method within ±10 % of no change")
+            claim = f"The elites' average fitness stays about constant on {e}{label}"
+        else:
+            expect = ">" if kind == "up" else "<"
+            evidence = claims.all_of({m: claims.compare(change[m], 0.0, expect, unit=" %", fmt=".0f", per="runs",
+                                                        names=names(m)) for m in thesis_methods},
+                                     what=f"each method's change {'above' if kind == 'up' else 'below'} zero")
+            claim = (f"The elites' average fitness shows a slight upward trend on {e}{label}" if kind == "up" else
+                     f"The elites' average fitness deteriorates on {e}{label}")
+        table.add(claim, f"Fig. 5.8, §5.4.5 (\"{words}\")", evidence,
+                  measured=f"from the initial archive to the end of each run, per method; medians: "
+                           f"{per_method}{measured}", budget=_row_budget(evaluations, e), precomputed=precomputed,
+                  design=f"ch5.fig5.8-{kind}", variant=variant)
 
 
 def core_rows(table, final_of, trend_of, envs, methods, label="", measured="", evaluations=None, paired=False,
-              precomputed=False):
+              precomputed=False, source="core"):
     """The core comparison's claims rows (A1, §5.4.4, §5.3.3.1, A4, Fig. 5.8) on ``envs``:
     :func:`coverage_rows` and :func:`quality_rows`."""
     coverage_rows(table, final_of, envs, methods, label=label, measured=measured, evaluations=evaluations,
-                  paired=paired, precomputed=precomputed)
+                  paired=paired, precomputed=precomputed, source=source)
     quality_rows(table, trend_of, envs, methods, label=label, measured=measured, evaluations=evaluations,
-                 precomputed=precomputed)
+                 precomputed=precomputed, source=source, paired=paired)

@@ -223,6 +223,10 @@ def diagnosis_figure(groups: dict, evaluations: int):
     return fig
 
 
+#: seeds per variant of the diagnosis (its rows' design, thesislib.claims.designs.ch5): a row waits for all of them
+DIAGNOSIS_SEEDS = 5
+
+
 def diagnosis_rows(table, groups: dict, evaluations: int, measured: str = "", budget=None) -> dict:
     """The diagnosis' rows into ``table``, each variant's coverage at ``evaluations`` paired by seed:
 
@@ -250,14 +254,15 @@ def diagnosis_rows(table, groups: dict, evaluations: int, measured: str = "", bu
             if ref not in cov or (key == "poms" and label == poms):
                 continue
             seeds = sorted(set(cov[label]) & set(cov[ref]))
-            if len(seeds) < 1:
+            if len(seeds) < DIAGNOSIS_SEEDS:  # judged once complete, as its design declares
                 continue
             a, b = [cov[label][s] for s in seeds], [cov[ref][s] for s in seeds]
             ev = claims.compare(a, b, ">", paired=True, names=(label, ref), **PCT)
             table.add(claim, "Fig. 5.3: PoMS above MAPE-Iso (Kicker: +9 % over the next best)" if key == "iso"
                       else "— (the book's question: does this ingredient close the gap?)", ev,
                       measured=f"coverage at {evaluations:,} evaluations, paired by seed ({len(seeds)} seeds) "
-                               f"against {ref}{measured}", self_check=key == "poms", budget=budget, precomputed=True)
+                               f"against {ref}{measured}", self_check=key == "poms", budget=budget, precomputed=True,
+                      design="ch5.diagnosis-A1" if key == "iso" else "ch5.diagnosis-raises", variant="diagnose")
             res[f"p_vs_{key}"], res[f"verdict_vs_{key}"] = ev.p, ev.verdict
             res[f"median_{key}"] = float(np.median(b))
             if key == "poms":
