@@ -164,11 +164,19 @@ def test_a_stop_size_study_runs_trains_and_summarises(tmp_path):
     assert all(e["size"] >= st.stop_size and e["evaluations"] < st.budget.evaluations for e in entries)
     assert all(set(e["models"]) == set(st.models) for e in entries if e["condition"] in st.studied)
     # its rows compare sizes after the fewest evaluations any collection ran, and give each one's evaluations
-    # to the stop size
-    from thesislib.claims import ClaimsTable
+    # to the stop size. A smoke study has fewer conditions and seeds than any declared design (the designs
+    # declare the committed files, tests/qd/test_chapter4_claims.py), so its rows are recorded, not judged:
+    # each names a chapter-4 design and the file as its variant
     from thesislib.qd.studies.chapter4_claims import evaluations_to, precomputed_rows, size_after
 
-    nums = precomputed_rows(ClaimsTable("ch3_test", scale="smoke"), entries, "ch4.json")
+    class Recorded(list):
+        def add(self, claim, thesis, evidence, **kw):
+            self.append((claim, kw))
+
+    rows = Recorded()
+    nums = precomputed_rows(rows, entries, "ch4.json")
+    assert rows and all(kw["design"].startswith("ch4.") and kw["variant"] == "ch4.json" and kw["precomputed"]
+                        for _, kw in rows)
     common = min(e["evaluations"] for e in entries)
     assert nums["evaluations"] == common and nums["stop_size"] == st.stop_size
     for e in entries:
