@@ -305,3 +305,11 @@ def test_the_registry_declares_every_design_once_with_its_smallest_p():
     assert len({r["key"] for r in rows}) == len(rows)
     for r in rows:
         assert set(r["p_min"]) == {"smoke", "book", "full"}
+
+
+def test_large_unpaired_samples_do_not_overflow_the_smallest_p():
+    big = np.linspace(0.0, 1.0, 600)
+    ev = compare(big + 0.5, big, ">")
+    assert ev.verdict == "holds" and ev.p_min == 0.0
+    assert similar(big, big, tolerance=0.5).verdict == "holds"
+    assert Design("t.big", "large", "x", "unpaired", ">", units={"": 600}).p_min("book") == 0.0

@@ -18,10 +18,17 @@ import math
 import numpy as np
 from scipy.stats import rankdata
 
-__all__ = ["permutation_p_unpaired", "permutation_p_signed"]
+__all__ = ["permutation_p_unpaired", "permutation_p_signed", "inverse_binomial"]
 
 _MAX_ENUMERATE = 200_000  # permutations enumerated exactly; more are sampled (fixed seed)
 _SAMPLES = 20_000
+
+
+def inverse_binomial(N: int, n: int) -> float:
+    """``1 / C(N, n)``, the smallest p of an unpaired rank test with ``n`` of ``N`` units, as a float (0.0
+    where it underflows: beyond about 515 units a side ``1 / C(N, n)`` cannot be divided in floats)."""
+    total = math.comb(int(N), int(n))
+    return 1.0 / total if total < 1e300 else 0.0
 
 
 def permutation_p_unpaired(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
@@ -38,7 +45,7 @@ def permutation_p_unpaired(a: np.ndarray, b: np.ndarray) -> tuple[float, float, 
         rng = np.random.default_rng(0)
         sums = np.array([rng.permutation(ranks)[:n].sum() for _ in range(_SAMPLES)])
         ge, le, count = (sums >= observed - 1e-9).sum() + 1, (sums <= observed + 1e-9).sum() + 1, _SAMPLES + 1
-    return ge / count, le / count, 1.0 / total
+    return ge / count, le / count, inverse_binomial(N, n)
 
 
 def permutation_p_signed(d: np.ndarray) -> tuple[float, float, float]:

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .statistics import permutation_p_signed, permutation_p_unpaired
+from .statistics import inverse_binomial, permutation_p_signed, permutation_p_unpaired
 
 __all__ = ["VERDICTS", "ALPHA", "Evidence", "compare", "all_of", "best", "similar", "exact", "beyond_budget",
            "seeds_needed", "holm"]
@@ -420,7 +420,7 @@ def similar(a, b, tolerance: float, *, names: tuple[str, str] = ("a", "b"), unit
     else:
         def test(shift):
             return permutation_p_unpaired(A, B + shift)[:2]
-        p_min = 1.0 / math.comb(A.size + B.size, A.size)
+        p_min = inverse_binomial(A.size + B.size, A.size)
         seeds = f"{A.size} vs {_count(B.size, per)}" if A.size != B.size else f"{_count(A.size, per)} each"
         spread = f"ranges {_range(A, fmt, unit)} vs {_range(B, fmt, unit)}"
     if dropped:

@@ -25,9 +25,9 @@ smallest p exceeds 0.05 is *undecidable* at that scale: no data could make it ho
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
+from ..statistics import inverse_binomial
 from ..verdicts import ALPHA
 
 __all__ = ["Design", "TESTS", "DESIGNS", "get", "check", "rows"]
@@ -150,7 +150,7 @@ class Design:
             return None
         if test in ("unpaired", "equivalence"):
             a, b = n if isinstance(n, (tuple, list)) else (n, n)
-            return 1.0 / math.comb(int(a) + int(b), int(a))
+            return inverse_binomial(int(a) + int(b), int(a))
         return 0.5 ** int(n)
 
     def decidable(self, scale: str, variant: str = "") -> bool:
