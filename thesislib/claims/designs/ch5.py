@@ -4,7 +4,8 @@ Variants name where a row's runs come from: ``core`` (the core comparison this b
 and the 2D-Striker at smoke and book scale, every task at full), ``core-unpaired`` (the same, read from
 ``THESISLIB_RUNS`` runs that do not share initial populations), ``pairs`` (PoMS and MAPE-Iso on the other
 tasks, one seed), ``small`` (the one-seed studies), and the committed files under ``book/precomputed/`` by
-name (``kicker-5x``: 5 seeds of the core methods on the Kicker at 100,500 evaluations, paired by seed).
+name (``kicker-5x``: 5 seeds of the core methods on the Kicker at 100,500 evaluations, paired by seed;
+``thesis-kicker``: the thesis' budget, declared before its runs).
 
 The thesis' rivals: its state-of-the-art methods are MAPE-Iso, MAPE-IsoLineDD and DDE (§5.4.3); PoMS-pinv is
 the book's own variant and never a rival of a thesis claim. The notebook judges the core comparison's methods
@@ -17,7 +18,9 @@ from __future__ import annotations
 from . import Design
 
 _CORE = {"smoke": 2, "book": 5, "full": 5}
-_FILES = {"kicker-5x": 5}
+#: committed files: kicker-5x (issue 35: 5 seeds at 100,500 evaluations); thesis-kicker (issue 41, declared before
+#: its runs: PoMS, MAPE-Iso and DDE, 5 seeds each, at least 1,002,000 evaluations per run, paired by seed)
+_FILES = {"kicker-5x": 5, "thesis-kicker": 5}
 _CORE_UNITS = {"core": _CORE, "core-unpaired": _CORE, **_FILES}
 _CORE_TESTS = {"core": "paired", "core-unpaired": "unpaired", **{k: "paired" for k in _FILES}}
 _SOTA = ("mape-iso", "dde")
