@@ -256,30 +256,30 @@ def _fill(app, doctree, docname):
 
 
 class ClaimsDesignsDirective(SphinxDirective):
-    """``claims-designs``: the registry of designs (:mod:`thesislib.claims.designs`) as a table: each
-    row's test, direction, rivals, margin and its source, whether it is a claim at convergence, and
-    the smallest p it can reach at each scale (above 0.05: undecidable at that scale)."""
+    """``claims-designs``: the registry of designs (:mod:`thesislib.claims.designs`), one line per design:
+    the thesis' claim, where it says it, the test, direction, rivals, margin and its source, whether it
+    is a claim at convergence, and the smallest p it can reach at each scale (above 0.05: undecidable
+    at that scale). A list, so that it wraps in the column on any screen."""
 
     has_content = False
 
     def run(self):
         from thesislib.claims import designs
 
-        cells = ("key", "claim", "source", "test", "expect", "rivals", "margin", "at_convergence")
-        head = "".join(f"<th>{h}</th>" for h in ("design", "the thesis' claim", "where", "test", "direction", "rivals",
-                                                  "margin (where it comes from)", "at convergence", "smallest p: smoke",
-                                                  "book", "full"))
-        body = []
+        items = []
         for r in designs.rows():
-            tds = [html.escape(str(r[c])) if c != "at_convergence" else ("yes" if r[c] else "") for c in cells]
-            tds += [html.escape(r["p_min"][s] or "—") for s in ("smoke", "book", "full")]
+            meta = [f"test: {r['test']}" + (f" ({r['expect']})" if r["expect"] else "")]
+            meta += [f"rivals: {r['rivals']}"] if r["rivals"] else []
+            meta += [f"margin: {r['margin']}"] if r["margin"] else []
+            meta += ["at convergence"] if r["at_convergence"] else []
+            meta.append("smallest p: " + "; ".join(f"{s} {r['p_min'][s] or '—'}" for s in ("smoke", "book", "full")))
             note = f'<br><small>{html.escape(r["note"])}</small>' if r["note"] else ""
-            body.append(f'<tr id="design-{html.escape(r["key"].replace(".", "-"))}"><td><code>{tds[0]}</code></td>'
-                        f"<td>{tds[1]}{note}</td>" + "".join(f"<td>{t}</td>" for t in tds[2:]) + "</tr>")
-        table = (f'<div class="claims-matrix-wrap"><table class="claims-matrix claims-designs"><caption>Every claims '
-                 f"row's design, declared in thesislib/claims/designs before the runs it judges ({len(body)} designs)"
-                 f"</caption><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table></div>")
-        return [nodes.raw("", table, format="html")]
+            items.append(f'<li id="design-{html.escape(r["key"].replace(".", "-"))}"><code>{html.escape(r["key"])}'
+                         f"</code> {html.escape(r['claim'])} <small>({html.escape(r['source'])})</small><br>"
+                         f'<span class="claim-meta">{html.escape(" · ".join(meta))}</span>{note}</li>')
+        body = (f'<div class="claims-designs"><p>{len(items)} designs, declared in thesislib/claims/designs before the '
+                f'runs they judge:</p><ul class="designs-list">{"".join(items)}</ul></div>')
+        return [nodes.raw("", body, format="html")]
 
 
 def setup(app):

@@ -118,10 +118,11 @@ def built_book(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def scale_of_build(built_book) -> str:
     text = (built_book / "book" / "reproduction.html").read_text(encoding="utf-8")
-    for scale in ("smoke", "book", "full"):
-        if f"{scale} scale" in text:
-            return scale
-    pytest.fail("the reproduction page names no scale")
+    # the claims matrix names each chapter's scale ("... (book)"); the designs table below it names every scale
+    found = set(re.findall(r"</a> \((smoke|book|full)\)</th>", text))
+    if len(found) != 1:
+        pytest.fail(f"the reproduction page's claims matrix names no single scale: {sorted(found)}")
+    return found.pop()
 
 
 @pytest.fixture(scope="module")
