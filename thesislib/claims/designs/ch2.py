@@ -7,7 +7,7 @@ of paths at every scale; ``N_OBS_SETS`` observation sets for the posterior-std r
 ``N_DESIGN_SEEDS`` random designs for the uncertainty-sampling row (3 / 20 / 50).
 """
 
-from . import Design
+from .base import Design
 
 #: batches the up-crossing counts of each lengthscale are judged in (N_PATHS / 20 paths each)
 N_BATCHES = 20

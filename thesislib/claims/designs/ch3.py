@@ -8,7 +8,7 @@ seeds of the 5-link study (12 / 300 / 300 trials); the 5-link sensitivity study 
 of 2 / 4 / 4 kernel settings (``sweep`` off at smoke scale).
 """
 
-from . import Design
+from .base import Design
 
 _SMALL = {"smoke": 2, "book": 10, "full": 20}  # budget().seeds_small
 _TWO_LINK = {"smoke": 1, "book": 3, "full": 5}  # budget().seeds_2link

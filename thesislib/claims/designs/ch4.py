@@ -15,7 +15,7 @@ Each row's direction (``expect``) is the thesis'; the thresholds of the rows aga
 ``margin`` (in the row's unit: cells, or orders of magnitude of T), each with where it comes from.
 """
 
-from . import Design
+from .base import Design
 
 #: the seeds of the notebook's collections per scale (chapter4.collection_budget)
 _BUILD = {"smoke": 1, "book": 2, "full": 5}

@@ -15,7 +15,7 @@ too, but only the all-methods figure shows it (a known gap, said in the rows' "n
 
 from __future__ import annotations
 
-from . import Design
+from .base import Design
 
 _CORE = {"smoke": 2, "book": 5, "full": 5}
 #: committed files: kicker-5x (issue 35: 5 seeds at 100,500 evaluations); thesis-kicker (issue 41, declared before

@@ -6,7 +6,7 @@ book / full scale. A reader who changes the seeds declares a design of their own
 (``claims.designs.Design(...)``, passed as ``design=``) before the runs.
 """
 
-from . import Design
+from .base import Design
 
 DESIGNS: tuple[Design, ...] = (
     Design(
