@@ -323,3 +323,12 @@ def test_calls_of_other_studies_into_one_folder_plan_their_union():
                      "kicker/poms-rerun/seed-0", "kicker/poms-thesis-shape/seed-0", "kicker/poms-thesis-shape/seed-1"]
     old = {"calls": [{}, {"plan": one}], **two}  # a call recorded before calls kept their plan: the folder's last
     assert len(planned_jobs(old)) == 5 and planned_jobs({"calls": [{}]}) is None
+
+
+def test_a_shown_command_hides_the_folders_of_the_machine_that_ran_it():
+    from thesislib.qd.io.precomputed import shown_command
+
+    assert shown_command({"command": "python -m thesislib chapter5 --out /work/runs/diag --run"}) == \
+        "python -m thesislib chapter5 --out RUNS --run"
+    assert shown_command({"command": "python -m thesislib summarise --runs=/x/k5 --out book/precomputed/k.json"}) == \
+        "python -m thesislib summarise --runs RUNS --out book/precomputed/k.json"

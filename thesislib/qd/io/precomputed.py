@@ -21,6 +21,7 @@ import fcntl
 import json
 import os
 import platform
+import re
 import shlex
 import subprocess
 import threading
@@ -39,7 +40,7 @@ from .runs import load_runs, run_name, summary_name
 
 __all__ = ["PROVENANCE", "FORMAT", "SUMMARY_FORMAT", "PrecomputedError", "machine", "settings_differ", "commit",
            "Call", "CALL_STATES", "heartbeat_seconds", "record_call", "wall_seconds", "write", "read", "load_checked",
-           "missing_runs"]
+           "missing_runs", "shown_command"]
 
 PROVENANCE = "provenance.json"
 #: the format of a ``provenance.json`` (and of the first chapter-5 summary files)
@@ -366,6 +367,13 @@ def load_checked(path: Path, fmt, command: str) -> dict:
                                f"expected {' or '.join(map(repr, allowed))}")
     _check_provenance(data.get("provenance"), path, command=command)
     return data
+
+
+def shown_command(call: dict) -> str:
+    """A recorded call's command as a reader is shown it: the runs folders of the machine that ran it
+    (``--out`` of a run, ``--runs``) become ``RUNS``, so a page never prints another machine's paths
+    (``--out`` naming the summary file, ``*.json``, stays)."""
+    return re.sub(r"(--(?:out|runs))[ =](?!\S+\.json\b)\S+", r"\1 RUNS", call["command"])
 
 
 def read(path) -> tuple[list[dict], dict]:
