@@ -326,9 +326,10 @@ def _plan_record(plan, args) -> dict:
             "budget_factor_multiplies": "loops", "seeds": plan.studies[0].seeds if plan.studies else 0}
 
 
-def _planned_jobs5(prov_path: Path):
-    """The jobs the calls recorded in ``prov_path`` planned (:func:`~thesislib.qd.studies.chapter5.planned_jobs`)."""
-    return planned_jobs(json.loads(prov_path.read_text(encoding="utf-8"))) if prov_path.exists() else None
+def _planned_jobs5(prov_path: Path, studies=None):
+    """The jobs the calls recorded in ``prov_path`` planned (:func:`~thesislib.qd.studies.chapter5.planned_jobs`),
+    of ``studies`` only if given."""
+    return planned_jobs(json.loads(prov_path.read_text(encoding="utf-8")), studies) if prov_path.exists() else None
 
 
 def cmd_summarise(args) -> int:
@@ -338,8 +339,12 @@ def cmd_summarise(args) -> int:
         if args.merge and kind not in ("chapter4", None):  # None: no provenance, which write names
             raise PrecomputedError(f"--merge adds the collections of a chapter-4 study made in parts; {args.runs} "
                                    "is not a chapter-4 runs folder")
+        if args.study and (kind == "chapter4" or args.merge or not prov.exists()):
+            raise PrecomputedError(f"--study writes some studies of a chapter-5 runs folder; {args.runs} is not one "
+                                   "with a recorded plan")
         out = (ch4_files.write(args.runs, args.out, merge=args.merge) if kind == "chapter4" or args.merge
-               else write(args.runs, args.out, jobs=_planned_jobs5(prov)))
+               else write(args.runs, args.out, jobs=_planned_jobs5(prov),
+                          keep=_planned_jobs5(prov, args.study) if args.study else None, studies=args.study))
     except (PrecomputedError, RunsError, ValueError) as err:
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
@@ -435,6 +440,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--merge", action="store_true",
                    help="chapter 4, a study run to a stop size: add this folder's finished collections to those "
                    "--out holds (a study made in parts, on several machines or sessions)")
+    s.add_argument("--study", action="append", default=None, metavar="NAME",
+                   help="chapter 5: only the runs of this study of the folder's plan (repeatable; one folder "
+                   "committed as several files, each under the size limit)")
     return parser
 
 

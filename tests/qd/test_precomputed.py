@@ -9,7 +9,7 @@ import pytest
 
 from thesislib.cli import main
 from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan, planned_jobs, select
-from thesislib.qd.io.precomputed import PrecomputedError, missing_runs, read, settings_differ
+from thesislib.qd.io.precomputed import PrecomputedError, file_studies, missing_runs, read, settings_differ
 from thesislib.qd.io.runs import load_runs, run_name
 from thesislib.paths import REPO_ROOT
 
@@ -76,7 +76,7 @@ def test_committed_summaries_match_their_provenance(path):
     if path is None:
         pytest.skip("no precomputed results are committed yet (book/precomputed/ is empty)")
     runs, prov = read(path)
-    jobs = {run_name(c): (c, n) for c, n in planned_jobs(prov)}  # files written before issue 21: iterations
+    jobs = {run_name(c): (c, n) for c, n in planned_jobs(prov, file_studies(path))}  # before issue 21: iterations
     missing = missing_runs(path)  # a study made in parts lists the runs it does not hold yet
     assert len(runs) + len(missing) == len(jobs) and set(missing) <= set(jobs)
     for r in runs:
@@ -310,6 +310,20 @@ def test_a_chapter5_study_made_in_parts_lists_what_it_lacks(tmp_path, capsys):
     assert all(r["loops"] == study.budget.loops for r in got)
     assert [c["command"].endswith("--loops 1 --run") for c in prov["calls"]] == [True, False]
     assert all(e["operators"] is not None for r in got for e in r["log"])  # the counts are in the file
+    # a second study into the same folder; each file holds the studies it names, and lacks only theirs
+    control = ["chapter5", "--scale", "smoke", "--study", "diagnose-control", "--seeds", "1", "--out", str(runs)]
+    assert main(control + ["--loops", "1", "--run"]) == 0
+    part = tmp_path / "diagnose-shape.json"
+    assert main(["summarise", "--runs", str(runs), "--study", "diagnose-shape", "--out", str(part)]) == 0
+    assert "holds every run of its plan" in capsys.readouterr().out
+    assert sorted(r["variant"] for r in read(part)[0]) == ["thesis-shape", "thesis-shape"]
+    assert file_studies(part) == ["diagnose-shape"] and file_studies(out) is None
+    assert main(["summarise", "--runs", str(runs), "--study", "diagnose-control", "--out", str(out)]) == 2
+    assert "none of its runs has finished the loops of its plan yet (1 to go)" in capsys.readouterr().err
+    assert main(["summarise", "--runs", str(runs), "--out", str(out)]) == 0  # the whole folder: 2 held, 1 missing
+    assert "lacks 1 runs of its plan" in capsys.readouterr().out and missing_runs(out) == ["kicker/poms-rerun/seed-0"]
+    assert main(["summarise", "--runs", str(runs), "--study", "diagnose", "--out", str(out)]) == 2
+    assert "study 'diagnose': the folder's recorded plans hold diagnose-shape, diagnose-control" in capsys.readouterr().err
 
 
 def test_calls_of_other_studies_into_one_folder_plan_their_union():
@@ -323,6 +337,9 @@ def test_calls_of_other_studies_into_one_folder_plan_their_union():
                      "kicker/poms-rerun/seed-0", "kicker/poms-thesis-shape/seed-0", "kicker/poms-thesis-shape/seed-1"]
     old = {"calls": [{}, {"plan": one}], **two}  # a call recorded before calls kept their plan: the folder's last
     assert len(planned_jobs(old)) == 5 and planned_jobs({"calls": [{}]}) is None
+    assert [run_name(c) for c, _ in planned_jobs(prov, ["diagnose-control"])] == ["kicker/poms-rerun/seed-0"]
+    with pytest.raises(ValueError, match="study 'nope': the folder's recorded plans hold diagnose-control, diagnose-shape"):
+        planned_jobs(prov, ["nope"])
 
 
 def test_a_shown_command_hides_the_folders_of_the_machine_that_ran_it():

@@ -40,14 +40,15 @@ from .runs import load_runs, run_name, summary_name
 
 __all__ = ["PROVENANCE", "FORMAT", "SUMMARY_FORMAT", "PrecomputedError", "machine", "settings_differ", "commit",
            "Call", "CALL_STATES", "heartbeat_seconds", "record_call", "wall_seconds", "write", "read", "load_checked",
-           "missing_runs", "shown_command"]
+           "missing_runs", "file_studies", "shown_command"]
 
 PROVENANCE = "provenance.json"
 #: the format of a ``provenance.json`` (and of the first chapter-5 summary files)
 FORMAT = 1
 #: chapter-5 summary files: 2 stores each run's log by column and, where every behaviour value is a
 #: float32 (the Box2D tasks' positions), those values as the shortest decimals of their float32s (exact;
-#: flagged per run), a quarter smaller than format 1; :func:`read` reads both
+#: flagged per run), a quarter smaller than format 1; :func:`read` reads both. Either may carry
+#: ``"missing"`` (a study made in parts) and ``"studies"`` (some studies of its folder's plan)
 SUMMARY_FORMAT = 2
 _SUMMARY_READS = (FORMAT, SUMMARY_FORMAT)
 _CALL_KEYS = {"command": str, "commit": str, "started": str, "finished": str, "wall_seconds": float,
@@ -279,13 +280,19 @@ def _expanded(run: dict, fmt: int) -> dict:
     return run
 
 
-def write(runs_folder, out, jobs=None) -> Path:
+def write(runs_folder, out, jobs=None, keep=None, studies=None) -> Path:
     """Summarise every run under ``runs_folder`` with its provenance into the JSON file ``out``.
 
     ``jobs``: the plan's ``[(RunConfig, loops), ...]`` (the command line rebuilds them from the
     provenance). With them, a study made in parts can be committed before it ends: only the runs that
     finished their loops are written, the others (unfinished or not started) are listed under
-    ``"missing"`` by name (:func:`missing_runs`); a run the plan does not hold is an error."""
+    ``"missing"`` by name (:func:`missing_runs`); a run the plan does not hold is an error.
+    ``keep``: a part of ``jobs``, the jobs of the plan's ``studies`` (their names, recorded in the file as
+    ``"studies"``): only its runs are written and only its runs can be missing (one folder's studies in
+    several files, each under the size limit; :func:`file_studies`)."""
+    if (keep is None) != (studies is None) or (keep is not None and jobs is None):
+        raise ValueError("write: keep (the jobs of some studies of the plan) goes with their names, studies, "
+                         "and with the plan's jobs")
     runs_folder = Path(runs_folder)
     prov_path = runs_folder / PROVENANCE
     if not prov_path.exists():
@@ -300,6 +307,9 @@ def write(runs_folder, out, jobs=None) -> Path:
         stray = sorted(set(summary_name(r) for r in runs) - set(planned))
         if stray:
             raise PrecomputedError(f"{runs_folder} holds runs its provenance's plan does not: {', '.join(stray)}")
+        if keep is not None:
+            planned = {run_name(c): n for c, n in keep}
+            runs = [r for r in runs if summary_name(r) in planned]
         runs = [r for r in runs if r["loops"] >= planned[summary_name(r)]]
         missing = sorted(set(planned) - {summary_name(r) for r in runs})
         if not runs:
@@ -307,11 +317,17 @@ def write(runs_folder, out, jobs=None) -> Path:
                                    f"({len(missing)} to go)")
     data = {"format": SUMMARY_FORMAT, "provenance": provenance,
             "written": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-            "runs": [_jsonable(r) for r in runs], **({"missing": missing} if missing else {})}
+            "runs": [_jsonable(r) for r in runs], **({"missing": missing} if missing else {}),
+            **({"studies": list(studies)} if studies is not None else {})}
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out, json.dumps(data, separators=(",", ":")))
     return out
+
+
+def file_studies(path) -> list[str] | None:
+    """The studies of its folder's plan a file holds (written with ``summarise --study``), ``None`` for all."""
+    return load_checked(Path(path), _SUMMARY_READS, "chapter5").get("studies")
 
 
 def missing_runs(path) -> list[str]:

@@ -281,11 +281,14 @@ def chapter5_jobs(plan: Chapter5Plan) -> list[tuple[RunConfig, int]]:
     return jobs
 
 
-def planned_jobs(provenance: dict) -> list[tuple[RunConfig, int]] | None:
+def planned_jobs(provenance: dict, studies=None) -> list[tuple[RunConfig, int]] | None:
     """The jobs of the plans a runs folder's ``chapter5 --run`` calls ran (``provenance.json`` as a dict):
     each call records its plan, and a study made in parts (calls of other studies into one folder)
     plans their union, each run at the most loops any plan gives it. Calls recorded before calls kept
-    their own plan count with the folder's last plan; ``None`` if no plan is recorded at all."""
+    their own plan count with the folder's last plan; ``None`` if no plan is recorded at all.
+
+    ``studies``: only the jobs of these studies of the plans (one folder's studies committed as several
+    files); a name no recorded plan holds is a ``ValueError`` that lists those it holds."""
     calls = provenance.get("calls", [])
     plans = [c["plan"] for c in calls if "plan" in c]
     if "studies" in provenance and len(plans) < len(calls):
@@ -293,9 +296,18 @@ def planned_jobs(provenance: dict) -> list[tuple[RunConfig, int]] | None:
                                                  "seeds") if k in provenance})
     if not plans:
         return None
+    if studies is not None:
+        held = list(dict.fromkeys(name for plan in plans for name in plan["studies"]))
+        unknown = [name for name in studies if name not in held]
+        if unknown:
+            raise ValueError(f"study {', '.join(map(repr, unknown))}: the folder's recorded plans hold "
+                             f"{', '.join(held)}")
     jobs: dict[str, tuple[RunConfig, int]] = {}
     for plan in plans:
-        chosen = select(chapter5_plan(plan["scale"], seeds=plan["seeds"]), plan["studies"], plan["budget_factor"],
+        names = [name for name in plan["studies"] if studies is None or name in studies]
+        if not names:
+            continue
+        chosen = select(chapter5_plan(plan["scale"], seeds=plan["seeds"]), names, plan["budget_factor"],
                         plan.get("budget_factor_multiplies", "iterations"))
         for config, loops in chapter5_jobs(chosen):
             name = run_name(config)
