@@ -409,7 +409,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--run", action="store_true", help="run them here, one after another, instead of printing "
                    "(each call is recorded in --out/provenance.json: command, commit, dates, machine, wall time)")
     c.add_argument("--study", action="append", default=None,
-                   help="only this study of the plan (repeatable; e.g. core-kicker, sweep)")
+                   help="only this study of the plan (repeatable; e.g. core-kicker, sweep; run only when named: "
+                   "the diagnosis, diagnose-*, and the thesis' budget on the Kicker, thesis-kicker and thesis-kicker-book)")
     c.add_argument("--budget-factor", type=int, default=1,
                    help="times as many loops as the scale gives (each loop as long, the model retrained after "
                    "each, the same initial population)")

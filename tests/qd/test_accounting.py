@@ -17,8 +17,8 @@ from thesislib.qd.core.loop import initial_population_rng
 from thesislib.qd.io.checkpoints import resume
 from thesislib.qd.io.runs import run_name, summarise
 from thesislib.qd.methods.registry import METHOD_NAMES
-from thesislib.qd.studies.chapter5 import (DIAGNOSE_STUDIES, chapter5_jobs, chapter5_plan, select,
-                                           thesis_training)
+from thesislib.qd.studies.chapter5 import (DIAGNOSE_STUDIES, THESIS_KICKER_STUDIES, chapter5_jobs, chapter5_plan,
+                                           search_budget, select, thesis_kicker_budget, thesis_training)
 
 TINY = dict(env="striker2d", n_init=24, batch_size=8, iterations_per_loop=2,
             train=TrainConfig(lr=1e-3, max_epochs=5, min_epochs=2, window=2))
@@ -214,7 +214,7 @@ def test_the_variants_are_checked_and_named():
 def test_the_diagnosis_is_run_only_when_named(scale):
     plan = chapter5_plan(scale)
     assert not any(s.name.startswith("diagnose") for s in plan.studies)
-    assert [s.name for s in plan.on_demand] == list(DIAGNOSE_STUDIES)
+    assert [s.name for s in plan.on_demand] == list(DIAGNOSE_STUDIES) + list(THESIS_KICKER_STUDIES)
     diag = select(plan, list(DIAGNOSE_STUDIES))
     jobs = chapter5_jobs(diag)
     core = select(plan, ["core-kicker"], 5).core.budget
@@ -230,6 +230,30 @@ def test_the_diagnosis_is_run_only_when_named(scale):
     if scale == "book":
         assert shape.budget.n_init == 2000 and core.evaluations == 100_500 and shape.budget.evaluations == 102_000
         assert thesis_training(scale) == TrainConfig(lr=1e-5, max_epochs=20_000)
+
+
+@pytest.mark.parametrize("scale", ["smoke", "book"])
+def test_the_thesis_budget_on_the_kicker_runs_the_thesis_poms_beside_the_books(scale):
+    """Issue 41's plan: every method of a seed from one initial population at the thesis' loop shape;
+    PoMS as the thesis ran it (the authors' bookkeeping, the thesis' training) in the main study, the
+    book's PoMS and PoMS-pinv beside it at the same budget."""
+    plan = select(chapter5_plan(scale), list(THESIS_KICKER_STUDIES))
+    jobs = chapter5_jobs(plan)
+    budget = plan.study("thesis-kicker").budget
+    assert budget == thesis_kicker_budget(scale, seeds=search_budget(scale).seeds)
+    assert len({run_name(c) for c, _ in jobs}) == len(jobs) == 5 * budget.seeds
+    assert {(c.n_init, c.batch_size, c.iterations_per_loop, n) for c, n in jobs} == \
+        {(budget.n_init, budget.batch_size, budget.iterations_per_loop, budget.loops)}
+    main_ = {(c.method, c.bookkeeping, c.train.lr) for c, _ in chapter5_jobs(select(plan, ["thesis-kicker"]))
+             if c.method != "mape-iso"}
+    assert main_ == {("poms", "authors", thesis_training(scale).lr), ("dde", "book", search_budget(scale).lr)}
+    book = {(c.method, c.bookkeeping, c.train) for c, _ in chapter5_jobs(select(plan, ["thesis-kicker-book"]))}
+    assert {m for m, *_ in book} == {"poms", "poms-pinv"} and {b for _, b, _ in book} == {"book"}
+    assert {t.lr for *_, t in book} == {search_budget(scale).lr}
+    assert {c.seed for c, _ in jobs} == set(range(budget.seeds))
+    if scale == "book":
+        assert budget.evaluations == 1_002_000 and budget.iterations_per_loop * budget.batch_size == 20_000
+        assert "kicker/poms-authors-bookkeeping-thesis-budget/seed-4" in {run_name(c) for c, _ in jobs}
 
 
 def test_summaries_carry_their_training():

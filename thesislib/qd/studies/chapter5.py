@@ -22,7 +22,7 @@ from .plans import check_budget_factor, chosen_names, study_named
 __all__ = ["SearchBudget", "search_budget", "run_config", "run_search", "run_searches", "Study", "Chapter5Plan",
            "chapter5_plan", "select", "chapter5_jobs", "CH5_CORE_METHODS", "CH5_OTHER_METHODS", "CH5_ALL_METHODS",
            "CH5_OTHER_MIXINGS", "CH5_SWEEP_FACTORS", "SMALL_SEED", "THESIS_LOOP_EVALUATIONS", "DIAGNOSE_FACTOR",
-           "DIAGNOSE_STUDIES", "thesis_training", "planned_jobs"]
+           "DIAGNOSE_STUDIES", "thesis_training", "planned_jobs", "THESIS_KICKER_STUDIES", "thesis_kicker_budget"]
 
 
 @dataclass(frozen=True)
@@ -95,7 +95,8 @@ SMALL_SEED = 100
 class Study:
     """One comparison of chapter 5: every method on every environment, ``seeds`` seeds from
     ``first_seed`` on, at ``budget``; ``variants`` are RunConfig overrides, one run per variant
-    (``{}``: the method's defaults)."""
+    (``{}``: the method's defaults); ``per_method``: ``((method, overrides), ...)``, overrides of one
+    method's runs only, on top of the variant (PoMS's training in a comparison with MAPE-Iso)."""
 
     name: str
     envs: tuple[str, ...]
@@ -104,6 +105,11 @@ class Study:
     budget: SearchBudget
     variants: tuple[dict, ...] = ({},)
     first_seed: int = 0
+    per_method: tuple[tuple[str, dict], ...] = ()
+
+    def overrides(self, method: str, variant: dict) -> dict:
+        """The RunConfig overrides of ``method``'s runs of ``variant`` (one of :attr:`variants`)."""
+        return {**variant, **dict(self.per_method).get(method, {})}
 
     @property
     def runs(self) -> int:
@@ -129,7 +135,7 @@ class Chapter5Plan:
     seed (:data:`SMALL_SEED`), so each compares with the ``small`` run of its method.
 
     ``on_demand``: studies run only when named (:func:`select`; the notebook does not run them):
-    the diagnosis of :data:`DIAGNOSE_STUDIES`.
+    the diagnosis of :data:`DIAGNOSE_STUDIES` and the thesis' budget of :data:`THESIS_KICKER_STUDIES`.
     """
 
     scale: str
@@ -193,7 +199,39 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
                       first_seed=SMALL_SEED)]
     on_demand = () if scale == "full" else tuple(_diagnose_studies(
         scale, _budget(search_budget(scale), loops=search_budget(scale).loops * DIAGNOSE_FACTOR, seeds=n)))
+    on_demand += () if scale == "full" else tuple(_thesis_kicker_studies(scale, n))
     return Chapter5Plan(scale, tuple(studies), on_demand)
+
+
+#: the thesis' comparison on the Kicker at its budget (issue 41), in the order they are best run
+THESIS_KICKER_STUDIES = ("thesis-kicker", "thesis-kicker-book")
+
+
+def thesis_kicker_budget(scale: str, seeds: int = 5) -> SearchBudget:
+    """The thesis' budget of one Kicker run (§5.4.2): 2000 initial policies, then 50 loops of 100
+    iterations x 200 children, 1,002,000 evaluations, the model retrained after every loop, 5 seeds
+    (``smoke``: the same shape, tiny)."""
+    base = search_budget(scale)
+    if _scale.validate(scale) == "smoke":
+        return _budget(base, n_init=4 * base.n_init, iterations_per_loop=2 * base.iterations_per_loop, loops=3,
+                       seeds=seeds)
+    return _budget(base, n_init=2000, batch_size=200, iterations_per_loop=100, loops=50, seeds=seeds)
+
+
+def _thesis_kicker_studies(scale: str, seeds: int) -> list[Study]:
+    """The thesis' Kicker comparison at its budget (:func:`thesis_kicker_budget`; issue 41), each seed's
+    runs from one initial population.
+
+    ``thesis-kicker``: PoMS as the thesis ran it (the authors' bookkeeping and the thesis' training,
+    :func:`thesis_training`: what made the thesis' figures), MAPE-Iso and DDE; ``thesis-kicker-book``:
+    beside them, PoMS as the book runs it (the algorithms' wording, the book's training) and PoMS-pinv,
+    the book's correction at a matched step, on the same seeds and budget."""
+    budget = thesis_kicker_budget(scale, seeds)
+    label = {"label": "thesis-budget"}
+    thesis_poms = ("poms", {"bookkeeping": "authors", "train": thesis_training(scale)})
+    return [Study("thesis-kicker", ("kicker",), ("mape-iso", "dde", "poms"), seeds, budget, (label,),
+                  per_method=(thesis_poms,)),
+            Study("thesis-kicker-book", ("kicker",), ("poms", "poms-pinv"), seeds, budget, (label,))]
 
 
 #: the diagnosis studies run the core Kicker comparison's loops this many times (kicker-5x.json's budget)
@@ -272,7 +310,7 @@ def chapter5_jobs(plan: Chapter5Plan) -> list[tuple[RunConfig, int]]:
             for method in study.methods:
                 for variant in study.variants:
                     for seed in range(study.first_seed, study.first_seed + study.seeds):
-                        config = run_config(env, method, seed, study.budget, **variant)
+                        config = run_config(env, method, seed, study.budget, **study.overrides(method, variant))
                         name = run_name(config)
                         if name in names:
                             raise ValueError(f"two studies of the plan ({names[name]}, {study.name}) make run {name}")

@@ -467,7 +467,7 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
             per_loop = st.budget.batch_size * st.budget.iterations_per_loop
             spent = [0.0, 0.0, 0.0]  # evaluations, training, latent mutation
             for method in st.methods:
-                for variant in st.variants:
+                for variant in (st.overrides(method, v) for v in st.variants):
                     runs = st.seeds
                     row["runs"] += runs
                     row["evaluations"] += runs * st.budget.evaluations
