@@ -74,7 +74,7 @@ from .interrupts import Interrupted, stop_on_signals
 from .manifold import TrainConfig
 from .pool import WorkerLost
 from .qd.io.checkpoints import CheckpointError, read_state
-from .qd.io.precomputed import Call, PrecomputedError, write
+from .qd.io.precomputed import RESOLUTIONS, Call, PrecomputedError, write
 from .qd.io.precomputed import missing_runs as missing_runs5
 from .qd.io.runs import RunsError, run_name
 from .qd.methods.config import RunConfig
@@ -339,12 +339,13 @@ def cmd_summarise(args) -> int:
         if args.merge and kind not in ("chapter4", None):  # None: no provenance, which write names
             raise PrecomputedError(f"--merge adds the collections of a chapter-4 study made in parts; {args.runs} "
                                    "is not a chapter-4 runs folder")
-        if args.study and (kind == "chapter4" or args.merge or not prov.exists()):
-            raise PrecomputedError(f"--study writes some studies of a chapter-5 runs folder; {args.runs} is not one "
-                                   "with a recorded plan")
+        if (args.study or args.resolution != "iteration") and (kind == "chapter4" or args.merge or not prov.exists()):
+            raise PrecomputedError(f"--study and --resolution write the runs of a chapter-5 runs folder; {args.runs} "
+                                   "is not one with a recorded plan")
         out = (ch4_files.write(args.runs, args.out, merge=args.merge) if kind == "chapter4" or args.merge
                else write(args.runs, args.out, jobs=_planned_jobs5(prov),
-                          keep=_planned_jobs5(prov, args.study) if args.study else None, studies=args.study))
+                          keep=_planned_jobs5(prov, args.study) if args.study else None, studies=args.study,
+                          resolution=args.resolution))
     except (PrecomputedError, RunsError, ValueError) as err:
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
@@ -441,6 +442,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--merge", action="store_true",
                    help="chapter 4, a study run to a stop size: add this folder's finished collections to those "
                    "--out holds (a study made in parts, on several machines or sessions)")
+    s.add_argument("--resolution", choices=RESOLUTIONS, default="iteration",
+                   help="chapter 5: the logs' rows, one per iteration (default) or one per loop (events summed "
+                   "over the loop, the archive at its end: runs of 10^6 evaluations in a file under 5 MB)")
     s.add_argument("--study", action="append", default=None, metavar="NAME",
                    help="chapter 5: only the runs of this study of the folder's plan (repeatable; one folder "
                    "committed as several files, each under the size limit)")

@@ -10,7 +10,7 @@ from thesislib.evaluate import evaluate
 from thesislib.manifold import TrainConfig
 from thesislib.policies import init_uniform
 from thesislib.qd import MapElites, RunConfig, make_run, run_loops
-from thesislib.qd.core.accounting import COUNTS, count_by_kind, loop_rates
+from thesislib.qd.core.accounting import COUNTS, count_by_kind, loop_rates, per_loop
 from thesislib.qd.core.archive import AddStatus
 from thesislib.qd.core.emitters import IsoEmitter
 from thesislib.qd.core.loop import initial_population_rng
@@ -108,6 +108,25 @@ def test_counts_survive_a_checkpoint_and_old_logs_read_as_unknown(tmp_path):
     assert all(e.operators is None for e in old.log)
     assert loop_rates([e.to_dict() for e in old.log]) is None  # unknown, not zero
     assert loop_rates([{k: v for k, v in e.to_dict().items() if k != "operators"} for e in whole.log]) is None
+
+
+def test_a_log_at_loop_resolution_keeps_the_loops_counts_and_the_archive_at_their_ends():
+    """Issue 41's files: one row per loop, the same loop rates, events summed, the state of the loop's end."""
+    run = make_run(RunConfig(**dict(TINY, iterations_per_loop=3), **MODEL, method="poms", seed=2)).run_loops(3)
+    log = [e.to_dict() for e in run.log]
+    thin = per_loop(log)
+    assert [(e["loop"], e["iteration"]) for e in thin] == [(0, 0), (0, 3), (1, 6), (2, 9)]
+    assert thin[0] == log[0] and thin[-1]["evaluations"] == log[-1]["evaluations"]
+    for row in thin[1:]:
+        rows = [e for e in log if e["loop"] == row["loop"] and e["iteration"] > 0]
+        assert {k: row[k] for k in ("size", "coverage", "fitness_sum", "fitness_min")} == \
+            {k: rows[-1][k] for k in ("size", "coverage", "fitness_sum", "fitness_min")}
+        assert row["added"] == sum(e["added"] for e in rows) and row["failed"] == sum(e["failed"] for e in rows)
+        assert row["mixing_ratio"] == pytest.approx(np.mean([e["mixing_ratio"] for e in rows]))
+    assert sum(e["added"] for e in thin) == thin[-1]["size"] == len(run.archive.cells)  # new cells: the growth
+    assert loop_rates(thin) == loop_rates(log) and per_loop(thin) == thin
+    unknown = [dict(e, operators=None) for e in log]
+    assert all(e["operators"] is None for e in per_loop(unknown)) and loop_rates(per_loop(unknown)) is None
 
 
 def test_the_authors_bookkeeping_keeps_first_policies_and_trains_on_its_dataset():

@@ -11,6 +11,7 @@ from thesislib.cli import main
 from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan, planned_jobs, select
 from thesislib.qd.io.precomputed import PrecomputedError, file_studies, missing_runs, read, settings_differ
 from thesislib.qd.io.runs import load_runs, run_name
+from thesislib.qd.core.accounting import loop_rates
 from thesislib.paths import REPO_ROOT
 
 REPO = REPO_ROOT
@@ -318,6 +319,16 @@ def test_a_chapter5_study_made_in_parts_lists_what_it_lacks(tmp_path, capsys):
     assert "holds every run of its plan" in capsys.readouterr().out
     assert sorted(r["variant"] for r in read(part)[0]) == ["thesis-shape", "thesis-shape"]
     assert file_studies(part) == ["diagnose-shape"] and file_studies(out) is None
+    thin = tmp_path / "thin.json"  # a row per loop: the same loops' counts, the same final archive
+    assert main(["summarise", "--runs", str(runs), "--study", "diagnose-shape", "--resolution", "loop",
+                 "--out", str(thin)]) == 0
+    assert json.loads(thin.read_text())["resolution"] == "loop" and json.loads(part.read_text())["resolution"] == "iteration"
+    for a, b in zip(read(thin)[0], read(part)[0]):
+        assert len(a["log"]) == a["loops"] + 1 and a["log"][-1] == b["log"][-1] | {"added": a["log"][-1]["added"],
+               "replaced": a["log"][-1]["replaced"], "operators": a["log"][-1]["operators"],
+               "mixing_ratio": a["log"][-1]["mixing_ratio"], "failed": a["log"][-1]["failed"]}
+        assert loop_rates(a["log"]) == loop_rates(b["log"])
+        np.testing.assert_array_equal(a["values"], b["values"])
     assert main(["summarise", "--runs", str(runs), "--study", "diagnose-control", "--out", str(out)]) == 2
     assert "none of its runs has finished the loops of its plan yet (1 to go)" in capsys.readouterr().err
     assert main(["summarise", "--runs", str(runs), "--out", str(out)]) == 0  # the whole folder: 2 held, 1 missing

@@ -27,7 +27,7 @@ import numpy as np
 
 from .archive import AddStatus
 
-__all__ = ["COUNTS", "INITIAL", "count_by_kind", "loop_rates"]
+__all__ = ["COUNTS", "INITIAL", "count_by_kind", "loop_rates", "per_loop", "SUMMED", "AVERAGED"]
 
 #: the counts of one kind, in the order a row stores them
 COUNTS = ("made", "new", "replaced", "failed")
@@ -89,4 +89,50 @@ def loop_rates(log: list[dict]) -> list[dict] | None:
         for k in loop["kinds"].values():
             k["new_rate"] = k["new"] / k["made"] if k["made"] else float("nan")
             k["share"] = k["made"] / total if total else float("nan")
+    return out
+
+
+#: log fields that count events of an iteration: a loop's row holds their sum over its iterations
+SUMMED = ("added", "replaced", "failed", "operators")
+#: log fields that set an iteration's operators: a loop's row holds their mean over its iterations
+AVERAGED = ("mixing_ratio",)
+
+
+def per_loop(log: list[dict]) -> list[dict]:
+    """A run's log at loop resolution: the initial batch's row (iteration 0) as it is, then one row per
+    loop, with the archive after the loop's last iteration (``iteration``, ``evaluations``, ``size``,
+    ``coverage``, the fitness fields: the last row's), the events of its iterations summed
+    (:data:`SUMMED`; ``operators`` per kind, ``None`` if any row has none) and the mixing ratio averaged
+    (:data:`AVERAGED`, NaN-aware). :func:`loop_rates` gives the same on it as on ``log``; a log already
+    at loop resolution comes back equal."""
+    out: list[dict] = [dict(e) for e in log if e.get("iteration", 0) == 0]
+    groups: list[list[dict]] = []
+    for e in log:
+        if e.get("iteration", 0) == 0:
+            continue
+        if not groups or groups[-1][0]["loop"] != e["loop"]:
+            groups.append([])
+        groups[-1].append(e)
+    for rows in groups:
+        row = dict(rows[-1])
+        for key in SUMMED:
+            if key not in row:
+                continue
+            if key == "operators":
+                if any(r[key] is None for r in rows):
+                    row[key] = None
+                    continue
+                total: dict[str, list[int]] = {}
+                for r in rows:
+                    for name, counts in r[key].items():
+                        acc = total.setdefault(name, [0] * len(counts))
+                        total[name] = [a + int(c) for a, c in zip(acc, counts)]
+                row[key] = total
+            else:
+                row[key] = int(sum(r[key] for r in rows))
+        for key in AVERAGED:
+            if key in row:
+                values = np.array([r[key] for r in rows], dtype=np.float64)
+                row[key] = float(np.nanmean(values)) if np.isfinite(values).any() else float("nan")
+        out.append(row)
     return out

@@ -36,11 +36,12 @@ from ... import dispatch
 from ...interrupts import Interrupted
 from ...files import atomic_write_text
 from ...paths import REPO_ROOT
+from ..core.accounting import per_loop
 from .runs import load_runs, run_name, summary_name
 
 __all__ = ["PROVENANCE", "FORMAT", "SUMMARY_FORMAT", "PrecomputedError", "machine", "settings_differ", "commit",
            "Call", "CALL_STATES", "heartbeat_seconds", "record_call", "wall_seconds", "write", "read", "load_checked",
-           "missing_runs", "file_studies", "shown_command"]
+           "missing_runs", "file_studies", "shown_command", "RESOLUTIONS"]
 
 PROVENANCE = "provenance.json"
 #: the format of a ``provenance.json`` (and of the first chapter-5 summary files)
@@ -48,7 +49,8 @@ FORMAT = 1
 #: chapter-5 summary files: 2 stores each run's log by column and, where every behaviour value is a
 #: float32 (the Box2D tasks' positions), those values as the shortest decimals of their float32s (exact;
 #: flagged per run), a quarter smaller than format 1; :func:`read` reads both. Either may carry
-#: ``"missing"`` (a study made in parts) and ``"studies"`` (some studies of its folder's plan)
+#: ``"missing"`` (a study made in parts) and ``"studies"`` (some studies of its folder's plan); files
+#: since issue 41 say their logs' ``"resolution"`` (``iteration``, or ``loop``: a row per loop)
 SUMMARY_FORMAT = 2
 _SUMMARY_READS = (FORMAT, SUMMARY_FORMAT)
 _CALL_KEYS = {"command": str, "commit": str, "started": str, "finished": str, "wall_seconds": float,
@@ -280,7 +282,11 @@ def _expanded(run: dict, fmt: int) -> dict:
     return run
 
 
-def write(runs_folder, out, jobs=None, keep=None, studies=None) -> Path:
+#: the resolutions a summary's logs can have (:func:`write`)
+RESOLUTIONS = ("iteration", "loop")
+
+
+def write(runs_folder, out, jobs=None, keep=None, studies=None, resolution: str = "iteration") -> Path:
     """Summarise every run under ``runs_folder`` with its provenance into the JSON file ``out``.
 
     ``jobs``: the plan's ``[(RunConfig, loops), ...]`` (the command line rebuilds them from the
@@ -289,7 +295,12 @@ def write(runs_folder, out, jobs=None, keep=None, studies=None) -> Path:
     ``"missing"`` by name (:func:`missing_runs`); a run the plan does not hold is an error.
     ``keep``: a part of ``jobs``, the jobs of the plan's ``studies`` (their names, recorded in the file as
     ``"studies"``): only its runs are written and only its runs can be missing (one folder's studies in
-    several files, each under the size limit; :func:`file_studies`)."""
+    several files, each under the size limit; :func:`file_studies`).
+    ``resolution``: ``"iteration"`` (every log row) or ``"loop"`` (a row per loop,
+    :func:`~thesislib.qd.core.accounting.per_loop`; runs of 10^6 evaluations in a file under 5 MB),
+    recorded in the file as ``"resolution"``."""
+    if resolution not in RESOLUTIONS:
+        raise ValueError(f"resolution must be one of {', '.join(RESOLUTIONS)}; got {resolution!r}")
     if (keep is None) != (studies is None) or (keep is not None and jobs is None):
         raise ValueError("write: keep (the jobs of some studies of the plan) goes with their names, studies, "
                          "and with the plan's jobs")
@@ -317,7 +328,8 @@ def write(runs_folder, out, jobs=None, keep=None, studies=None) -> Path:
                                    f"({len(missing)} to go)")
     data = {"format": SUMMARY_FORMAT, "provenance": provenance,
             "written": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-            "runs": [_jsonable(r) for r in runs], **({"missing": missing} if missing else {}),
+            "runs": [_jsonable(dict(r, log=per_loop(r["log"])) if resolution == "loop" else r) for r in runs],
+            "resolution": resolution, **({"missing": missing} if missing else {}),
             **({"studies": list(studies)} if studies is not None else {})}
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -132,6 +132,9 @@ def thesis_reading(rs) -> dict | None:
       parameter-space children where more cells are found), ``rho_runs`` how many runs have it below 0;
     * ``latent_rate`` / ``parameter_rate``: the median over runs of each kind's new cells per 100
       children over the whole run.
+
+    On logs at loop resolution (``summarise --resolution loop``) a row is a loop: ``early`` is then the
+    first 10 % of the loops, and ``rho``, which needs the iterations within a loop, is NaN.
     """
     if kind_rates(rs) is None:
         return None
