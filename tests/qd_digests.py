@@ -5,7 +5,7 @@ machine with the numeric pins of :mod:`thesislib.dispatch` (issue 19; each entry
 differs from the history below it), and the history: under ``digests`` the digests recorded before
 the quality-diversity core was refactored (issue 11, at commit fc2d6d7, on one CPU, unpinned), under
 ``changed`` the runs whose algorithm changed on purpose since, each with its new digest and why.
-``tests/test_qd_regression.py`` recomputes them all; ``tests/test_dispatch.py`` recomputes them under
+``tests/qd/test_regression.py`` recomputes them all; ``tests/test_dispatch.py`` recomputes them under
 the code paths other CPUs would pick. ``REVERTS`` undo the deliberate changes, so a test can show
 that undoing exactly one gives the earlier archive back.
 

@@ -178,7 +178,7 @@ def test_numpy_loaded_first_is_reported_in_one_line():
                          timeout=120)
     lines = out.stderr.strip().splitlines()
     assert out.returncode == 0 and len(lines) == 1
-    assert "numpy was imported before thesislib" in lines[0] and "tests/test_qd_regression.py" in lines[0]
+    assert "numpy was imported before thesislib" in lines[0] and "tests/qd/test_regression.py" in lines[0]
     quiet = subprocess.run([sys.executable, "-c", "import thesislib, numpy"], env=env, capture_output=True, text=True,
                            timeout=120)
     assert quiet.returncode == 0 and quiet.stderr.strip() == ""

@@ -256,7 +256,7 @@ def report(stream=None, quick: bool = False) -> list[str]:
     if found and enabled() and not _state["reported"]:
         _state["reported"] = True
         print(f"thesislib: results may differ from the book's: {'; '.join(found)}. Tests that will differ: "
-              "tests/test_qd_regression.py, tests/test_dispatch.py (see thesislib.dispatch)",
+              "tests/qd/test_regression.py, tests/test_dispatch.py (see thesislib.dispatch)",
               file=stream or sys.stderr)
     return found
 
