@@ -69,6 +69,7 @@ from pathlib import Path
 
 from . import dispatch
 from . import scale as _scale
+from .envs.registry import ENGINES
 from .executors import open_executor
 from .interrupts import Interrupted, stop_on_signals
 from .manifold import TrainConfig
@@ -142,7 +143,8 @@ def cmd_run(args) -> int:
             if config is not None and (out / "state.json").exists():  # before any worker starts
                 raise CheckpointError(f"{out} already holds a checkpoint; use --resume to continue it")
             with _executor(args) as executor:
-                run = start_or_resume(out, config, loops, executor, args.scale, progress=True)
+                run = start_or_resume(out, config, loops, executor, args.scale, progress=True,
+                                      engine=args.engine if args.resume else None)
     except Interrupted as stop:
         print(f"\nthesislib: stopped by {stop}; {_checkpoint_line(out)}. Continue with:\n"
               f"  python -m thesislib run --out {out} --resume", file=sys.stderr)
@@ -188,6 +190,8 @@ def cmd_chapter5(args) -> int:
     jobs = chapter5_jobs(plan)
     if args.loops is not None:  # a pilot: the same runs, stopped early (the command without --loops continues them)
         jobs = [(config, min(loops, args.loops)) for config, loops in jobs]
+    if args.engine is not None:  # the same runs, stepped by another engine (the same bits: not in their names)
+        jobs = [(dataclasses.replace(config, engine=args.engine), loops) for config, loops in jobs]
     root = Path(args.out)
     if args.estimate:
         print(estimate_chapter5(plan, args.workers, dask=bool(args.scheduler), runs_folder=root).text())
@@ -323,7 +327,8 @@ def _chapter4_jobs(plan, wanted=None) -> list:
 def _plan_record(plan, args) -> dict:
     """What ``provenance.json`` says about the plan a ``chapter5 --run`` call ran."""
     return {"scale": plan.scale, "studies": [st.name for st in plan.studies], "budget_factor": args.budget_factor,
-            "budget_factor_multiplies": "loops", "seeds": plan.studies[0].seeds if plan.studies else 0}
+            "budget_factor_multiplies": "loops", "seeds": plan.studies[0].seeds if plan.studies else 0,
+            "engine": args.engine or RunConfig.engine}
 
 
 def _planned_jobs5(prov_path: Path, studies=None):
@@ -412,6 +417,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--study", action="append", default=None,
                    help="only this study of the plan (repeatable; e.g. core-kicker, sweep; run only when named: "
                    "the diagnosis, diagnose-*, and the thesis' budget on the Kicker, thesis-kicker and thesis-kicker-book)")
+    c.add_argument("--engine", choices=ENGINES, default=None,
+                   help="how every run steps its episodes (default: compiled, the fastest; the same evaluations "
+                   "on every engine, so a run may resume on another)")
     c.add_argument("--budget-factor", type=int, default=1,
                    help="times as many loops as the scale gives (each loop as long, the model retrained after "
                    "each, the same initial population)")

@@ -35,6 +35,26 @@ def test_a_killed_and_resumed_run_equals_an_uninterrupted_one(tmp_path, method):
     assert not any("loop-0001" in p.name for p in tmp_path.iterdir())
 
 
+def test_a_run_chooses_its_engine_and_may_resume_on_another(tmp_path):
+    """RunConfig.engine (issue 42): the engines give the same bits, so a run checkpointed on one resumes
+    on another to the archive of an uninterrupted run; the checkpoint records the engine last used."""
+    with pytest.raises(ValueError, match="engine must be one of compiled, lean, gymnasium; got 'box2d'"):
+        RunConfig(**TINY, **MODEL, engine="box2d")
+    cfg = RunConfig(**TINY, **MODEL, method="poms", seed=5)
+    whole = make_run(cfg).run_loops(2)
+    lean = RunConfig(**TINY, **MODEL, method="poms", seed=5, engine="lean")
+    first = run_loops(make_run(lean), 1, tmp_path)
+    assert first.engine == "lean" and json.loads((tmp_path / "state.json").read_text())["config"]["engine"] == "lean"
+    resumed = run_loops(resume(tmp_path, expect=cfg, engine="compiled"), 2, tmp_path)
+    assert resumed.engine == "compiled" and resumed.config == cfg
+    _same(whole, resumed)
+    assert json.loads((tmp_path / "state.json").read_text())["config"]["engine"] == "compiled"
+    state = json.loads((tmp_path / "state.json").read_text())  # a checkpoint written before the field
+    del state["config"]["engine"]
+    (tmp_path / "state.json").write_text(json.dumps(state))
+    assert resume(tmp_path).config.engine == "compiled"
+
+
 def test_logs_record_the_mixing_ratio():
     run = make_run(RunConfig(**TINY, **MODEL, mixing="fixed", seed=1)).run_loops(1)
     ratios = [e.mixing_ratio for e in run.log[1:]]

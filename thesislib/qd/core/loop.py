@@ -22,7 +22,7 @@ from typing import Callable
 import numpy as np
 import torch
 
-from ...envs.registry import env_class, env_info
+from ...envs.registry import ENGINES, env_class, env_info
 from ...evaluate import evaluate
 from ...policies import init_glorot, init_uniform
 from ...seeding import make_rng
@@ -78,19 +78,24 @@ class MapElites:
         torch_threads: torch threads while :meth:`run_loops` trains and mutates.
         initial_add_condition: the add condition of the initial batch, if not the archive's (the
             authors' code builds its first archive from each cell's first policy: ``timing-first``).
+        engine: how episodes are stepped (:data:`~thesislib.envs.registry.ENGINES`; all give the same
+            evaluations).
     """
 
     def __init__(self, env: str, emitter, add_condition: str = "fitness", batch_size: int = 200, n_init: int = 2000,
                  init: str = "uniform", seed: int = 0, executor=None, *, iterations_per_loop: int = 100,
                  retraining: Retraining | None = None, rng: np.random.Generator | None = None,
                  archive_rng: np.random.Generator | None = None, init_rng: np.random.Generator | None = None,
-                 torch_threads: int = 1, initial_add_condition: str | None = None):
+                 torch_threads: int = 1, initial_add_condition: str | None = None, engine: str = "compiled"):
         if init not in ("uniform", "glorot"):
             raise ValueError(f"init must be 'uniform' or 'glorot'; got {init!r}")
         for name, v in (("batch_size", batch_size), ("n_init", n_init), ("iterations_per_loop", iterations_per_loop)):
             if int(v) < 1:
                 raise ValueError(f"{name} must be a positive integer; got {v!r}")
+        if engine not in ENGINES:
+            raise ValueError(f"engine must be one of {', '.join(ENGINES)}; got {engine!r}")
         self.info = env_info(env)
+        self.engine = engine
         self.emitter = emitter
         self.batch_size, self.n_init, self.init = int(batch_size), int(n_init), init
         self.iterations_per_loop = int(iterations_per_loop)
@@ -142,7 +147,7 @@ class MapElites:
 
     def _evaluate_and_add(self, params, parents, t0: float) -> tuple[LogEntry, np.ndarray]:
         t1 = time.perf_counter()
-        batch = evaluate(self.info.name, params, self.executor, trace=False)
+        batch = evaluate(self.info.name, params, self.executor, engine=self.engine, trace=False)
         t2 = time.perf_counter()
         condition = self.initial_add_condition if not self.iteration else None
         status = self.archive.add(params, batch.cells, batch.descriptors, batch.fitness, self.iteration, parents,

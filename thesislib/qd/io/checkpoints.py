@@ -20,6 +20,7 @@ atomic writer, :func:`thesislib.files.atomic_write`.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 from pathlib import Path
 
@@ -131,26 +132,30 @@ def _state(run, tag: str) -> dict:
     }
 
 
-def resume(folder, executor=None, expect=None):
+def resume(folder, executor=None, expect=None, engine: str | None = None):
     """Continue the run checkpointed in ``folder``; ``expect`` (a RunConfig), when given, must match its
-    method and environment. Returns a :class:`~thesislib.qd.core.loop.MapElites`."""
+    method and environment; ``engine``: step its episodes on this engine rather than the checkpoint's
+    (they give the same evaluations; the next checkpoint records it). Returns a
+    :class:`~thesislib.qd.core.loop.MapElites`."""
     folder = Path(folder)
     path = folder / "state.json"
     state = read_state(path)
 
     try:
-        return _restore(folder, path, state, executor, expect)
+        return _restore(folder, path, state, executor, expect, engine)
     except (CheckpointError, ArchiveError):
         raise
     except (KeyError, TypeError, ValueError, IndexError) as err:  # a field missing or of the wrong kind
         raise damaged(path, err) from None
 
 
-def _restore(folder: Path, path: Path, state: dict, executor, expect) -> MapElites:
+def _restore(folder: Path, path: Path, state: dict, executor, expect, engine: str | None = None) -> MapElites:
     if state.get("version") != CHECKPOINT_VERSION:
         raise CheckpointError(f"{path}: checkpoint version {state.get('version')!r}, this thesislib "
                               f"reads version {CHECKPOINT_VERSION}")
-    config = RunConfig.from_dict(state["config"])
+    config = RunConfig.from_dict(state["config"])  # a checkpoint written before the engine field: compiled
+    if engine is not None:
+        config = dataclasses.replace(config, engine=engine)
     if expect is not None and (expect.method != state["method"] or expect.env != state["env"]):
         raise CheckpointError(f"{path} is a {state['method']} run on {state['env']}, not "
                               f"{expect.method} on {expect.env}")

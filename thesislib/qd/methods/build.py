@@ -40,6 +40,7 @@ def make_run(config: RunConfig, executor=None) -> MapElites:
                     config.n_init, method.init, config.seed, executor, iterations_per_loop=config.iterations_per_loop,
                     retraining=retraining, rng=make_rng(config.seed, "poms", config.env, config.method),
                     archive_rng=make_rng(config.seed, "poms-archive", config.env), torch_threads=config.torch_threads,
-                    initial_add_condition="timing-first" if config.bookkeeping == "authors" else None)
+                    initial_add_condition="timing-first" if config.bookkeeping == "authors" else None,
+                    engine=config.engine)
     run.config = config
     return run

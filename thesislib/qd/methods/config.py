@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, fields
 
-from ...envs.registry import env_info
+from ...envs.registry import ENGINES, env_info
 from ...manifold import TrainConfig
 from ..core.archive import ADD_CONDITIONS
 from ..core.latent import SCALINGS
@@ -79,6 +79,11 @@ class RunConfig:
     torch_threads: int = field(default=1, metadata=_doc(
         "torch threads while the run trains and mutates: float reductions depend on it, so it is part of the "
         "run's identity (1: the same archive on any machine)"))
+    engine: str = field(default="compiled", metadata=_doc(
+        "how episodes are stepped (thesislib.envs.registry): compiled (the fastest; the lean engine where it is "
+        "not built), lean, or gymnasium (step by step, with rendering, for debugging a task). All three give "
+        "bit-identical evaluations, so the engine is not part of the run's identity: a run may resume on "
+        "another", ENGINES))
 
     def __post_init__(self):
         env_info(self.env)
@@ -89,6 +94,8 @@ class RunConfig:
             if isinstance(v, bool) or not isinstance(v, int) or v < (0 if name == "seed" else 1):
                 raise ValueError(f"{name} must be a {'non-negative' if name == 'seed' else 'positive'} integer; "
                                  f"got {v!r}")
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {', '.join(ENGINES)}; got {self.engine!r}")
         if self.add_condition not in ADD_CONDITIONS:
             raise ValueError(f"add_condition must be one of {', '.join(ADD_CONDITIONS)}; got {self.add_condition!r}")
         if m.uses_model:

@@ -33,18 +33,20 @@ def check_stop_size(stop_size):
 
 
 def start_or_resume(folder, config: RunConfig | None, loops: int | None, executor=None, scale: str | None = None,
-                    progress: bool = False, build: Callable = make_run, stop_size: int | None = None) -> MapElites:
+                    progress: bool = False, build: Callable = make_run, stop_size: int | None = None,
+                    engine: str | None = None) -> MapElites:
     """Run ``config`` for ``loops`` loops in ``folder``, checkpointing after each; with ``config=None``,
     continue the checkpoint in ``folder`` up to ``loops`` (default: the loops it was started for).
     ``build(config, executor)`` makes a new run (default :func:`~thesislib.qd.methods.build.make_run`;
     chapter 4's collections name their random streams their own way). ``stop_size``: a new run stops
     early once its archive holds that many elites (:attr:`MapElites.stop_size`); a resumed one keeps its own.
+    ``engine``: a resumed run's engine, if not its checkpoint's (a new one takes ``config.engine``).
 
     A new run refuses a folder that already holds a checkpoint (:class:`CheckpointError`).
     """
     folder = Path(folder)
     if config is None:
-        run = checkpoints.resume(folder, executor)
+        run = checkpoints.resume(folder, executor, engine=engine)
         loops = loops or run.target_loops
     else:
         if (folder / "state.json").exists():
@@ -82,7 +84,7 @@ class Batch:
         if not (folder / "state.json").exists():
             return start_or_resume(folder, config, loops, executor, self.scale, self.progress, self.build,
                                    self.stop_size)
-        run = checkpoints.resume(folder, executor, expect=config)
+        run = checkpoints.resume(folder, executor, expect=config, engine=config.engine)  # any engine: same bits
         if run.config != config:
             raise CheckpointError(f"{folder} holds a run with another configuration than the plan's at "
                                   f"{self.scale} scale; move it away or use another --out")
