@@ -69,7 +69,7 @@ for _ in range(5):
     latent_steps_from_gram(decoder_gram(model.decode, Z), 0.1, "transpose", torch.randn(200, 10, generator=g))
 """,
     "rollout": """
-from thesislib.evaluate import evaluate
+from thesislib.evaluation import evaluate
 from thesislib.envs.registry import env_info
 from thesislib.policies import init_uniform
 P = init_uniform(env_info("kicker").policy, 40, np.random.default_rng(0))

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from thesislib.evaluate import evaluate
+from thesislib.evaluation import evaluate
 from thesislib.qd.io.checkpoints import resume
 from thesislib.qd.studies.estimate import _policies
 from thesislib.seeding import make_rng

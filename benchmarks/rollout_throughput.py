@@ -47,7 +47,7 @@ import numpy as np
 
 from thesislib.envs import compiled_box2d, lean_bipeds
 from thesislib.envs.registry import env_info
-from thesislib.evaluate import evaluate
+from thesislib.evaluation import evaluate
 from thesislib.policies import init_glorot, init_uniform
 from thesislib.qd.core.emitters import IsoEmitter
 from thesislib.qd.core.loop import MapElites
@@ -146,7 +146,7 @@ def versus_gymnasium(args, rng) -> None:
 
 def _chunk_seconds(name: str, params: np.ndarray, rounds: int) -> float:
     """Best time of one chunk measured inside the process that runs it (no scheduling, no transfer)."""
-    from thesislib.rollout import run_chunk
+    from thesislib.evaluation.rollout import run_chunk
 
     info = env_info(name)
     run_chunk(info, params[:2], trace=False)
@@ -223,7 +223,7 @@ def engine_overhead(args, rng) -> None:
     import pickle
 
     from thesislib.envs.registry import make_env
-    from thesislib.rollout import run_chunk as _run_chunk
+    from thesislib.evaluation.rollout import run_chunk as _run_chunk
 
     print("4. The evaluation engine's own cost (Kicker, lean engine)")
     info = env_info("kicker")

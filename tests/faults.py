@@ -7,9 +7,9 @@ every worker that gets a policy whose first parameter equals it, every time (a p
 simulator).
 
 The hook is installed in worker processes only, by the test's own executors: :class:`FaultyPool` (a
-:class:`~thesislib.pool.WorkerPool` whose workers start with :func:`install`), :func:`plain_pool` (a
+:class:`~thesislib.evaluation.pool.WorkerPool` whose workers start with :func:`install`), :func:`plain_pool` (a
 plain ``ProcessPoolExecutor`` likewise) and :class:`FaultPlugin` (a Dask worker plugin). :func:`install`
-wraps :func:`thesislib.rollout.run_chunk` in the worker, which is the function every evaluation task
+wraps :func:`thesislib.evaluation.rollout.run_chunk` in the worker, which is the function every evaluation task
 names; the library itself has no fault hook.
 """
 
@@ -20,8 +20,8 @@ import multiprocessing
 import os
 import signal
 
-from thesislib import rollout
-from thesislib.pool import WorkerPool
+from thesislib.evaluation import rollout
+from thesislib.evaluation.pool import WorkerPool
 
 MARKER_VARIABLE = "THESISLIB_TEST_KILL_WORKER"
 
@@ -68,7 +68,7 @@ def _start_worker() -> None:
 
 
 class FaultyPool(WorkerPool):
-    """A :class:`~thesislib.pool.WorkerPool` whose workers obey the marker files."""
+    """A :class:`~thesislib.evaluation.pool.WorkerPool` whose workers obey the marker files."""
 
     def _new(self) -> cf.ProcessPoolExecutor:
         return cf.ProcessPoolExecutor(self._max_workers, mp_context=multiprocessing.get_context("spawn"),

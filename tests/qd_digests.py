@@ -218,7 +218,7 @@ EVAL_ENVS = ("walker", "walker-mixed", "walker-normal", "kicker", "kicker-mixed"
 def eval_digest(env: str, engine: str) -> str:
     """sha256 of one batch (5 uniform policies and one NaN one) evaluated on ``env`` by ``engine``."""
     from thesislib.envs.registry import ENVIRONMENTS, env_info, register_env, unregister_env
-    from thesislib.evaluate import evaluate
+    from thesislib.evaluation import evaluate
     from thesislib.policies import init_uniform
 
     own = env not in ENVIRONMENTS

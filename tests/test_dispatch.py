@@ -155,7 +155,7 @@ def test_the_pinned_cases_would_fail_without_the_pins(results):
 def test_workers_inherit_the_pins(tmp_path):
     """A spawned pool worker runs the pinned code even when the parent's environment asked for other
     code before thesislib was imported (the pins override it)."""
-    code = ("import thesislib, json; from thesislib.pool import process_pool; from thesislib import dispatch\n"
+    code = ("import thesislib, json; from thesislib.evaluation.pool import process_pool; from thesislib import dispatch\n"
             "def probe():\n"
             "    import numpy, torch; import thesislib.manifold; from thesislib import dispatch\n"
             "    return dispatch.problems()\n"
@@ -189,7 +189,7 @@ def test_dask_workers_without_the_pins_are_named_in_one_line(capsys):
     import numpy as np
     from distributed import Client, LocalCluster
 
-    from thesislib.evaluate import evaluate
+    from thesislib.evaluation import evaluate
     from thesislib.envs.registry import env_info
     from thesislib.policies import init_uniform
 

@@ -22,10 +22,10 @@ cloudpickle.register_pickle_by_value(faults)  # Dask workers need not find the t
 
 from thesislib import cli
 from thesislib.envs.registry import env_info
-from thesislib.evaluate import evaluate
+from thesislib.evaluation import evaluate
 from thesislib.manifold import TrainConfig
 from thesislib.policies import init_uniform
-from thesislib.pool import WorkerLost
+from thesislib.evaluation.pool import WorkerLost
 from thesislib.qd import MapElites, RunConfig, checkpoints, make_run, run_loops
 from thesislib.qd.core import loop as qd_loop
 from thesislib.qd.io.checkpoints import CheckpointError, resume
@@ -108,7 +108,7 @@ def test_a_plain_process_pool_says_what_to_use_instead(kill_marker):
     P = init_uniform(env_info("striker2d").policy, 8, make_rng(2, "faults"))
     with plain_pool(2) as pool:
         kill_marker(1)
-        with pytest.raises(WorkerLost, match="use thesislib.pool.WorkerPool"):
+        with pytest.raises(WorkerLost, match="use thesislib.evaluation.pool.WorkerPool"):
             evaluate("striker2d", P, executor=pool)
 
 
@@ -293,15 +293,15 @@ def test_merged_provenances_keep_each_call_once_in_its_latest_record():
 def test_a_call_of_an_unknown_state_is_refused(tmp_path):
     import datetime as dt
 
-    from thesislib.qd.io.precomputed import PrecomputedError, _check_provenance, record_call
+    from thesislib.qd.io.precomputed import PrecomputedError, check_provenance, record_call
 
     path = record_call(tmp_path, ["chapter5", "--run"], dt.datetime.now(dt.timezone.utc), 1.0, 1, 0)
     prov = json.loads(path.read_text())
     assert prov["calls"][0]["state"] == "done"
-    _check_provenance(prov, "p")
+    check_provenance(prov, "p")
     prov["calls"][0]["state"] = "lost"
     with pytest.raises(PrecomputedError, match="call 0 of the provenance has state 'lost'; allowed: running, done"):
-        _check_provenance(prov, "p")
+        check_provenance(prov, "p")
 
 
 def test_an_interrupted_run_on_a_dask_cluster_resumes_to_the_uninterrupted_result(tmp_path, monkeypatch, capsys,

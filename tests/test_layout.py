@@ -8,6 +8,7 @@ together by a function-level import is still a circle here.
 from __future__ import annotations
 
 import ast
+import re
 
 import pytest
 
@@ -19,7 +20,26 @@ PACKAGE = REPO_ROOT / "thesislib"
 LAZY = {
     ("thesislib.envs.gym_envs", "thesislib.envs.mujoco_pictures"):
         "drawing a frame loads matplotlib; registering the gymnasium ids must not",
+    ("thesislib.envs.engine_check", "thesislib.envs.compiled_box2d"):
+        "the compiled engine loads its extension on import: check_extension puts a new build in its place first",
 }
+
+#: the only modules that import a module named by a string, each with its reason
+BY_NAME = {
+    "thesislib": "the package loads its submodules on first attribute access (a cheap `import thesislib`)",
+    "thesislib.envs.registry": "an environment is registered as 'package.module:Class', so that Box2D and PyBullet "
+                               "load only for the task that runs, and a reader's own environment registers the same way",
+}
+
+#: the top-level parts of thesislib, lowest first: each may import only those before it (issue 42).
+#: The utilities (one concept each, no thesislib import but among themselves) sit below everything.
+TOP_LAYERS = (("thesislib.dispatch", "thesislib.paths", "thesislib.files", "thesislib.interrupts", "thesislib.scale",
+               "thesislib.seeding", "thesislib.tables", "thesislib.plotting", "thesislib.output_lint",
+               "thesislib.policies"),
+              ("thesislib.gp", "thesislib.envs", "thesislib.manifold"),
+              ("thesislib.evaluation",),
+              ("thesislib.informed", "thesislib.qd", "thesislib.claims"),
+              ("thesislib.cli", "thesislib.examples", "thesislib.__main__"))
 
 #: quality-diversity layers, lowest first: each may import only the ones before it
 QD_LAYERS = ("thesislib.qd.core", "thesislib.qd.methods", "thesislib.qd.io", "thesislib.qd.studies")
@@ -168,7 +188,82 @@ def test_one_atomic_writer():
 def test_one_signal_mechanism():
     """Only thesislib.interrupts installs SIGINT / SIGTERM handlers (pool workers ignore SIGINT there too)."""
     offenders = sorted(name for name, (tree, _) in MODULES.items()
-                       if name not in ("thesislib.interrupts", "thesislib.pool")
+                       if name not in ("thesislib.interrupts", "thesislib.evaluation.pool")
                        and any(isinstance(n, ast.Attribute) and n.attr == "signal" and isinstance(n.value, ast.Name)
                                and n.value.id == "signal" for n in ast.walk(tree)))
     assert offenders == []
+
+
+def _part(module: str) -> str:
+    """The top-level part of thesislib a module belongs to (``thesislib.qd.core.loop`` -> ``thesislib.qd``)."""
+    return ".".join(module.split(".")[:2])
+
+
+def _top_layer(module: str) -> int:
+    part = _part(module)
+    for i, layer in enumerate(TOP_LAYERS):
+        if part in layer:
+            return i
+    raise AssertionError(f"{part} is in no layer of TOP_LAYERS: place it there")
+
+
+def test_the_top_level_parts_import_without_a_circle_and_only_downwards():
+    """Between thesislib's top-level parts (packages and modules) the graph has no circle; the evaluation
+    package sits above the environments and below the searches."""
+    top, nested = edges()
+    parts = {(_part(a), _part(b)) for a, b in top | nested if _part(a) != _part(b) and _part(a) != "thesislib"}
+    graph: dict[str, set[str]] = {}
+    for a, b in parts:
+        graph.setdefault(a, set()).add(b)
+    assert _cycles(graph) == []
+    upward = sorted((a, b) for a, b in parts if _top_layer(b) > _top_layer(a))
+    assert upward == []
+    assert ("thesislib.qd", "thesislib.evaluation") in parts and ("thesislib.evaluation", "thesislib.envs") in parts
+    assert not any(a == "thesislib.envs" and b == "thesislib.evaluation" for a, b in parts)
+
+
+def test_no_private_name_is_imported_from_another_module():
+    """A name with a leading underscore is its module's own: no other thesislib module imports it."""
+    offenders = []
+    for name, (tree, is_package) in MODULES.items():
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and _targets(name, is_package, node):
+                folder = PACKAGE.parent.joinpath(*name.split(".")[:None if is_package else -1])
+                offenders += [f"{name}: {a.name} from {node.module or '.'}" for a in node.names
+                              if a.name.startswith("_") and not a.name.startswith("__")
+                              and not any(folder.glob(a.name + ".*"))]  # a private submodule is its package's
+    assert offenders == []
+
+
+def _docstrings(tree) -> set[int]:
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body and \
+                isinstance(node.body[0], ast.Expr) and isinstance(node.body[0].value, ast.Constant):
+            out.add(id(node.body[0].value))
+    return out
+
+
+#: a line of code that imports thesislib
+CODE_IMPORT = re.compile(r"(?:^|;)\s*(?:from|import)\s+thesislib\b", re.MULTILINE)
+
+
+def test_no_thesislib_module_is_imported_from_a_string():
+    """No code string runs ``import thesislib...`` (a child process gets a function to run instead), and
+    ``importlib.import_module`` appears only where :data:`BY_NAME` says why."""
+    offenders = []
+    for name, (tree, _) in MODULES.items():
+        docs = _docstrings(tree)
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docs \
+                    and CODE_IMPORT.search(node.value):
+                offenders.append(f"{name}: {node.value[:60]!r}")
+            if isinstance(node, ast.Attribute) and node.attr == "import_module" and name not in BY_NAME:
+                offenders.append(f"{name}: importlib.import_module")
+    assert offenders == []
+
+
+def test_the_string_import_finder_finds_one():
+    assert CODE_IMPORT.search("import sys\nfrom thesislib.envs.engine_check import self_check\n")
+    assert CODE_IMPORT.search("import numpy; import thesislib.manifold")
+    assert not CODE_IMPORT.search("python -m thesislib chapter5 --run")

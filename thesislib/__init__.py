@@ -10,9 +10,10 @@ The package is organised one concept per module:
 * :mod:`thesislib.envs`      MuJoCo, Box2D and PyBullet environments
 * :mod:`thesislib.informed`  Informed Search (thesis ch. 3)
 * :mod:`thesislib.policies`  MLP policies <-> flat parameter vectors
-* :mod:`thesislib.evaluate`  batch evaluation on any executor (it dispatches: :mod:`thesislib.rollout` runs
-  one episode, :mod:`thesislib.outcomes` holds the results, :mod:`thesislib.executors` and
-  :mod:`thesislib.pool` say where it runs and recover lost workers)
+* :mod:`thesislib.evaluation`  policies' episodes, one at a time or in batches on any executor
+  (:func:`~thesislib.evaluation.evaluate`; the episode and its failure rules, the result types, the
+  executors and the worker recovery, the rollout pictures), above :mod:`thesislib.envs`, below
+  :mod:`thesislib.qd` and :mod:`thesislib.informed`
 * :mod:`thesislib.files`, :mod:`thesislib.interrupts`  the one atomic writer, the one signal mechanism
 * :mod:`thesislib.qd`        archive, add conditions, emitters, MAP-Elites, PoMS (thesis ch. 4-5)
 * :mod:`thesislib.manifold`  autoencoders, PCA, decoder Jacobian (thesis ch. 4)
@@ -37,8 +38,8 @@ dispatch.apply()  # before numpy and torch load their kernels (see thesislib.dis
 
 __version__ = "0.1.0"
 
-_SUBMODULES = ("scale", "seeding", "gp", "plotting", "claims", "paths", "envs", "informed", "policies", "evaluate",
-               "rollout", "outcomes", "executors", "pool", "files", "interrupts", "qd", "manifold", "cli", "dispatch")
+_SUBMODULES = ("scale", "seeding", "gp", "plotting", "claims", "paths", "envs", "informed", "policies", "evaluation",
+               "files", "interrupts", "qd", "manifold", "cli", "dispatch")
 
 __all__ = ["__version__", *_SUBMODULES]
 

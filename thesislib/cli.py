@@ -28,11 +28,11 @@ for the environment).
 
 The work is the studies' (:func:`thesislib.qd.studies.batch.start_or_resume`,
 :class:`thesislib.qd.studies.batch.Batch`, :mod:`thesislib.qd.studies.chapter5`);
-this module parses arguments, opens the executor (:mod:`thesislib.executors`),
+this module parses arguments, opens the executor (:mod:`thesislib.evaluation.executors`),
 turns SIGINT / SIGTERM into a clean stop (:mod:`thesislib.interrupts`) and prints.
 
 Faults: a lost process-pool worker is replaced and its chunks re-run
-(:mod:`thesislib.pool`); Ctrl-C or SIGTERM stops a run at once, without
+(:mod:`thesislib.evaluation.pool`); Ctrl-C or SIGTERM stops a run at once, without
 touching its last complete checkpoint, and prints the ``--resume`` command; a
 checkpoint that cannot be written, or is damaged, is a one-line error naming
 the file; an unreachable ``--scheduler`` is one after ``--connect-timeout``
@@ -70,10 +70,10 @@ from pathlib import Path
 from . import dispatch
 from . import scale as _scale
 from .envs.registry import ENGINES
-from .executors import open_executor
+from .evaluation.executors import open_executor
 from .interrupts import Interrupted, stop_on_signals
 from .manifold import TrainConfig
-from .pool import WorkerLost
+from .evaluation.pool import WorkerLost
 from .qd.io.checkpoints import CheckpointError, read_state
 from .qd.io.precomputed import RESOLUTIONS, Call, PrecomputedError, write
 from .qd.io.precomputed import missing_runs as missing_runs5

@@ -17,7 +17,7 @@ import sys
 
 from thesislib.envs import compiled_box2d
 from thesislib.envs.registry import ENGINES, class_of, env_info, make_env
-from thesislib.evaluate import evaluate
+from thesislib.evaluation import evaluate
 from thesislib.policies import init_glorot, init_uniform
 from thesislib.qd.core.emitters import IsoEmitter
 from thesislib.qd.studies.chapter4 import collection_budget
@@ -58,9 +58,26 @@ def test_the_extension_runs_its_own_box2d_and_hides_it():
         assert not hasattr(lib, symbol), symbol
     assert b"_Box2D.cpython" not in build_compiled.EXTENSION.read_bytes()  # no DT_NEEDED / rpath entry for it
     assert compiled_box2d._ext.BOX2D_VERSION == (2, 3, 0)  # b2_version in the box2d-py 2.3.8 sources
-    from thesislib.engine_check import self_check
+    from thesislib.envs.engine_check import self_check
 
     assert self_check(n=2) is None
+
+
+def test_the_build_checks_a_new_extension_in_a_fresh_process(tmp_path):
+    """What build_compiled does before it installs a build: the episodes of the extension at a path, loaded
+    in a spawned child in place of the installed one (a copy of the installed one here), against the lean
+    engine's; a file that is no extension is refused with the child's reason."""
+    from thesislib.envs import build_compiled
+
+    if not compiled_box2d.available():
+        pytest.skip("the extension is not built here")
+    copy = tmp_path / build_compiled.EXTENSION.name
+    copy.write_bytes(build_compiled.EXTENSION.read_bytes())
+    build_compiled._self_check(copy)  # identical: no error
+    bad = tmp_path / ("not-an-extension" + "".join(build_compiled.EXTENSION.suffixes))
+    bad.write_bytes(b"not an ELF file")
+    with pytest.raises(build_compiled.BuildError, match="the new extension's episodes are not the lean engine's"):
+        build_compiled._self_check(bad)
 
 
 def test_a_chain_shape_is_refused_with_a_clear_error():
@@ -196,7 +213,7 @@ import sys
 sys.modules["thesislib.envs._box2d_episodes"] = None  # as if it was never built
 import numpy as np
 from thesislib.envs.registry import env_info
-from thesislib.evaluate import evaluate
+from thesislib.evaluation import evaluate
 from thesislib.policies import init_uniform
 P = init_uniform(env_info("kicker").policy, 3, np.random.default_rng(0))
 a, b = evaluate("kicker", P), evaluate("kicker", P, engine="compiled")

@@ -6,8 +6,8 @@ import pytest
 
 from thesislib.envs.descriptors import GridDescriptor, wall_code
 from thesislib.envs.registry import ENVIRONMENTS, env_info, make_env
-from thesislib.executors import as_executor, worker_count
-from thesislib.evaluate import evaluate
+from thesislib.evaluation.executors import as_executor, worker_count
+from thesislib.evaluation import evaluate
 from thesislib.policies import MLPSpec, init_glorot, init_uniform
 from thesislib.seeding import make_rng
 
@@ -157,7 +157,7 @@ def test_bad_input_is_a_clear_error(batches):
 
 @pytest.mark.parametrize("name", sorted(SIZES))
 def test_every_environment_renders_and_draws_a_rollout_strip(name, batches):
-    from thesislib.envs.box2d_pybullet_pictures import render_frame, rollout_frames
+    from thesislib.evaluation.pictures import render_frame, rollout_frames
 
     env = make_env(name)
     env.reset()
@@ -169,7 +169,7 @@ def test_every_environment_renders_and_draws_a_rollout_strip(name, batches):
 
 def test_pictures_follow_what_an_environment_offers_not_its_class_name():
     """render_frame asks the instance (render_rgb, a Box2D world with view_limits and highlighted_bodies)."""
-    from thesislib.envs.box2d_pybullet_pictures import render_frame
+    from thesislib.evaluation.pictures import render_frame
 
     kicker = make_env("kicker")
     kicker.reset()

@@ -8,7 +8,7 @@ import pytest
 from thesislib.envs import PuckProperties, StrikerOneShot
 from thesislib.informed import ParameterGrid, SearchConfig
 from thesislib.informed.experiment import learning_curves
-from thesislib.pool import process_pool
+from thesislib.evaluation.pool import process_pool
 
 
 def test_a_pickled_striker_is_the_same_simulator():

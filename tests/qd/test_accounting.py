@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from thesislib.evaluate import evaluate
+from thesislib.evaluation import evaluate
 from thesislib.manifold import TrainConfig
 from thesislib.policies import init_uniform
 from thesislib.qd import MapElites, RunConfig, make_run, run_loops

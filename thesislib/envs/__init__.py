@@ -13,8 +13,10 @@
 * :mod:`.protocol`         what an environment must offer to be registered
 * :mod:`.descriptors`      behaviour-descriptor grids and the 17 wall-bounce codes
 * :mod:`.mujoco_pictures`  the MuJoCo striker's top view (matplotlib)
-* :mod:`.box2d_pybullet_pictures`  frames and rollout strips of the Box2D tasks (matplotlib) and the Panda
-  (PyBullet's software renderer)
+* :mod:`.engine_check`     the compiled Box2D engine's episodes against the lean engine's, bit for bit
+
+The Box2D tasks' and the Panda's pictures run episodes, so they live with the rollout
+(:mod:`thesislib.evaluation.pictures`), above this package.
 
 Gymnasium ids are registered on import of :mod:`thesislib.envs.gym_envs`.
 The Box2D and PyBullet modules are imported only when used.

@@ -27,7 +27,7 @@ order, whatever ``-O`` level reorders around it. The transcendental functions
 ``-O3`` for Box2D, ``-O2`` for the loop. The build then runs the same
 policies' episodes on the new extension and on the lean engine (pybox2d's
 wheel) in a child process and installs the extension only if they are
-identical (:func:`thesislib.engine_check.self_check`);
+identical (:func:`thesislib.envs.engine_check.self_check`);
 ``tests/envs/test_lean_engine.py`` checks it against the gymnasium engine.
 
 **Why a Box2D compiled here (measured, issue 22).** The compiled episode loop
@@ -58,6 +58,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import hashlib
+import multiprocessing
 import os
 import shutil
 import subprocess
@@ -67,6 +68,7 @@ import tarfile
 from pathlib import Path
 
 from ..files import atomic_write
+from .engine_check import check_extension
 
 __all__ = ["EXTENSION", "SOURCE", "FLAGS", "BOX2D_FLAGS", "BuildError", "compiler", "build", "main"]
 
@@ -191,20 +193,16 @@ def build(force: bool = False, cache: Path | None = None, check: bool = True) ->
 
 
 def _self_check(extension: Path) -> None:
-    """Run :func:`thesislib.engine_check.self_check` on ``extension`` in a child process;
+    """Run :func:`thesislib.envs.engine_check.check_extension` on ``extension`` in a spawned child process
+    (a fresh interpreter, so the new extension, not the installed one, is what the compiled engine loads);
     :class:`BuildError` with its message if the episodes differ from the lean engine's."""
-    code = ("import importlib.util, sys\n"
-            f"spec = importlib.util.spec_from_file_location('thesislib.envs._box2d_episodes', {str(extension)!r})\n"
-            "ext = importlib.util.module_from_spec(spec); spec.loader.exec_module(ext)\n"
-            "sys.modules['thesislib.envs._box2d_episodes'] = ext\n"
-            "from thesislib.engine_check import self_check\n"
-            "problem = self_check()\n"
-            "print(problem or 'identical'); sys.exit(1 if problem else 0)\n")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=HERE.parent.parent,
-                          env={**os.environ, "PYTHONPATH": str(HERE.parent.parent)})
-    if proc.returncode != 0:
-        said = (proc.stdout.strip() or proc.stderr.strip() or "no output").splitlines()[-1]
-        raise BuildError(f"the new extension's episodes are not the lean engine's ({said})")
+    with concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        try:
+            problem = pool.submit(check_extension, str(extension)).result()
+        except Exception as err:  # the child died or the extension raised while loading
+            problem = f"{type(err).__name__}: {err}"
+    if problem:
+        raise BuildError(f"the new extension's episodes are not the lean engine's ({problem})")
 
 
 def main(argv=None) -> int:

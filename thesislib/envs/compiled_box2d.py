@@ -27,7 +27,7 @@ loop to C++ left ``Step`` almost all of a compiled episode (compiled/lean about
 operations in the same order (the flags, and why they keep the bits, are in
 :mod:`thesislib.envs.build_compiled`), compiled/lean is about 1.9x on the bipeds
 and 4.6-4.8x on the 2D-Striker (``benchmarks/rollout_throughput.py``). The build installs the extension only
-after :func:`thesislib.engine_check.self_check` found its episodes identical to the lean engine's.
+after :func:`thesislib.envs.engine_check.self_check` found its episodes identical to the lean engine's.
 
 **The policy MLP runs numpy's own kernels.** ``obs @ W`` goes through OpenBLAS,
 whose dgemv kernels sum in a CPU-specific order (pinned by

@@ -5,7 +5,7 @@
 policy, and returns what an engine's one-call ``episode`` returns:
 ``(values, accel, length, points)``. Every engine raises
 :class:`NonFiniteAction` when the policy outputs NaN or inf, so that
-:func:`thesislib.rollout.rollout` counts it the same way whatever ran it.
+:func:`thesislib.evaluation.rollout.rollout` counts it the same way whatever ran it.
 """
 
 from __future__ import annotations

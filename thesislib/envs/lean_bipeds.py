@@ -34,7 +34,7 @@ a listener with gymnasium's rules (the hull touching anything ends a Walker
 episode; a lower leg's contact flag follows its *last* begin/end event),
 because those flags are inputs of the policy and of the Walker's descriptor.
 ``tests/envs/test_lean_engine.py`` checks that both engines give bit-identical
-:class:`~thesislib.outcomes.Evaluation` records on random, Glorot and evolved
+:class:`~thesislib.evaluation.outcomes.Evaluation` records on random, Glorot and evolved
 policies.
 
 The engine pattern (the same for every lean class, :class:`LeanStriker2D

@@ -1,6 +1,6 @@
 """What an environment must offer to be searched by MAP-Elites and PoMS.
 
-:func:`thesislib.evaluate.evaluate` runs one episode per policy and needs, from
+:func:`thesislib.evaluation.evaluate` runs one episode per policy and needs, from
 the environment *class*, its sizes and behaviour grid, and from an instance the
 stepping interface of gymnasium plus three methods that describe the episode.
 :class:`QDEnvironment` writes that down; any class with these members can be
@@ -8,7 +8,7 @@ registered under a name (:func:`thesislib.envs.registry.register_env`), in your
 own module, and then works in process, on a process pool and on a Dask cluster
 (workers import the class from its module).
 
-Pictures (:mod:`thesislib.envs.box2d_pybullet_pictures`) ask an instance for
+Pictures (:mod:`thesislib.evaluation.pictures`) ask an instance for
 ``render_rgb(width, height)`` (an image it draws itself), or draw its Box2D
 ``world`` inside ``view_limits()`` with ``highlighted_bodies()`` in orange
 (:class:`Drawable`, :class:`Box2DScene`); an environment with neither can be

@@ -9,7 +9,7 @@ default of :func:`make_env`) is a gymnasium environment with ``reset`` /
 ``step``, for stepping by hand, pictures and as the reference. ``engine="lean"``
 runs a whole episode in one call with the same Box2D calls and much less Python
 (:mod:`thesislib.envs.lean_bipeds`, :class:`thesislib.envs.striker2d.LeanStriker2D`).
-``engine="compiled"`` (the default of :func:`thesislib.evaluate.evaluate`) runs
+``engine="compiled"`` (the default of :func:`thesislib.evaluation.evaluate`) runs
 the lean engine's loop in C++ on the extension's own copy of Box2D 2.3.8
 (:mod:`thesislib.envs.compiled_box2d`); where that extension is not built, it
 runs the lean engine. Both engines of a task inherit one declaration of it

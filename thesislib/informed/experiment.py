@@ -118,7 +118,7 @@ def learning_curve(simulator, grid: ParameterGrid, config: SearchConfig, at: lis
 def learning_curves(simulator, grid: ParameterGrid, configs, at: list[int], targets=None,
                     executor=None) -> list[LearningCurve]:
     """:func:`learning_curve` for each of ``configs``, in their order: one after another in this
-    process, or side by side on ``executor`` (e.g. :func:`thesislib.pool.process_pool`), each search in
+    process, or side by side on ``executor`` (e.g. :func:`thesislib.evaluation.pool.process_pool`), each search in
     one worker with a copy of ``simulator`` and one BLAS thread (two workers with the default thread
     per core would share the cores and be no faster than one process). Searches are deterministic and
     their results do not depend on BLAS' thread count, so both give the same curves

@@ -9,7 +9,7 @@ model. Chapter 4 runs it with an :class:`~thesislib.qd.core.emitters.IsoEmitter`
 no model; chapter 5 builds it from a :class:`~thesislib.qd.methods.config.RunConfig`
 (:func:`thesislib.qd.methods.build.make_run`), which also makes it checkpointable
 (:mod:`thesislib.qd.io.checkpoints`). Evaluation goes through
-:func:`thesislib.evaluate.evaluate`, so any executor works. This module knows
+:func:`thesislib.evaluation.evaluate`, so any executor works. This module knows
 nothing of method names, configurations or files: those layers sit above it.
 """
 
@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from ...envs.registry import ENGINES, env_class, env_info
-from ...evaluate import evaluate
+from ...evaluation import evaluate
 from ...policies import init_glorot, init_uniform
 from ...seeding import make_rng
 from .accounting import INITIAL, count_by_kind

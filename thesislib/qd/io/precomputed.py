@@ -41,7 +41,7 @@ from .runs import load_runs, run_name, summary_name
 
 __all__ = ["PROVENANCE", "FORMAT", "SUMMARY_FORMAT", "PrecomputedError", "machine", "settings_differ", "commit",
            "Call", "CALL_STATES", "heartbeat_seconds", "record_call", "wall_seconds", "write", "read", "load_checked",
-           "missing_runs", "file_studies", "shown_command", "RESOLUTIONS"]
+           "missing_runs", "file_studies", "shown_command", "RESOLUTIONS", "check_provenance"]
 
 PROVENANCE = "provenance.json"
 #: the format of a ``provenance.json`` (and of the first chapter-5 summary files)
@@ -310,7 +310,7 @@ def write(runs_folder, out, jobs=None, keep=None, studies=None, resolution: str 
         raise PrecomputedError(f"{runs_folder} has no {PROVENANCE}: make the runs with "
                                "`python -m thesislib chapter5 ... --run`, which records how they were made")
     provenance = json.loads(prov_path.read_text(encoding="utf-8"))
-    _check_provenance(provenance, prov_path)
+    check_provenance(provenance, prov_path)
     runs = load_runs(runs_folder)
     missing: list[str] = []
     if jobs is not None:
@@ -364,7 +364,9 @@ def wall_seconds(calls: list[dict]) -> float:
     return total
 
 
-def _check_provenance(provenance, where, command: str = "chapter5") -> None:
+def check_provenance(provenance, where, command: str = "chapter5") -> None:
+    """A :class:`PrecomputedError` naming what is wrong if ``provenance`` (read from ``where``) is not a
+    record of ``python -m thesislib <command>`` calls in :data:`FORMAT` (both chapters' files)."""
     if not isinstance(provenance, dict) or provenance.get("format") != FORMAT:
         raise PrecomputedError(f"{where}: provenance format {provenance.get('format') if isinstance(provenance, dict) else None!r}, "
                                f"expected {FORMAT}")
@@ -393,7 +395,7 @@ def load_checked(path: Path, fmt, command: str) -> dict:
     if not isinstance(data, dict) or data.get("format") not in allowed:
         raise PrecomputedError(f"{path}: format {data.get('format') if isinstance(data, dict) else None!r}, "
                                f"expected {' or '.join(map(repr, allowed))}")
-    _check_provenance(data.get("provenance"), path, command=command)
+    check_provenance(data.get("provenance"), path, command=command)
     return data
 
 

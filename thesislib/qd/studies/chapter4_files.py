@@ -32,7 +32,7 @@ from pathlib import Path
 
 from ...files import atomic_write_text
 from ..io.checkpoints import CheckpointError, resume
-from ..io.precomputed import PROVENANCE, PrecomputedError, _check_provenance, load_checked
+from ..io.precomputed import PROVENANCE, PrecomputedError, check_provenance, load_checked
 from .chapter4 import chapter4_plan, collection_config, collection_finished, select4, study_folder, study_jobs
 from .chapter4_models import collection_diagnostics
 
@@ -66,7 +66,7 @@ def write(runs_folder, out, merge: bool = False) -> Path:
         raise PrecomputedError(f"{runs_folder} has no {PROVENANCE}: make the collections with "
                                "`python -m thesislib chapter4 ... --run`, which records how they were made")
     provenance = json.loads(prov_path.read_text(encoding="utf-8"))
-    _check_provenance(provenance, prov_path, command="chapter4")
+    check_provenance(provenance, prov_path, command="chapter4")
     plan = plan_of(provenance)
     if merge:
         fixed = [st.name for st in plan.studies if st.stop_size is None]

@@ -361,7 +361,7 @@ def run_searches(jobs, executor: cf.Executor | None = None) -> list[dict]:
     """Run ``[(config, loops), ...]``, side by side on ``executor`` if given (results in job order).
 
     Runs train torch models: give a process pool the ``spawn`` start method
-    (:func:`thesislib.pool.process_pool`), since forking a process whose torch thread pool is
+    (:func:`thesislib.evaluation.pool.process_pool`), since forking a process whose torch thread pool is
     already running can deadlock the children.
     """
     return list(map(_run_search, jobs) if executor is None else executor.map(_run_search, jobs))

@@ -11,7 +11,7 @@ versions, so a new machine or a rebuilt engine calibrates again:
 
 * **evaluations per core-second**, per environment: the policies a short MAPE-Iso
   run evaluates (its random start and two batches of mutants), serial, timed
-  around :func:`~thesislib.evaluate.evaluate`;
+  around :func:`~thesislib.evaluation.evaluate`;
 * **scaling**: one search batch (200 policies) on a process pool of 2 workers
   against 1 (and, with ``dask=True``, on a 2-worker Dask LocalCluster); N workers
   are assumed to keep the efficiency measured with 2 (one batch is split into
@@ -67,12 +67,12 @@ import numpy as np
 from ... import dispatch
 from ...envs import compiled_box2d
 from ...envs.registry import env_class, env_info
-from ...evaluate import evaluate
+from ...evaluation import evaluate
 from ...files import atomic_write_text
 from ...manifold import TrainConfig, make_model, train, transformation_map
 from ...paths import REPO_ROOT
 from ...policies import init_uniform
-from ...pool import process_pool
+from ...evaluation.pool import process_pool
 from ...seeding import seeded_torch
 from ..core.latent import LatentMutation
 from ..io.precomputed import read as read_precomputed

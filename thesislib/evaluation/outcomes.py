@@ -1,7 +1,7 @@
 """What an evaluation returns: one policy's :class:`Evaluation`, a batch's :class:`EvaluationBatch`.
 
-Both are plain data, shared by every engine and executor: :mod:`thesislib.rollout`
-makes them in the worker, :func:`thesislib.evaluate.evaluate` gathers them in
+Both are plain data, shared by every engine and executor: :mod:`thesislib.evaluation.rollout`
+makes them in the worker, :func:`thesislib.evaluation.evaluate` gathers them in
 input order. A failed evaluation (:func:`failed`) has cell -1, NaN descriptor and
 fitness, and its reason.
 """
@@ -54,7 +54,7 @@ class EvaluationBatch:
 
     env: str
     items: list[Evaluation]
-    #: times the process pool lost a worker and was restarted during this batch (see :mod:`thesislib.pool`)
+    #: times the process pool lost a worker and was restarted during this batch (see :mod:`thesislib.evaluation.pool`)
     restarts: int = 0
 
     def __len__(self) -> int:

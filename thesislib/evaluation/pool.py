@@ -5,7 +5,7 @@ machine a worker can die: the kernel's OOM killer, a simulator that segfaults,
 a stray ``kill``. A plain ``concurrent.futures.ProcessPoolExecutor`` is then
 broken for good (``BrokenProcessPool``), and the whole run stops.
 :class:`WorkerPool` is a process pool that can *restart*: it rebuilds the
-workers, and :func:`run_chunks` (through which :func:`thesislib.evaluate.evaluate`
+workers, and :func:`run_chunks` (through which :func:`thesislib.evaluation.evaluate`
 sends every batch to an executor) re-runs the chunks the dead worker took with it. Episodes are deterministic, so the batch's results are the ones an
 undisturbed pool would have given. Each restart is counted
 (:attr:`WorkerPool.restarts`, and ``EvaluationBatch.restarts`` per batch). A
@@ -123,7 +123,7 @@ def run_chunks(pool, fn: Callable, chunks: list, name: str, lost: Callable,
             todo = [i for i in todo if results[i] is None]
             if not hasattr(pool, "restart"):
                 raise WorkerLost(f"a worker of the process pool died while evaluating on {name}; a plain "
-                                 f"ProcessPoolExecutor cannot recover: use thesislib.pool.WorkerPool, which "
+                                 f"ProcessPoolExecutor cannot recover: use thesislib.evaluation.pool.WorkerPool, which "
                                  f"restarts its workers") from None
             pool.restart()
             restarts += 1

@@ -1,10 +1,10 @@
-"""One policy's episode, the worker side of :func:`thesislib.evaluate.evaluate`.
+"""One policy's episode, the worker side of :func:`thesislib.evaluation.evaluate`.
 
 :func:`rollout` runs the MLP policy of one parameter vector on an environment of
 either engine and applies the failure rules: NaN or inf parameters, a
 non-finite action (:class:`~thesislib.envs.episode.NonFiniteAction`), a simulator
 exception or a non-finite behaviour give a failed
-:class:`~thesislib.outcomes.Evaluation` with its reason, never an exception.
+:class:`~thesislib.evaluation.outcomes.Evaluation` with its reason, never an exception.
 :func:`run_chunk` evaluates a ``(b, P)`` chunk with this thread's cached
 environment: what a pool worker or a Dask task runs.
 
@@ -18,8 +18,8 @@ import threading
 
 import numpy as np
 
-from .envs.episode import TRACE_EVERY, NonFiniteAction, stepped_episode
-from .envs.registry import EnvInfo, instantiate
+from ..envs.episode import TRACE_EVERY, NonFiniteAction, stepped_episode
+from ..envs.registry import EnvInfo, instantiate
 from .outcomes import Evaluation, failed
 
 __all__ = ["rollout", "run_chunk"]

@@ -6,7 +6,7 @@
 numeric code (:mod:`thesislib.dispatch`), and one line names those that do not.
 
 :func:`open_executor` is a context manager that gives ``None`` (serial), a
-:class:`~thesislib.pool.WorkerPool` (``workers > 1``) or a Dask ``Client``
+:class:`~thesislib.evaluation.pool.WorkerPool` (``workers > 1``) or a Dask ``Client``
 (``scheduler``), and closes it on exit. An interrupted block abandons the
 pool's queued work instead of waiting for it. A scheduler that does not answer
 within ``connect_timeout`` seconds is :class:`SchedulerUnreachable`, one line.
@@ -18,7 +18,7 @@ import concurrent.futures as cf
 import contextlib
 import sys
 
-from . import dispatch
+from .. import dispatch
 from .pool import process_pool
 
 __all__ = ["SchedulerUnreachable", "open_executor", "as_executor", "worker_count"]
@@ -40,7 +40,7 @@ def open_executor(workers: int = 1, scheduler: str | None = None, connect_timeou
             raise SchedulerUnreachable(f"no Dask scheduler answered at {scheduler} within "
                                        f"{connect_timeout:g} s ({type(err).__name__})") from None
     elif workers and workers > 1:
-        executor = process_pool(workers)  # spawn, restarted if a worker dies (thesislib.pool)
+        executor = process_pool(workers)  # spawn, restarted if a worker dies (thesislib.evaluation.pool)
     else:
         executor = None
     try:

@@ -10,8 +10,8 @@ work goes wherever ``executor`` sends it:
 * a Dask ``distributed.Client`` (a ``LocalCluster`` or a scheduler address),
   through its ``concurrent.futures`` interface.
 
-If a worker of a :class:`thesislib.pool.WorkerPool` dies mid-batch, the pool is
-restarted and the lost chunks run again (:func:`thesislib.pool.run_chunks`;
+If a worker of a :class:`thesislib.evaluation.pool.WorkerPool` dies mid-batch, the pool is
+restarted and the lost chunks run again (:func:`thesislib.evaluation.pool.run_chunks`;
 :attr:`EvaluationBatch.restarts` counts it); a Dask cluster re-runs a lost
 worker's tasks by itself.
 
@@ -28,8 +28,8 @@ action) with NaN or inf, gives a *failed* evaluation with its reason, counted
 in :attr:`EvaluationBatch.n_failed`; it never stops the batch.
 
 This module only dispatches: the episode and its failure rules are
-:mod:`thesislib.rollout`'s, the result types :mod:`thesislib.outcomes`', the
-executors :mod:`thesislib.executors`' and the recovery :mod:`thesislib.pool`'s.
+:mod:`thesislib.evaluation.rollout`'s, the result types :mod:`thesislib.evaluation.outcomes`', the
+executors :mod:`thesislib.evaluation.executors`' and the recovery :mod:`thesislib.evaluation.pool`'s.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ import functools
 
 import numpy as np
 
-from .envs.registry import ENGINES, class_of, env_info
+from ..envs.registry import ENGINES, class_of, env_info
 from .executors import as_executor, worker_count
 from .outcomes import Evaluation, EvaluationBatch, failed
 from .pool import run_chunks
