@@ -15,6 +15,7 @@ from thesislib.qd import (
     parameter_correlation,
     qd_score,
 )
+from thesislib.qd.core.loop import EmptyStart
 from thesislib.seeding import make_rng
 
 GRID = GridDescriptor(("a", "b"), (0.0, 0.0), (1.0, 1.0), (5, 5))
@@ -175,4 +176,33 @@ def test_a_readers_own_emitter_plugs_into_the_loop():
     log = me.run(3)
     assert len(em.told) == 3 and all(s.shape == (8,) and set(s) <= {0, 1, 2} for s in em.told)
     assert [e.added + e.replaced for e in log[1:]] == [int((s > 0).sum()) for s in em.told]
-    assert me.method == "uniform-crossover" and np.isnan(log[-1].mixing_ratio)
+    assert me.name == "uniform-crossover" and np.isnan(log[-1].mixing_ratio)
+
+
+def test_an_initial_batch_that_fills_no_cell_stops_the_search_once_and_clearly():
+    """One initialisation path (issue 42): the initial batch is evaluated once, whatever it gave; if every
+    initial policy failed, asking for offspring is an EmptyStart error, never a second initial batch."""
+    class AllFail(MapElites):
+        def initialise(self):  # every initial policy has a NaN parameter: each evaluation fails, counted
+            return self._evaluate_and_add(np.full((self.n_init, self.info.policy.n_params), np.nan), None, 0.0)[0]
+
+    me = AllFail("striker2d", IsoEmitter(0.1), "fitness", batch_size=8, n_init=16, seed=1)
+    for attempt in range(2):
+        with pytest.raises(EmptyStart, match="every one of the 16 initial policies failed on striker2d"):
+            me.run(1)
+        assert len(me.log) == 1 and me.log[0].failed == 16 and me.log[0].size == 0 and me.evaluations == 16
+    with pytest.raises(EmptyStart):
+        me.run_loops(1)
+    assert len(me.log) == 1
+
+
+def test_the_core_loop_holds_no_configuration_and_takes_its_settings_by_keyword():
+    import inspect
+
+    params = inspect.signature(MapElites).parameters
+    positional = [n for n, p in params.items() if p.kind is p.POSITIONAL_OR_KEYWORD]
+    assert positional == ["env", "emitter", "add_condition"]
+    with pytest.raises(TypeError):
+        MapElites("striker2d", IsoEmitter(0.1), "fitness", 8)
+    me = MapElites("striker2d", IsoEmitter(0.1), batch_size=8, n_init=16, seed=1)
+    assert not hasattr(me, "config") and me.name == "iso" and me.engine == "compiled"

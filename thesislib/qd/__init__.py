@@ -15,10 +15,10 @@ from .core import (ADD_CONDITIONS, AddStatus, ArchiveError, DDEEmitter, Emitter,
                    correlation_spread, coverage_percent, neighbour_distance_map, parameter_correlation, qd_score,
                    select_parents)
 from .io import checkpoints, resume, run_loops
-from .methods import METHOD_NAMES, METHODS, RunConfig, get_method, make_run
+from .methods import METHOD_NAMES, METHODS, Run, RunConfig, get_method, make_run
 
 __all__ = ["ADD_CONDITIONS", "AddStatus", "ArchiveError", "GridArchive", "Emitter", "IsoEmitter", "IsoLineEmitter",
            "RandomEmitter", "DDEEmitter", "LatentEmitter", "select_parents", "LogEntry", "MapElites", "Retraining",
-           "METHODS", "METHOD_NAMES", "get_method", "RunConfig", "make_run", "checkpoints", "resume", "run_loops",
+           "METHODS", "METHOD_NAMES", "get_method", "RunConfig", "make_run", "Run", "checkpoints", "resume", "run_loops",
            "average_fitness", "correlation_spread", "coverage_percent", "neighbour_distance_map",
            "parameter_correlation", "qd_score"]

@@ -18,13 +18,13 @@ built from an emitter and an optional retraining hook, whatever made them.
 from .archive import ADD_CONDITIONS, AddStatus, ArchiveError, GridArchive
 from .emitters import DDEEmitter, Emitter, IsoEmitter, IsoLineEmitter, LatentEmitter, RandomEmitter
 from .latent import LatentMutation
-from .loop import LogEntry, MapElites
+from .loop import EmptyStart, LogEntry, MapElites
 from .metrics import (average_fitness, correlation_spread, coverage_percent, neighbour_distance_map,
                       parameter_correlation, qd_score)
 from .operators import iso, iso_line, reconstructive_crossover, select_parents
 from .retraining import Retraining
 
 __all__ = ["ADD_CONDITIONS", "AddStatus", "ArchiveError", "GridArchive", "Emitter", "IsoEmitter", "IsoLineEmitter",
-           "RandomEmitter", "DDEEmitter", "LatentEmitter", "LatentMutation", "LogEntry", "MapElites", "Retraining",
+           "RandomEmitter", "DDEEmitter", "LatentEmitter", "LatentMutation", "LogEntry", "MapElites", "EmptyStart", "Retraining",
            "select_parents", "iso", "iso_line", "reconstructive_crossover", "average_fitness", "correlation_spread",
            "coverage_percent", "neighbour_distance_map", "parameter_correlation", "qd_score"]

@@ -7,8 +7,10 @@ manifold model (PoMS, DDE) the :class:`~thesislib.qd.core.retraining.Retraining`
 hook retrains it on the archive, and the emitter's ``begin_loop`` sees the new
 model. Chapter 4 runs it with an :class:`~thesislib.qd.core.emitters.IsoEmitter` and
 no model; chapter 5 builds it from a :class:`~thesislib.qd.methods.config.RunConfig`
-(:func:`thesislib.qd.methods.build.make_run`), which also makes it checkpointable
-(:mod:`thesislib.qd.io.checkpoints`). Evaluation goes through
+(:func:`thesislib.qd.methods.build.make_run`, whose :class:`~thesislib.qd.methods.build.Run`
+keeps the configuration beside the loop, which makes it checkpointable:
+:mod:`thesislib.qd.io.checkpoints`). Every setting but the environment, the emitter and the add
+condition is a keyword; the initial batch is evaluated by one path (:meth:`MapElites._start`), once. Evaluation goes through
 :func:`thesislib.evaluation.evaluate`, so any executor works. This module knows
 nothing of method names, configurations or files: those layers sit above it.
 """
@@ -30,7 +32,7 @@ from .accounting import INITIAL, count_by_kind
 from .archive import ADD_CONDITIONS, AddStatus, GridArchive
 from .retraining import Retraining
 
-__all__ = ["LogEntry", "MapElites", "initial_population_rng"]
+__all__ = ["LogEntry", "MapElites", "EmptyStart", "initial_population_rng"]
 
 
 @dataclass(frozen=True)
@@ -76,22 +78,24 @@ class MapElites:
             ``init`` only, so every run of a comparison on the same environment and seed starts from
             the same ``n_init`` policies, whatever its method or add condition).
         torch_threads: torch threads while :meth:`run_loops` trains and mutates.
+        name: what a progress bar calls the run (default: the emitter's name; a built run: its method).
         initial_add_condition: the add condition of the initial batch, if not the archive's (the
             authors' code builds its first archive from each cell's first policy: ``timing-first``).
         engine: how episodes are stepped (:data:`~thesislib.envs.registry.ENGINES`; all give the same
             evaluations).
     """
 
-    def __init__(self, env: str, emitter, add_condition: str = "fitness", batch_size: int = 200, n_init: int = 2000,
-                 init: str = "uniform", seed: int = 0, executor=None, *, iterations_per_loop: int = 100,
-                 retraining: Retraining | None = None, rng: np.random.Generator | None = None,
-                 archive_rng: np.random.Generator | None = None, init_rng: np.random.Generator | None = None,
-                 torch_threads: int = 1, initial_add_condition: str | None = None, engine: str = "compiled"):
+    def __init__(self, env: str, emitter, add_condition: str = "fitness", *, batch_size: int = 200,
+                 n_init: int = 2000, init: str = "uniform", seed: int = 0, executor=None,
+                 iterations_per_loop: int = 100, retraining: Retraining | None = None,
+                 rng: np.random.Generator | None = None, archive_rng: np.random.Generator | None = None,
+                 init_rng: np.random.Generator | None = None, torch_threads: int = 1,
+                 initial_add_condition: str | None = None, engine: str = "compiled", name: str | None = None):
         if init not in ("uniform", "glorot"):
             raise ValueError(f"init must be 'uniform' or 'glorot'; got {init!r}")
-        for name, v in (("batch_size", batch_size), ("n_init", n_init), ("iterations_per_loop", iterations_per_loop)):
+        for field, v in (("batch_size", batch_size), ("n_init", n_init), ("iterations_per_loop", iterations_per_loop)):
             if int(v) < 1:
-                raise ValueError(f"{name} must be a positive integer; got {v!r}")
+                raise ValueError(f"{field} must be a positive integer; got {v!r}")
         if engine not in ENGINES:
             raise ValueError(f"engine must be one of {', '.join(ENGINES)}; got {engine!r}")
         self.info = env_info(env)
@@ -112,7 +116,7 @@ class MapElites:
                                    rng=archive_rng if archive_rng is not None else make_rng(seed, "archive", env,
                                                                                             add_condition),
                                    env=self.info.name)
-        self.config = None  # the RunConfig of make_run (what a checkpoint stores)
+        self.name = emitter.name if name is None else str(name)  # what a progress bar calls the run
         self.loop = 0
         self.target_loops = 0
         #: stop before ``target_loops`` once the archive holds at least this many elites (checked after the
@@ -129,9 +133,6 @@ class MapElites:
         """The manifold model (``None`` for a method without one)."""
         return None if self.retraining is None else self.retraining.model
 
-    @property
-    def method(self) -> str:
-        return self.config.method if self.config is not None else self.emitter.name
 
     # -- one batch -------------------------------------------------------------
     def _entry(self, status: np.ndarray, failed: int, operators: dict) -> LogEntry:
@@ -177,10 +178,26 @@ class MapElites:
         params = init(self.info.policy, self.n_init, self.init_rng)
         return self._evaluate_and_add(params, None, t0)[0]
 
+    def _start(self) -> bool:
+        """The one initialisation path: evaluate the initial batch (iteration 0) unless the run has
+        (its log then holds it); whether it did now."""
+        if self.log:
+            return False
+        self.initialise()
+        return True
+
     def step(self) -> LogEntry:
-        """One iteration: ask the emitter for a batch, evaluate it, tell the archive and the emitter."""
+        """One iteration: ask the emitter for a batch, evaluate it, tell the archive and the emitter.
+
+        Raises :class:`EmptyStart` if the initial batch filled no cell (every initial policy failed):
+        there is nothing to mutate, and drawing more random policies would change the run's budget
+        behind its back."""
+        self._start()
         if self.archive.size == 0:
-            self.initialise()
+            raise EmptyStart(f"every one of the {self.n_init} initial policies failed on {self.info.name}, so the "
+                             "archive is empty and there is nothing to mutate; the log's iteration 0 counts the "
+                             "failures (see evaluate's failure reasons): fix the environment or the policies' "
+                             "initial distribution")
         t0 = time.perf_counter()
         self.iteration += 1
         params, parents = self.emitter.ask(self.archive, self.batch_size, self.rng)
@@ -189,8 +206,7 @@ class MapElites:
     def run(self, n_iterations: int, callback=None) -> list[LogEntry]:
         """Run ``n_iterations`` more iterations (initialising first if needed); ``callback(self, entry)``
         after each."""
-        if self.archive.size == 0 and not self.log:
-            self.initialise()
+        self._start()
         for _ in range(int(n_iterations)):
             entry = self.step()
             if callback is not None:
@@ -200,8 +216,7 @@ class MapElites:
     # -- loops (Algorithm 2) --------------------------------------------------
     def run_loop(self) -> None:
         """One loop: ``iterations_per_loop`` iterations, then the loop hook (retrain, refresh the errors)."""
-        if self.archive.size == 0:
-            self.initialise()
+        self._start()
         t = time.perf_counter()
         self.emitter.begin_loop(self.archive)
         self.timing["other"] += time.perf_counter() - t
@@ -245,11 +260,9 @@ class MapElites:
 
     def _run_loops(self, loops: int, after_each, progress: bool) -> "MapElites":
         self.target_loops = loops
-        if self.archive.size == 0:
-            self.initialise()
-            if after_each is not None:
-                after_each(self)
-        bar = _progress_bar(loops, self.loop, f"{self.method} on {self.info.name}") if progress else None
+        if self._start() and after_each is not None:
+            after_each(self)
+        bar = _progress_bar(loops, self.loop, f"{self.name} on {self.info.name}") if progress else None
         while self.loop < loops and not self.reached_stop_size:
             self.run_loop()
             if after_each is not None:
@@ -259,6 +272,10 @@ class MapElites:
         if bar is not None:
             bar.close()
         return self
+
+
+class EmptyStart(RuntimeError):
+    """The initial batch filled no cell: a search has nothing to mutate (:meth:`MapElites.step`)."""
 
 
 def initial_population_rng(seed: int, env: str, init: str) -> np.random.Generator:

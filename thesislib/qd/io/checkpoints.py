@@ -31,7 +31,7 @@ from ...files import atomic_write, atomic_write_text, fsync_folder, one_line
 from ...interrupts import deferred_interrupts
 from ..core.archive import ArchiveError, GridArchive
 from ..core.loop import LogEntry, MapElites
-from ..methods.build import make_run
+from ..methods.build import Run, make_run
 from ..methods.config import RunConfig
 
 __all__ = ["CheckpointError", "CHECKPOINT_VERSION", "save", "resume", "run_loops", "read_state", "damaged"]
@@ -76,7 +76,7 @@ def save(run, folder) -> Path:
     if anything fails, the previous checkpoint stays whole, and a :class:`CheckpointError` names
     the folder. SIGINT / SIGTERM wait until the checkpoint is complete.
     """
-    if run.config is None:
+    if not isinstance(run, Run):
         raise CheckpointError("only a run built from a RunConfig (thesislib.qd.make_run) can be checkpointed: "
                               "its configuration is what resume rebuilds it from")
     folder = Path(folder)

@@ -19,10 +19,24 @@ from ..core.retraining import Retraining
 from .config import RunConfig
 from .registry import get_method
 
-__all__ = ["make_run"]
+__all__ = ["make_run", "Run"]
 
 
-def make_run(config: RunConfig, executor=None) -> MapElites:
+class Run(MapElites):
+    """A MAP-Elites run built from a :class:`RunConfig`: the core loop, plus the configuration it was
+    built from (what a checkpoint stores, resume rebuilds and a summary names). The loop itself holds
+    none; ``loop`` are its other keyword arguments (the emitter's model hook, the random streams...)."""
+
+    def __init__(self, config: RunConfig, emitter, **loop):
+        if not isinstance(config, RunConfig):
+            raise TypeError(f"config must be a RunConfig; got {type(config).__name__}")
+        super().__init__(config.env, emitter, config.add_condition, batch_size=config.batch_size,
+                         n_init=config.n_init, seed=config.seed, iterations_per_loop=config.iterations_per_loop,
+                         torch_threads=config.torch_threads, engine=config.engine, name=config.method, **loop)
+        self.config = config
+
+
+def make_run(config: RunConfig, executor=None) -> Run:
     """The run of ``config``: its method's emitter, model and defaults, evaluated on ``executor``
     (``None``: in process; a ``concurrent.futures.Executor`` or a Dask ``Client``)."""
     if not isinstance(config, RunConfig):
@@ -36,11 +50,7 @@ def make_run(config: RunConfig, executor=None) -> MapElites:
         if config.ae_init == "xavier":
             xavier_init(model, torch_generator(config.seed, "poms-model", "xavier"))
         retraining = Retraining(model, config.train, config.seed, config.bookkeeping, config.held_out)
-    run = MapElites(config.env, method.emitter(config, spec, retraining), config.add_condition, config.batch_size,
-                    config.n_init, method.init, config.seed, executor, iterations_per_loop=config.iterations_per_loop,
-                    retraining=retraining, rng=make_rng(config.seed, "poms", config.env, config.method),
-                    archive_rng=make_rng(config.seed, "poms-archive", config.env), torch_threads=config.torch_threads,
-                    initial_add_condition="timing-first" if config.bookkeeping == "authors" else None,
-                    engine=config.engine)
-    run.config = config
-    return run
+    return Run(config, method.emitter(config, spec, retraining), init=method.init, executor=executor,
+               retraining=retraining, rng=make_rng(config.seed, "poms", config.env, config.method),
+               archive_rng=make_rng(config.seed, "poms-archive", config.env),
+               initial_add_condition="timing-first" if config.bookkeeping == "authors" else None)

@@ -26,6 +26,7 @@ from ..core.archive import ADD_CONDITIONS, GridArchive
 from ..core.emitters import IsoEmitter
 from ..core.loop import LogEntry, MapElites
 from ..io.runs import run_name
+from ..methods.build import Run
 from ..methods.config import RunConfig
 from .plans import check_budget_factor, chosen_names, study_named
 
@@ -87,18 +88,14 @@ def collection_config(env: str, condition: str, seed: int, budget: CollectionBud
                      n_init=budget.n_init, batch_size=budget.batch_size, iterations_per_loop=every)
 
 
-def collection_run(config: RunConfig, executor=None) -> MapElites:
+def collection_run(config: RunConfig, executor=None) -> Run:
     """The run of a collection's ``config`` (:func:`collection_config`), with chapter 4's random streams
     (named by the add condition, as they were before the command line existed; a run built by
     :func:`~thesislib.qd.methods.build.make_run` names them by the method). A checkpoint stores the
     streams' states, so a resumed collection continues them whichever way it was built."""
     if config.method != "mape-iso":
         raise ValueError(f"a chapter-4 collection is a mape-iso run; got method {config.method!r}")
-    run = MapElites(config.env, IsoEmitter(config.sigma), config.add_condition, config.batch_size, config.n_init,
-                    "uniform", config.seed, executor, iterations_per_loop=config.iterations_per_loop,
-                    torch_threads=config.torch_threads)
-    run.config = config
-    return run
+    return Run(config, IsoEmitter(config.sigma), init="uniform", executor=executor)
 
 
 def run_collection(env: str, condition: str, seed: int, budget: CollectionBudget, sigma: float = 0.1):
