@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from thesislib.manifold import TrainConfig
-from thesislib.qd.core.mixing import Mixing
+from thesislib.qd.core.mixing import MIXING_CLASSES, make_mixing
 from thesislib.qd import MapElites, RunConfig, make_run, run_loops
 from thesislib.qd.io.checkpoints import CheckpointError, resume
 
@@ -80,14 +80,14 @@ def test_resume_errors(tmp_path):
 def test_mixing_strategies():
     rng = np.random.default_rng(0)
     errors = np.array([0.1, 2.0, 0.5, 3.0])  # squared reconstruction errors; the threshold is their loop mean
-    assert Mixing("region").decide(errors, 1.0, rng).tolist() == [True, False, True, False]
+    assert make_mixing("region").decide(errors, 1.0, rng).tolist() == [True, False, True, False]
     # Algorithm 6 as the authors' code runs it: at least one child of each kind
-    assert Mixing("region").decide(errors, 10.0, rng).tolist() == [False, True, True, True]
-    assert Mixing("region").decide(errors, 0.01, rng).tolist() == [False, False, False, True]
-    assert Mixing("none").decide(errors, 1.0, rng).all()
+    assert make_mixing("region").decide(errors, 10.0, rng).tolist() == [False, True, True, True]
+    assert make_mixing("region").decide(errors, 0.01, rng).tolist() == [False, False, False, True]
+    assert make_mixing("none").decide(errors, 1.0, rng).all()
     # Algorithm 3: exactly half and half, the first half in parameter space
-    assert Mixing("fixed").decide(np.zeros(5), 1.0, rng).tolist() == [False, False, True, True, True]
-    imp = Mixing("improvement")
+    assert make_mixing("fixed").decide(np.zeros(5), 1.0, rng).tolist() == [False, False, True, True, True]
+    imp = make_mixing("improvement")
     imp.update(np.array([True, True]), np.array([0, 0]))
     assert not imp.decide(errors, 1.0, rng).any()
     imp.update(np.array([False, False]), np.array([1, 0]))  # a parameter-space child found a new cell
@@ -96,7 +96,7 @@ def test_mixing_strategies():
     assert not imp.decide(errors, 1.0, rng).any()
     # Algorithm 4: two arms, the whole batch latent (arm 0) or in parameter space (arm 1), rewarded by
     # the share of new behaviours
-    ucb = Mixing("ucb")
+    ucb = make_mixing("ucb")
     assert ucb.bandit.n_arms == 2
     first = ucb.decide(errors, 1.0, rng)
     assert first.all() and ucb.arm == 0
@@ -105,7 +105,16 @@ def test_mixing_strategies():
     second = ucb.decide(errors, 1.0, rng)
     assert not second.any() and ucb.arm == 1  # the unexplored arm's bonus wins
     with pytest.raises(ValueError, match="allowed: none, fixed, ucb, improvement, region"):
-        Mixing("greedy")
+        make_mixing("greedy")
+    for name, cls in MIXING_CLASSES.items():  # a state survives a round trip; a checkpoint of before issue 42
+        mixing, other = cls(), cls()          # (every strategy's fields in every state) still loads
+        mixing.update(np.array([True]), np.array([1]))
+        other.load_state_dict(mixing.state_dict())
+        assert other.state_dict() == mixing.state_dict()
+        old = {"name": name, "bandit": make_mixing("ucb").bandit.state_dict(), "arm": None, "filled_new_cell": None}
+        cls().load_state_dict(old)
+    with pytest.raises(ValueError, match="mixing state is for 'ucb', not 'region'"):
+        make_mixing("region").load_state_dict({"name": "ucb"})
     with pytest.raises(ValueError, match="scaling of poms must be one of transpose, pinv, pinv-matched; got 'exact'"):
         RunConfig(scaling="exact")
     with pytest.raises(ValueError, match="scaling of poms-no-jacobian must be one of none"):

@@ -34,7 +34,7 @@ from ...seeding import make_rng
 from .archive import GridArchive
 from .bandit import UCB1
 from .latent import LatentMutation, decoder_matching_factor, measured_matching_factor
-from .mixing import Mixing
+from .mixing import make_mixing
 from .operators import iso, iso_line, reconstructive_crossover, select_parents
 
 __all__ = ["Emitter", "IsoEmitter", "IsoLineEmitter", "RandomEmitter", "DDEEmitter", "DDE_ARMS", "LatentEmitter"]
@@ -240,7 +240,7 @@ class LatentEmitter(Emitter):
         self.retraining = retraining
         self.sigma = _positive("sigma", sigma)
         self.scaling = scaling
-        self.mixing = Mixing(mixing)
+        self.mixing = make_mixing(mixing)
         self.param_std = self.sigma if param_noise == "std" else float(np.sqrt(self.sigma))
         self.match_parents, self.match_seed = int(match_parents), int(match_seed)
         self.mutation: LatentMutation | None = None
@@ -254,7 +254,7 @@ class LatentEmitter(Emitter):
         mixing sends to the latent space this loop (error below the threshold; all elites when
         no elite is below it, or with another mixing)."""
         eligible = np.arange(archive.size)
-        if self.mixing.name == "region":
+        if self.mixing.uses_errors:  # region mixing: the elites it sends to the latent space
             below = eligible[self.retraining.errors[: archive.size] ** self.power < self.threshold]
             eligible = below if below.size else eligible
         picks = np.unique(np.linspace(0, eligible.size - 1, min(eligible.size, self.match_parents)).astype(int))
