@@ -229,7 +229,7 @@ def test_a_killed_call_stays_on_record_until_its_last_heartbeat(tmp_path):
     import time
 
     from thesislib.paths import REPO_ROOT
-    from thesislib.qd.io.precomputed import wall_seconds
+    from thesislib.qd.io.provenance import wall_seconds
 
     env = {**os.environ, "THESISLIB_HEARTBEAT": "0.5", "PYTHONPATH": str(REPO_ROOT)}
     cmd = [sys.executable, "-m", "thesislib", "chapter4", "--scale", "book", "--study", "large", "--collection",
@@ -279,21 +279,21 @@ def test_a_bad_heartbeat_interval_is_named_before_anything_runs(tmp_path, monkey
 def test_merged_provenances_keep_each_call_once_in_its_latest_record():
     """A runs folder merged while one of its calls ran, and again after: the call is kept once, as its
     later record says; calls recorded only at their end (no id) are kept where they are equal."""
-    from thesislib.qd.studies.chapter4_files import _union_of_calls
+    from thesislib.qd.io.provenance import union_of_calls
 
     old_style = {"command": "c", "started": "2026-12-17T10:00:00+00:00", "finished": "2026-12-17T11:00:00+00:00"}
     running = {"id": "a", "state": "running", "command": "c", "started": "2026-12-17T12:00:00+00:00",
                "finished": "2026-12-17T12:30:00+00:00"}
     later = {**running, "state": "done", "finished": "2026-12-17T13:00:00+00:00"}
     other = {**running, "id": "b", "started": "2026-12-17T09:00:00+00:00"}
-    assert _union_of_calls([old_style, running], [later, old_style, other]) == [other, old_style, later]
-    assert _union_of_calls([later], [running]) == [later]
+    assert union_of_calls([old_style, running], [later, old_style, other]) == [other, old_style, later]
+    assert union_of_calls([later], [running]) == [later]
 
 
 def test_a_call_of_an_unknown_state_is_refused(tmp_path):
     import datetime as dt
 
-    from thesislib.qd.io.precomputed import PrecomputedError, check_provenance, record_call
+    from thesislib.qd.io.provenance import PrecomputedError, check_provenance, record_call
 
     path = record_call(tmp_path, ["chapter5", "--run"], dt.datetime.now(dt.timezone.utc), 1.0, 1, 0)
     prov = json.loads(path.read_text())

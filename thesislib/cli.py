@@ -75,8 +75,9 @@ from .interrupts import Interrupted, stop_on_signals
 from .manifold import TrainConfig
 from .evaluation.pool import WorkerLost
 from .qd.io.checkpoints import CheckpointError, read_state
-from .qd.io.precomputed import RESOLUTIONS, Call, PrecomputedError, write
+from .qd.io.precomputed import RESOLUTIONS, write
 from .qd.io.precomputed import missing_runs as missing_runs5
+from .qd.io.provenance import Call, PrecomputedError
 from .qd.io.runs import RunsError, run_name
 from .qd.methods.config import RunConfig
 from .qd.studies.batch import Batch, start_or_resume

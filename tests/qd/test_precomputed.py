@@ -9,7 +9,8 @@ import pytest
 
 from thesislib.cli import main
 from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan, planned_jobs, select
-from thesislib.qd.io.precomputed import PrecomputedError, file_studies, missing_runs, read, settings_differ
+from thesislib.qd.io.precomputed import file_studies, missing_runs, read
+from thesislib.qd.io.provenance import PrecomputedError, settings_differ
 from thesislib.qd.io.runs import load_runs, run_name
 from thesislib.qd.core.accounting import loop_rates
 from thesislib.paths import REPO_ROOT
@@ -119,7 +120,7 @@ def test_a_call_records_the_commit_its_runs_started_from(tmp_path):
     commit it read when it started."""
     import datetime as dt
 
-    from thesislib.qd.io.precomputed import record_call
+    from thesislib.qd.io.provenance import record_call
 
     path = record_call(tmp_path, ["chapter5", "--run"], dt.datetime.now(dt.timezone.utc), 1.0, 1, 0,
                        code_commit="0123abc")
@@ -222,7 +223,7 @@ def test_a_collection_committed_by_two_studies_has_the_same_log_where_both_ran()
 
 
 def test_the_wall_time_of_calls_that_overlap_counts_their_overlap_once():
-    from thesislib.qd.io.precomputed import wall_seconds
+    from thesislib.qd.io.provenance import wall_seconds
 
     def call(a, b):
         return {"started": f"2026-12-17T{a}+00:00", "finished": f"2026-12-17T{b}+00:00"}
@@ -354,7 +355,7 @@ def test_calls_of_other_studies_into_one_folder_plan_their_union():
 
 
 def test_a_shown_command_hides_the_folders_of_the_machine_that_ran_it():
-    from thesislib.qd.io.precomputed import shown_command
+    from thesislib.qd.io.provenance import shown_command
 
     assert shown_command({"command": "python -m thesislib chapter5 --out /work/runs/diag --run"}) == \
         "python -m thesislib chapter5 --out RUNS --run"

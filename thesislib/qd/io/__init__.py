@@ -5,7 +5,8 @@ Every file here goes through the library's one atomic writer
 
 * :mod:`.checkpoints`  a run's checkpoint (``save``, ``resume``), and ``run_loops`` with a checkpoint per loop
 * :mod:`.runs`         run summaries, in memory or read back from checkpoint folders; run folder names
-* :mod:`.precomputed`  runs folders summarised with their provenance into one committed JSON file
+* :mod:`.provenance`   how a runs folder was made (every call, its machine, a heartbeat), for both chapters
+* :mod:`.precomputed`  chapter-5 runs folders summarised with their provenance into one committed JSON file
 """
 
 from .checkpoints import CheckpointError, resume, run_loops, save

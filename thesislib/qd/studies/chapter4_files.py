@@ -32,7 +32,7 @@ from pathlib import Path
 
 from ...files import atomic_write_text
 from ..io.checkpoints import CheckpointError, resume
-from ..io.precomputed import PROVENANCE, PrecomputedError, check_provenance, load_checked
+from ..io.provenance import PrecomputedError, folder_provenance, load_checked, union_of_calls
 from .chapter4 import chapter4_plan, collection_config, collection_finished, select4, study_folder, study_jobs
 from .chapter4_models import collection_diagnostics
 
@@ -61,12 +61,7 @@ def write(runs_folder, out, merge: bool = False) -> Path:
     study that stops its collections at a size can be made in parts (each summary then depends on its own
     collection only)."""
     runs_folder = Path(runs_folder)
-    prov_path = runs_folder / PROVENANCE
-    if not prov_path.exists():
-        raise PrecomputedError(f"{runs_folder} has no {PROVENANCE}: make the collections with "
-                               "`python -m thesislib chapter4 ... --run`, which records how they were made")
-    provenance = json.loads(prov_path.read_text(encoding="utf-8"))
-    check_provenance(provenance, prov_path, command="chapter4")
+    provenance = folder_provenance(runs_folder, "chapter4")
     plan = plan_of(provenance)
     if merge:
         fixed = [st.name for st in plan.studies if st.stop_size is None]
@@ -150,7 +145,7 @@ def _results(entry: dict) -> dict:
 
 def _settings(calls: list[dict]) -> set[str]:
     """What decides the bits in each of ``calls`` (the numeric pins, what they could not hold, the library
-    versions; :func:`thesislib.qd.io.precomputed.machine`), one JSON text per distinct setting."""
+    versions; :func:`thesislib.qd.io.provenance.machine`), one JSON text per distinct setting."""
     out = set()
     for c in calls:
         m = c.get("machine", {})
@@ -187,23 +182,9 @@ def _merged(out: Path, plan, new: list[dict], provenance: dict):
         by_folder.setdefault(e["folder"], e)
     order = [study_folder(st, config) for st in plan.studies for config, _ in study_jobs(st)]
     collections = [by_folder[f] for f in order if f in by_folder]
-    calls = _union_of_calls(old_prov["calls"], provenance["calls"])
+    calls = union_of_calls(old_prov["calls"], provenance["calls"])
     merged = {**old_prov, **{k: v for k, v in provenance.items() if k != "calls"}, "calls": calls}
     return collections, [f for f in order if f not in by_folder], merged
-
-
-def _union_of_calls(old: list[dict], new: list[dict]) -> list[dict]:
-    """The calls of two provenances, each once, by their start: a call with an ``id`` (on record from its
-    start, renewed while it ran) is kept in its latest record (the later ``finished``), a call without one
-    (recorded at its end only) where it is equal."""
-    calls: list[dict] = []
-    for c in [*old, *new]:
-        same = [i for i, k in enumerate(calls) if (c.get("id") is not None and k.get("id") == c["id"]) or k == c]
-        if not same:
-            calls.append(c)
-        elif c["finished"] > calls[same[0]]["finished"]:
-            calls[same[0]] = c
-    return sorted(calls, key=lambda c: c["started"])
 
 
 _ENTRY_KEYS = {"study": str, "condition": str, "seed": int, "evaluations": int, "size": int, "log": list,
