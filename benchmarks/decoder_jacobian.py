@@ -28,8 +28,8 @@ import torch
 
 from thesislib.manifold import decoder_jacobian, decoder_jacobian_loop, make_model
 from thesislib.manifold.jacobian import decoder_gram, decoder_jacobian_vmap
-from thesislib.qd.core.latent import latent_steps, latent_steps_from_gram
 from thesislib.policies import MLPSpec
+from thesislib.qd.core.latent import latent_steps, latent_steps_from_gram
 from thesislib.seeding import torch_generator
 
 

@@ -47,7 +47,7 @@ def main() -> None:
         walls[name] = wall
         shares = [r["timing"]["other"] / (r["timing"]["other"] + r["timing"]["rollouts"]) for r in results]
         print(f"  {name:<28}: not-rollout share per run " + ", ".join(f"{x:.0%}" for x in shares)
-              + f" (target <= 25 %)")
+              + " (target <= 25 %)")
     a, b = walls.values()
     print(f"wall time, torch_threads=2 / torch_threads=1: {b / a:.2f}x")
 

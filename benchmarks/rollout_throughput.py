@@ -33,6 +33,8 @@
 from __future__ import annotations
 
 import thesislib  # noqa: F401  (first: the numeric pins, before numpy loads its kernels)
+
+# isort: split
 import argparse
 import concurrent.futures as cf
 import cProfile

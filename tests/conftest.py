@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import thesislib  # noqa: F401  (first: the numeric pins, before numpy and torch load; thesislib.dispatch)
+
+# isort: split
 import os
 from pathlib import Path
 
-import thesislib  # noqa: F401  (first: the numeric pins, before numpy and torch load; thesislib.dispatch)
-from thesislib.paths import REPO_ROOT
 import pytest
+
+from thesislib.paths import REPO_ROOT
 
 REPO = REPO_ROOT
 

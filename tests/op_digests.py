@@ -19,11 +19,13 @@ estimates. They are printed and recorded for the machine that recorded the fixtu
 
 from __future__ import annotations
 
+import thesislib  # noqa: F401  (first: the numeric pins, before numpy and torch load)
+
+# isort: split
 import hashlib
 import json
 from pathlib import Path
 
-import thesislib  # noqa: F401  (first: the numeric pins, before numpy and torch load)
 import numpy as np
 
 FIXTURE = Path(__file__).parent / "data" / "op_digests.json"

@@ -16,13 +16,15 @@ that undoing exactly one gives the earlier archive back.
 
 from __future__ import annotations
 
+import thesislib  # noqa: F401  (first: the numeric pins, before numpy loads its kernels)
+
+# isort: split
 import contextlib
 import dataclasses
 import hashlib
 import json
 from pathlib import Path
 
-import thesislib  # noqa: F401  (first: the numeric pins, before numpy loads its kernels)
 import numpy as np
 
 FIXTURE = Path(__file__).parent / "data" / "qd_digests.json"
@@ -99,8 +101,8 @@ def old_kicker():
 
 def _old_config(env: str, method: str, seed: int, **extra):
     from thesislib.manifold import TrainConfig
-    from thesislib.qd.methods.config import RunConfig
     from thesislib.qd.methods import get_method
+    from thesislib.qd.methods.config import RunConfig
 
     b = _OLD_BUDGET
     cfg = dict(env=env, method=method, seed=seed, n_init=b["n_init"],
@@ -339,7 +341,8 @@ def _first_training_held_out_and_svd_route():
     through the SVD of J (not the Gram matrix)."""
     from dataclasses import replace
 
-    from thesislib.qd.core import latent as poms, retraining
+    from thesislib.qd.core import latent as poms
+    from thesislib.qd.core import retraining
     from thesislib.seeding import seed_sequence
 
     rule, gram = retraining.Retraining.loop_train_config, poms.decoder_gram

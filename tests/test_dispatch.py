@@ -25,8 +25,8 @@ import sys
 from pathlib import Path
 
 import pytest
-
 import qd_digests as D
+
 from thesislib import dispatch
 from thesislib.paths import REPO_ROOT
 
@@ -189,8 +189,8 @@ def test_dask_workers_without_the_pins_are_named_in_one_line(capsys):
     import numpy as np
     from distributed import Client, LocalCluster
 
-    from thesislib.evaluation import evaluate
     from thesislib.envs.registry import env_info
+    from thesislib.evaluation import evaluate
     from thesislib.policies import init_uniform
 
     P = init_uniform(env_info("striker2d").policy, 2, np.random.default_rng(0))

@@ -8,8 +8,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from thesislib.qd.studies import estimate
 from thesislib.cli import main
+from thesislib.qd.studies import estimate
 from thesislib.qd.studies.chapter4 import chapter4_plan, select4
 
 

@@ -11,11 +11,10 @@ import errno
 import json
 import signal
 
-import numpy as np
-import pytest
-
 import cloudpickle
 import faults
+import numpy as np
+import pytest
 from faults import MARKER_VARIABLE, FaultPlugin, FaultyPool, plain_pool
 
 cloudpickle.register_pickle_by_value(faults)  # Dask workers need not find the tests folder
@@ -23,9 +22,9 @@ cloudpickle.register_pickle_by_value(faults)  # Dask workers need not find the t
 from thesislib import cli
 from thesislib.envs.registry import env_info
 from thesislib.evaluation import evaluate
+from thesislib.evaluation.pool import WorkerLost
 from thesislib.manifold import TrainConfig
 from thesislib.policies import init_uniform
-from thesislib.evaluation.pool import WorkerLost
 from thesislib.qd import MapElites, RunConfig, checkpoints, make_run, run_loops
 from thesislib.qd.core import loop as qd_loop
 from thesislib.qd.io.checkpoints import CheckpointError, resume

@@ -17,9 +17,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+import op_digests as O
 import pytest
 
-import op_digests as O
 from thesislib import dispatch
 from thesislib.paths import REPO_ROOT
 

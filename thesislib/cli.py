@@ -71,17 +71,17 @@ from . import dispatch
 from . import scale as _scale
 from .envs.registry import ENGINES
 from .evaluation.executors import open_executor
+from .evaluation.pool import WorkerLost
 from .interrupts import Interrupted, stop_on_signals
 from .manifold import TrainConfig
-from .evaluation.pool import WorkerLost
 from .qd.io.checkpoints import CheckpointError, read_state
 from .qd.io.precomputed import RESOLUTIONS, write
 from .qd.io.precomputed import missing_runs as missing_runs5
 from .qd.io.provenance import Call, PrecomputedError
 from .qd.io.runs import RunsError, run_name
 from .qd.methods.config import RunConfig
-from .qd.studies.batch import Batch, start_or_resume
 from .qd.studies import chapter4_files as ch4_files
+from .qd.studies.batch import Batch, start_or_resume
 from .qd.studies.chapter4 import chapter4_plan, collection_run, model_jobs, select4, study_folder, study_jobs
 from .qd.studies.chapter4_models import run_model_jobs
 from .qd.studies.chapter5 import chapter5_jobs, chapter5_plan, planned_jobs, run_config, search_budget, select

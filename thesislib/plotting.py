@@ -14,8 +14,8 @@ import itertools
 import warnings
 
 import matplotlib as mpl
-import numpy as np
 import matplotlib.pyplot as plt
+import numpy as np
 
 __all__ = ["PALETTE", "EXTENDED", "COLUMN_WIDTH", "MIN_FONT_PT", "apply_style", "color", "linestyle", "figure",
            "plot_posterior", "draw_to_array", "failed_cmap", "FigureLayoutWarning", "title_overlaps", "watch_layout",

@@ -26,11 +26,11 @@ from sphinx.util.docutils import SphinxDirective
 
 from thesislib import scale as _scale
 from thesislib.informed.experiment import budget as ch3_budget
-from thesislib.qd.studies.chapter4 import collection_budget
-from thesislib.qd.studies.chapter5 import chapter5_plan
 from thesislib.paths import REPO_ROOT as REPO
-from thesislib.qd.studies.chapter4_files import read_partial as read_ch4
 from thesislib.qd.io.precomputed import read as read_precomputed
+from thesislib.qd.studies.chapter4 import collection_budget
+from thesislib.qd.studies.chapter4_files import read_partial as read_ch4
+from thesislib.qd.studies.chapter5 import chapter5_plan
 from thesislib.qd.studies.chapter5_report import THESIS_EVALUATIONS
 
 _NOISE = re.compile(r"^pybullet build time: .*$\n?", re.MULTILINE)

@@ -125,6 +125,7 @@ def _fill(app, doctree, docname):
     if not costs and not summaries:
         return
     from myst_nb.sphinx_ import NbMetadataCollector
+
     from thesislib import scale as _scale
     from thesislib.paths import results_dir
 

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+
 from thesislib.paths import REPO_ROOT
 
 REPO = REPO_ROOT

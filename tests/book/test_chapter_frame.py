@@ -6,6 +6,7 @@ import importlib.util
 import re
 
 import pytest
+
 from thesislib.paths import REPO_ROOT
 
 _spec = importlib.util.spec_from_file_location("chapter_frame", REPO_ROOT / "book" / "_ext" / "chapter_frame.py")

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import jupytext
 import pytest
-
 import qd_digests
+
 from thesislib import output_lint
 from thesislib.paths import REPO_ROOT
 

@@ -8,20 +8,20 @@ elites of a book-scale run, as the rollout issues ask.
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
 from thesislib import scale
-import subprocess
-import sys
-
 from thesislib.envs import compiled_box2d
 from thesislib.envs.registry import ENGINES, class_of, env_info, make_env
 from thesislib.evaluation import evaluate
 from thesislib.policies import init_glorot, init_uniform
 from thesislib.qd.core.emitters import IsoEmitter
-from thesislib.qd.studies.chapter4 import collection_budget
 from thesislib.qd.core.loop import MapElites
+from thesislib.qd.studies.chapter4 import collection_budget
 from thesislib.seeding import make_rng
 
 IDENTITY_ENVS = ("walker", "kicker", "kicker-mixed", "walker-normal", "striker2d")

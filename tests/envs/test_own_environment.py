@@ -9,9 +9,9 @@ import pytest
 
 from thesislib.envs.registry import ENVIRONMENTS, env_info, register_env, unregister_env
 from thesislib.evaluation import evaluate
+from thesislib.evaluation.pool import WorkerPool
 from thesislib.manifold import TrainConfig
 from thesislib.policies import init_uniform
-from thesislib.evaluation.pool import WorkerPool
 from thesislib.qd import IsoEmitter, MapElites, RunConfig, make_run
 from thesislib.seeding import make_rng
 

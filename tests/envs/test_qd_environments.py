@@ -6,8 +6,8 @@ import pytest
 
 from thesislib.envs.descriptors import GridDescriptor, wall_code
 from thesislib.envs.registry import ENVIRONMENTS, env_info, make_env
-from thesislib.evaluation.executors import as_executor, worker_count
 from thesislib.evaluation import evaluate
+from thesislib.evaluation.executors import as_executor, worker_count
 from thesislib.policies import MLPSpec, init_glorot, init_uniform
 from thesislib.seeding import make_rng
 

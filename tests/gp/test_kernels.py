@@ -4,7 +4,15 @@ import numpy as np
 import pytest
 import torch
 
-from thesislib.gp import KERNELS, squared_distances, Matern, Periodic, RationalQuadratic, SquaredExponential, make_kernel
+from thesislib.gp import (
+    KERNELS,
+    Matern,
+    Periodic,
+    RationalQuadratic,
+    SquaredExponential,
+    make_kernel,
+    squared_distances,
+)
 from thesislib.gp.reference import to_gpytorch
 from thesislib.seeding import make_rng
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from thesislib.envs import PuckProperties, StrikerOneShot
+from thesislib.evaluation.pool import process_pool
 from thesislib.informed import ParameterGrid, SearchConfig
 from thesislib.informed.experiment import learning_curves
-from thesislib.evaluation.pool import process_pool
 
 
 def test_a_pickled_striker_is_the_same_simulator():

@@ -17,8 +17,16 @@ from thesislib.qd.core.loop import initial_population_rng
 from thesislib.qd.io.checkpoints import resume
 from thesislib.qd.io.runs import run_name, summarise
 from thesislib.qd.methods.registry import METHOD_NAMES
-from thesislib.qd.studies.chapter5 import (DIAGNOSE_STUDIES, THESIS_KICKER_STUDIES, chapter5_jobs, chapter5_plan,
-                                           search_budget, select, thesis_kicker_budget, thesis_training)
+from thesislib.qd.studies.chapter5 import (
+    DIAGNOSE_STUDIES,
+    THESIS_KICKER_STUDIES,
+    chapter5_jobs,
+    chapter5_plan,
+    search_budget,
+    select,
+    thesis_kicker_budget,
+    thesis_training,
+)
 
 TINY = dict(env="striker2d", n_init=24, batch_size=8, iterations_per_loop=2,
             train=TrainConfig(lr=1e-3, max_epochs=5, min_epochs=2, window=2))

@@ -14,8 +14,14 @@ from thesislib.paths import REPO_ROOT
 from thesislib.qd import ADD_CONDITIONS
 from thesislib.qd.studies import chapter4_files as ch4_files
 from thesislib.qd.studies.chapter4 import CH4_MODELS, CH4_STUDIED, collection_budget
-from thesislib.qd.studies.chapter4_claims import (THESIS_EVALUATIONS, correlation_rows, precomputed_rows, size_rows,
-                                                  training_rows, tz_rows)
+from thesislib.qd.studies.chapter4_claims import (
+    THESIS_EVALUATIONS,
+    correlation_rows,
+    precomputed_rows,
+    size_rows,
+    training_rows,
+    tz_rows,
+)
 
 FILES = ("large.json", "thousand.json")
 #: the designs of one source's rows, in the order they are added (the anchors are positional)

@@ -11,11 +11,20 @@ import pytest
 
 from thesislib.cli import _chapter4_jobs, build_parser, main
 from thesislib.qd.io import checkpoints
-from thesislib.qd.studies import chapter4_files as ch4_files
 from thesislib.qd.io.provenance import PrecomputedError
+from thesislib.qd.studies import chapter4_files as ch4_files
 from thesislib.qd.studies.batch import Batch, start_or_resume
-from thesislib.qd.studies.chapter4 import (chapter4_jobs, chapter4_plan, collection_budget, collection_run, model_jobs, run_collection,
-                                          select4, study_folder, study_jobs)
+from thesislib.qd.studies.chapter4 import (
+    chapter4_jobs,
+    chapter4_plan,
+    collection_budget,
+    collection_run,
+    model_jobs,
+    run_collection,
+    select4,
+    study_folder,
+    study_jobs,
+)
 
 SMOKE = ["--scale", "smoke", "--study", "large"]
 

@@ -7,8 +7,7 @@ from __future__ import annotations
 import pytest
 
 from thesislib.claims import ClaimsTable
-from thesislib.qd.studies.chapter5_report import (THESIS_EVALUATIONS, coverage_rows, quality_rows,
-                                                  relative_increase)
+from thesislib.qd.studies.chapter5_report import THESIS_EVALUATIONS, coverage_rows, quality_rows, relative_increase
 
 METHODS = ("poms", "poms-pinv", "dde", "mape-iso")
 

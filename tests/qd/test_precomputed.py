@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from thesislib.cli import main
-from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan, planned_jobs, select
+from thesislib.paths import REPO_ROOT
+from thesislib.qd.core.accounting import loop_rates
 from thesislib.qd.io.precomputed import file_studies, missing_runs, read
 from thesislib.qd.io.provenance import PrecomputedError, settings_differ
 from thesislib.qd.io.runs import load_runs, run_name
-from thesislib.qd.core.accounting import loop_rates
-from thesislib.paths import REPO_ROOT
+from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan, planned_jobs, select
 
 REPO = REPO_ROOT
 COMMITTED = sorted((REPO / "book" / "precomputed").glob("*.json"))

@@ -8,7 +8,6 @@ undoing exactly that change (``qd_digests.REVERTS``) gives the earlier digest ba
 """
 
 import pytest
-
 import qd_digests as D
 
 pytestmark = pytest.mark.long  # minutes in all: left out of `make test-fast`

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from thesislib.manifold import TrainConfig
-from thesislib.qd.core.mixing import MIXING_CLASSES, make_mixing
 from thesislib.qd import MapElites, RunConfig, make_run, run_loops
+from thesislib.qd.core.mixing import MIXING_CLASSES, make_mixing
 from thesislib.qd.io.checkpoints import CheckpointError, resume
 
 TINY = dict(env="striker2d", n_init=24, batch_size=8, iterations_per_loop=2,

@@ -13,14 +13,29 @@ import numpy as np
 import pytest
 
 from thesislib.cli import _config, build_parser, main
-from thesislib.qd.studies.chapter5 import (THESIS_LOOP_EVALUATIONS, chapter5_jobs, chapter5_plan, run_config,
-                                          search_budget, select)
 from thesislib.qd.io.runs import variant
+from thesislib.qd.studies.chapter5 import (
+    THESIS_LOOP_EVALUATIONS,
+    chapter5_jobs,
+    chapter5_plan,
+    run_config,
+    search_budget,
+    select,
+)
 
 N_SMOKE = 53  # runs in chapter 5's smoke plan (issue 21: the mixings on the Kicker too)
-from thesislib.qd import make_run, run_loops
-from thesislib.qd.io.runs import RunsError, load_model, load_run, load_runs, missing_runs, run_name, runs_scale, summarise
 from thesislib.paths import REPO_ROOT
+from thesislib.qd import make_run, run_loops
+from thesislib.qd.io.runs import (
+    RunsError,
+    load_model,
+    load_run,
+    load_runs,
+    missing_runs,
+    run_name,
+    runs_scale,
+    summarise,
+)
 
 NOTEBOOK = REPO_ROOT / "notebooks" / "04_policy_manifold_search.md"
 

@@ -20,8 +20,19 @@ A verdict is one of :data:`VERDICTS`. The package has three parts: :mod:`.statis
 """
 
 from .table import Claim, ClaimsTable
-from .verdicts import (ALPHA, VERDICTS, Evidence, all_of, best, beyond_budget, compare, exact, holm, seeds_needed,
-                       similar)
+from .verdicts import (
+                       ALPHA,
+                       VERDICTS,
+                       Evidence,
+                       all_of,
+                       best,
+                       beyond_budget,
+                       compare,
+                       exact,
+                       holm,
+                       seeds_needed,
+                       similar,
+)
 
 __all__ = ["VERDICTS", "ALPHA", "Evidence", "Claim", "ClaimsTable", "compare", "holm", "all_of", "best", "similar", "exact",
            "beyond_budget", "seeds_needed"]

@@ -56,11 +56,11 @@ import sys
 import numpy as np
 
 from ..files import one_line
-from .episode import NonFiniteAction
 from .biped_tasks import BallFlight
+from .descriptors import wall_code
+from .episode import NonFiniteAction
 from .lean_bipeds import LeanKicker, LeanWalker, forward
 from .striker2d import LeanStriker2D
-from .descriptors import wall_code
 from .striker2d_task import ACTION_SCALES, DT, PUCK_START, STRIKER_START, WIDTH
 
 try:

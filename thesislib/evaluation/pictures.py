@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..plotting import draw_to_array
 from ..envs.registry import env_info, make_env
+from ..plotting import draw_to_array
 from .rollout import rollout
 
 __all__ = ["render_frame", "rollout_frames", "draw_strip", "draw_trace"]

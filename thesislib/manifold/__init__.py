@@ -9,8 +9,14 @@ from .. import dispatch as _dispatch
 
 _dispatch.pin_torch()  # oneDNN off: the convolutional AE's convolutions through ATen + MKL, pinned
 
-from .jacobian import (decoder_jacobian, decoder_jacobian_loop, decoder_jacobian_vmap, latent_grid, transformation,
-                       transformation_map)
+from .jacobian import (
+                       decoder_jacobian,
+                       decoder_jacobian_loop,
+                       decoder_jacobian_vmap,
+                       latent_grid,
+                       transformation,
+                       transformation_map,
+)
 from .models import AECNN, AEFC, MODELS, VAE, LipschitzAE, PCAModel, make_model, xavier_init
 from .training import TrainConfig, TrainHistory, train
 

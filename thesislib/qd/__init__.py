@@ -10,10 +10,28 @@ The names a reader needs are re-exported here, e.g. ``from thesislib.qd import M
 RunConfig, make_run``.
 """
 
-from .core import (ADD_CONDITIONS, AddStatus, ArchiveError, DDEEmitter, Emitter, GridArchive, IsoEmitter,
-                   IsoLineEmitter, LatentEmitter, LogEntry, MapElites, RandomEmitter, Retraining, average_fitness,
-                   correlation_spread, coverage_percent, neighbour_distance_map, parameter_correlation, qd_score,
-                   select_parents)
+from .core import (
+                   ADD_CONDITIONS,
+                   AddStatus,
+                   ArchiveError,
+                   DDEEmitter,
+                   Emitter,
+                   GridArchive,
+                   IsoEmitter,
+                   IsoLineEmitter,
+                   LatentEmitter,
+                   LogEntry,
+                   MapElites,
+                   RandomEmitter,
+                   Retraining,
+                   average_fitness,
+                   correlation_spread,
+                   coverage_percent,
+                   neighbour_distance_map,
+                   parameter_correlation,
+                   qd_score,
+                   select_parents,
+)
 from .io import checkpoints, resume, run_loops
 from .methods import METHOD_NAMES, METHODS, Run, RunConfig, get_method, make_run
 

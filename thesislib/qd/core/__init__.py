@@ -19,8 +19,14 @@ from .archive import ADD_CONDITIONS, AddStatus, ArchiveError, GridArchive
 from .emitters import DDEEmitter, Emitter, IsoEmitter, IsoLineEmitter, LatentEmitter, RandomEmitter
 from .latent import LatentMutation
 from .loop import EmptyStart, LogEntry, MapElites
-from .metrics import (average_fitness, correlation_spread, coverage_percent, neighbour_distance_map,
-                      parameter_correlation, qd_score)
+from .metrics import (
+                      average_fitness,
+                      correlation_spread,
+                      coverage_percent,
+                      neighbour_distance_map,
+                      parameter_correlation,
+                      qd_score,
+)
 from .operators import iso, iso_line, reconstructive_crossover, select_parents
 from .retraining import Retraining
 

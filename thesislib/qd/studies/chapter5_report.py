@@ -549,7 +549,7 @@ def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluat
                       claims.all_of({m: claims.similar(values["poms"], values[m], tolerance=SIMILAR,
                                                        names=("PoMS", m), **PCT) for m in sota},
                                     what=f"PoMS within ±{SIMILAR:.0%} of each state-of-the-art method"),
-                      measured=f"final coverage" + (f"; {', '.join(absent)} not in this comparison" if absent else "")
+                      measured="final coverage" + (f"; {', '.join(absent)} not in this comparison" if absent else "")
                                + measured, design="ch5.A4-strikers", **row)
         if e == "striker2d" and "mape-iso" in methods:
             others = [m for m in methods if m != "mape-iso"]

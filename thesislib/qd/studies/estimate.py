@@ -68,11 +68,11 @@ from ... import dispatch
 from ...envs import compiled_box2d
 from ...envs.registry import env_class, env_info
 from ...evaluation import evaluate
+from ...evaluation.pool import process_pool
 from ...files import atomic_write_text
 from ...manifold import TrainConfig, make_model, train, transformation_map
 from ...paths import REPO_ROOT
 from ...policies import init_uniform
-from ...evaluation.pool import process_pool
 from ...seeding import seeded_torch
 from ..core.latent import LatentMutation
 from ..io.precomputed import read as read_precomputed
