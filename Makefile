@@ -2,7 +2,7 @@
 #   make book   build the HTML book (default scale: book) into _build/<scale>/_build/html
 #               (_build/<scale>-runs/ when THESISLIB_RUNS points chapter 5 at a runs folder)
 #   make test   run the whole test suite (unit, notebooks at smoke scale, book build + browser)
-#   (make test-fast: only the tests that take seconds, for the edit-run loop)
+#   (make test-fast: the lint and only the tests that take seconds, for the edit-run loop)
 # Each creates or updates .venv from environment.txt first, so nothing else is needed.
 
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
@@ -17,18 +17,22 @@ OUT    := _build/$(SCALE)$(if $(strip $(THESISLIB_RUNS)),-runs,)
 # kernels included, so every machine computes the same bits (thesislib.dispatch; stdlib only).
 PINS   := $(shell $(PYTHON) -c "from thesislib import dispatch; dispatch.main([])")
 
-.PHONY: book test test-fast check-scale venv browser lab clean clean-cache
+.PHONY: book test test-fast lint check-scale venv browser lab clean clean-cache
 
 book: check-scale $(STAMP)
 	env $(PINS) THESISLIB_SCALE=$(SCALE) $(VENV)/bin/jupyter-book build . --path-output $(OUT) -W --keep-going
 	@echo "The book is at $(OUT)/_build/html/index.html"
 
-test: $(STAMP) browser
+test: $(STAMP) browser lint
 	env $(PINS) THESISLIB_SCALE=smoke $(PY) -m pytest
 
 # The tests that take seconds (no notebooks, book, CPU-dispatch cases, fault runs or regression digests).
-test-fast: $(STAMP)
+test-fast: $(STAMP) lint
 	env $(PINS) THESISLIB_SCALE=smoke $(PY) -m pytest -m "not slow and not long" -q
+
+# pyflakes, import order and lines of at most 120 characters (pyproject.toml's [tool.ruff])
+lint: $(STAMP)
+	$(VENV)/bin/ruff check thesislib tests benchmarks book/_ext
 
 # Fails in a second, before anything is installed, on an unknown scale.
 check-scale:
