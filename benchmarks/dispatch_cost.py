@@ -114,8 +114,8 @@ def main() -> None:
                 best[pinned] = min(best[pinned], run(name, pinned))
         rows[name] = {"pinned_s": round(best[True], 3), "native_s": round(best[False], 3),
                       "ratio": round(best[True] / best[False], 3)}
-        print(f"{name:8s} pinned {best[True]:8.3f} s   native {best[False]:8.3f} s   pinned/native {best[True] / best[False]:.2f}x",
-              flush=True)
+        print(f"{name:8s} pinned {best[True]:8.3f} s   native {best[False]:8.3f} s   "
+              f"pinned/native {best[True] / best[False]:.2f}x", flush=True)
     if {"train", "train-unfused"} <= rows.keys():
         before, after = rows["train-unfused"]["pinned_s"], rows["train"]["pinned_s"]
         print(f"train pinned, fused Adam / unfused Adam (after / before issue 38): {after / before:.2f}x", flush=True)

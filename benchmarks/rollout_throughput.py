@@ -135,7 +135,8 @@ def versus_gymnasium(args, rng) -> None:
     print("2. Walker steps/s, compiled and lean engines vs gymnasium's raw BipedalWalker-v3 (same policies, resets "
           "and steps)")
     spec = env_info("walker").policy
-    for label, P in (("U(-1,1)", init_uniform(spec, args.policies, rng)), ("Glorot", init_glorot(spec, args.policies, rng))):
+    for label, P in (("U(-1,1)", init_uniform(spec, args.policies, rng)),
+                     ("Glorot", init_glorot(spec, args.policies, rng))):
         lengths = evaluate("walker", P, trace=False).lengths
         steps = int(lengths.sum())
         t = best_of(args.rounds, {"compiled": lambda: evaluate("walker", P, trace=False, engine="compiled"),
@@ -200,7 +201,8 @@ def profile_split(args, rng) -> None:
     src, first = inspect.getsourcelines(lean_bipeds.forward)
     line = first + next(i for i, text in enumerate(src) if "return lambda obs: tanh" in text)
     policy = share(lambda k: k[0] == lean_bipeds.__file__ and k[1] == line)
-    print(f"   World.Step {step:.0%}, lidar {lidar:.0%}, policy {policy:.0%}, everything else {1 - step - lidar - policy:.0%}")
+    print(f"   World.Step {step:.0%}, lidar {lidar:.0%}, policy {policy:.0%}, "
+          f"everything else {1 - step - lidar - policy:.0%}")
     # The compiled engine makes the same World.Step calls (on its own Box2D): time the wheel's in the lean engine
     # without a profiler (a perf_counter pair around each call), and set the compiled engine's time against them.
     real, spent = lean_bipeds._step, [0.0]
@@ -218,7 +220,8 @@ def profile_split(args, rng) -> None:
     t = best_of(args.rounds, {"compiled": lambda: evaluate("kicker", P, trace=False, engine="compiled")})
     share = spent[0] / t_lean
     print(f"   unprofiled: the wheel's World.Step is {share:.0%} of the lean engine's time (a loop around it: at most "
-          f"{1 / share:.2f}x); the compiled engine's whole episode takes {t['compiled'] / spent[0]:.2f}x that Step time")
+          f"{1 / share:.2f}x); the compiled engine's whole episode takes "
+          f"{t['compiled'] / spent[0]:.2f}x that Step time")
 
 
 def engine_overhead(args, rng) -> None:

@@ -159,7 +159,8 @@ def _adam_steps(fused: bool, steps: int = 3) -> str:
     import torch
 
     p = torch.nn.Parameter(_inputs(8, 100, 217, scale=0.1).clone())
-    opt = torch.optim.Adam([p], lr=1e-3, betas=(0.9, 0.999), eps=1e-8, **({"fused": True} if fused else {"foreach": False}))
+    opt = torch.optim.Adam([p], lr=1e-3, betas=(0.9, 0.999), eps=1e-8,
+                           **({"fused": True} if fused else {"foreach": False}))
     for k in range(steps):
         p.grad = _inputs(9 + k, 100, 217, scale=10.0 ** -k)
         opt.step()

@@ -39,7 +39,8 @@ def archive_digest(elites: dict, log_rows: list[dict]) -> str:
     for k in ARRAYS:
         h.update(np.ascontiguousarray(elites[k]).tobytes())
     for row in log_rows:
-        h.update(json.dumps({k: row[k] for k in ("evaluations", "size", "coverage", "failed")}, sort_keys=True).encode())
+        h.update(json.dumps({k: row[k] for k in ("evaluations", "size", "coverage", "failed")},
+                            sort_keys=True).encode())
     return h.hexdigest()
 
 
@@ -124,7 +125,8 @@ def ch5_jobs():
     L = _OLD_BUDGET["loops"]
     jobs = [(f"ch5/{e}/{m}/seed-{s}", _old_config(e, m, s), L) for e in ("kicker", "striker2d") for m in _OLD_MAIN
             for s in range(2)]
-    jobs += [(f"ch5/{e}/{m}/seed-0", _old_config(e, m, 0), L) for e in ("walker", "panda") for m in ("poms", "mape-iso")]
+    jobs += [(f"ch5/{e}/{m}/seed-0", _old_config(e, m, 0), L) for e in ("walker", "panda")
+             for m in ("poms", "mape-iso")]
     jobs += [(f"ch5/striker2d/poms-{mx}/seed-0", _old_config("striker2d", "poms", 0, mixing=mx), L)
              for mx in ("none", "fixed", "ucb", "improvement")]
     jobs += [("ch5/kicker/ps-glorot/seed-0", _old_config("kicker", "ps-glorot", 0), L),
@@ -203,7 +205,8 @@ def ch4_models_digest() -> str:
             if name == "pca":
                 model.fit(e["params"])
             else:
-                hist = train(model, e["params"], TrainConfig(lr=1e-3, max_epochs=6, min_epochs=3, window=3), order=e["ids"])
+                hist = train(model, e["params"], TrainConfig(lr=1e-3, max_epochs=6, min_epochs=3, window=3),
+                             order=e["ids"])
                 out += [hist.train, hist.test]
             out += [v.detach().numpy() for v in model.state_dict().values()]
             out.append(transformation_map(model, e["params"], n=5)[0])

@@ -133,10 +133,13 @@ def test_the_cases_can_tell_cpus_apart(results):
     a, b = results["control-pinned-off"], results["this-cpu-pinned-off"]
     libs = runs_differently(a["settings"], b["settings"])
     if not libs:
-        pytest.skip(f"this CPU runs the control's code with the pins off ({ {k: a['settings'].get(k) for k in DECIDES} })")
+        pytest.skip(f"this CPU runs the control's code with the pins off "
+                    f"({ {k: a['settings'].get(k) for k in DECIDES} })")
     differing = {k for k in a["digests"] if a["digests"][k] != b["digests"][k]}
     for lib, (ours, theirs) in libs.items():
-        assert differing & set(DECIDES[lib]), f"{lib} runs {ours} in the control and {theirs} here, yet {DECIDES[lib]} agree"
+        assert differing & set(DECIDES[lib]), (
+            f"{lib} runs {ours} in the control and {theirs} here, yet {DECIDES[lib]} agree"
+        )
     assert "ch4/kicker/fitness" not in differing  # model-free Box2D: float32 actions hide OpenBLAS' roundings
 
 
@@ -155,7 +158,8 @@ def test_the_pinned_cases_would_fail_without_the_pins(results):
 def test_workers_inherit_the_pins(tmp_path):
     """A spawned pool worker runs the pinned code even when the parent's environment asked for other
     code before thesislib was imported (the pins override it)."""
-    code = ("import thesislib, json; from thesislib.evaluation.pool import process_pool; from thesislib import dispatch\n"
+    code = ("import thesislib, json; from thesislib.evaluation.pool import process_pool; "
+            "from thesislib import dispatch\n"
             "def probe():\n"
             "    import numpy, torch; import thesislib.manifold; from thesislib import dispatch\n"
             "    return dispatch.problems()\n"
@@ -218,7 +222,8 @@ def test_the_pins_can_be_printed_for_a_shell_and_turned_off():
     words = subprocess.run([sys.executable, "-m", "thesislib", "dispatch"], capture_output=True, text=True,
                            env=dict(os.environ, PYTHONPATH=str(REPO_ROOT)), check=True).stdout.split()
     assert dict(w.split("=", 1) for w in words) == dispatch.PINS
-    off = subprocess.run([sys.executable, "-c", "import thesislib, os, json; print(json.dumps(thesislib.dispatch.problems()))"],
+    off = subprocess.run([sys.executable, "-c",
+                          "import thesislib, os, json; print(json.dumps(thesislib.dispatch.problems()))"],
                          capture_output=True, text=True, check=True,
                          env=dict(os.environ, PYTHONPATH=str(REPO_ROOT), THESISLIB_DISPATCH="native"))
     assert json.loads(off.stdout) == ["THESISLIB_DISPATCH=native: the pins are off"]

@@ -1,4 +1,5 @@
-"""``--estimate``: a plan's cost from rates measured on this machine, cached by machine (thesislib.qd.studies.estimate)."""
+"""``--estimate``: a plan's cost from rates measured on this machine, cached by machine
+(thesislib.qd.studies.estimate)."""
 
 from __future__ import annotations
 
@@ -99,7 +100,8 @@ def test_a_stop_size_study_is_estimated_from_the_committed_logs_to_that_size(mon
     assert high == 401_000  # the power law: 400,000, rounded up to a checkpoint...
     assert low < high / 1.5  # ... while the last fifth's rate, continued, gets there far sooner
     small = replace(st, stop_size=200)
-    assert estimate._committed_evaluations4(small) == (16_000, 16_000)  # inside the log: its first entry there (200 at 16,000)
+    assert estimate._committed_evaluations4(small) == (16_000, 16_000)  # inside the log: its first entry there
+    # (200 at 16,000)
     assert estimate._committed_evaluations4(replace(st, stop_size=2000))[1] == st.budget.evaluations  # the cap
     flat = np.array([[1000, 50], [11000, 50], [21000, 50]], float)
     monkeypatch.setattr(estimate, "_committed_logs4", lambda env: [flat])
@@ -119,7 +121,8 @@ def test_chapter4_trains_each_model_at_its_own_calibrated_rate(monkeypatch):
             return 100.0
         if name.startswith("scaling/"):
             return 2.0
-        return {"seconds_per_epoch_row": per_row[name.split("/")[2]], "seconds_per_tz_point": per_row[name.split("/")[2]]}
+        return {"seconds_per_epoch_row": per_row[name.split("/")[2]],
+                "seconds_per_tz_point": per_row[name.split("/")[2]]}
 
     monkeypatch.setattr(estimate, "_cached", fake)
     plan = select4(chapter4_plan("book"), ["large"])

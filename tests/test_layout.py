@@ -28,7 +28,8 @@ LAZY = {
 BY_NAME = {
     "thesislib": "the package loads its submodules on first attribute access (a cheap `import thesislib`)",
     "thesislib.envs.registry": "an environment is registered as 'package.module:Class', so that Box2D and PyBullet "
-                               "load only for the task that runs, and a reader's own environment registers the same way",
+                               "load only for the task that runs, and a reader's own environment "
+                               "registers the same way",
 }
 
 #: the top-level parts of thesislib, lowest first: each may import only those before it (issue 42).

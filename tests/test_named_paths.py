@@ -65,4 +65,5 @@ def test_every_path_the_project_names_exists():
     missing = {name: files for name, files in named_paths().items() if not _exists(name)}
     if missing:
         pytest.fail("paths named but missing (moved or misspelt): "
-                    + "; ".join(f"{name} (in {', '.join(sorted(set(files)))})" for name, files in sorted(missing.items())))
+                    + "; ".join(f"{name} (in {', '.join(sorted(set(files)))})"
+                                for name, files in sorted(missing.items())))

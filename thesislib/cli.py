@@ -417,7 +417,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "(each call is recorded in --out/provenance.json: command, commit, dates, machine, wall time)")
     c.add_argument("--study", action="append", default=None,
                    help="only this study of the plan (repeatable; e.g. core-kicker, sweep; run only when named: "
-                   "the diagnosis, diagnose-*, and the thesis' budget on the Kicker, thesis-kicker and thesis-kicker-book)")
+                   "the diagnosis, diagnose-*, and the thesis' budget on the Kicker, thesis-kicker and "
+                   "thesis-kicker-book)")
     c.add_argument("--engine", choices=ENGINES, default=None,
                    help="how every run steps its episodes (default: compiled, the fastest; the same evaluations "
                    "on every engine, so a run may resume on another)")

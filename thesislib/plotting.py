@@ -219,7 +219,8 @@ def plot_posterior(ax, x, posterior, X=None, y=None, truth=None, samples=None, l
     c = c or PALETTE[0]
     x = np.asarray(x).reshape(-1)
     std = posterior.std
-    ax.fill_between(x, posterior.mean - 2 * std, posterior.mean + 2 * std, color=c, alpha=0.18, lw=0, label="mean ± 2 std")
+    ax.fill_between(x, posterior.mean - 2 * std, posterior.mean + 2 * std, color=c, alpha=0.18, lw=0,
+                    label="mean ± 2 std")
     if samples is not None:
         for s in np.atleast_2d(samples):
             ax.plot(x, s, color=c, lw=0.6, alpha=0.5)

@@ -102,5 +102,6 @@ def init_glorot(spec: MLPSpec, n: int, rng: np.random.Generator) -> np.ndarray:
     This is the authors' variant (``ps_nn_glorot``), not the textbook Glorot
     normal N(0, 2/(in + out)); the thesis calls it Glorot-normal.
     """
-    blocks = [rng.normal(0.0, np.sqrt(1.0 / (rows + cols)), size=(int(n), rows * cols)) for rows, cols in spec.layer_shapes]
+    blocks = [rng.normal(0.0, np.sqrt(1.0 / (rows + cols)), size=(int(n), rows * cols))
+              for rows, cols in spec.layer_shapes]
     return np.concatenate(blocks, axis=1)

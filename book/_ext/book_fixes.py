@@ -9,8 +9,8 @@
   removed from the cell outputs (any other stderr output stays visible).
 * the ``build-info`` directive: the scale, machine and package versions of this build.
 * the MyST substitution ``{{ scale }}``: the scale this build ran at (figure captions name it), and the
-  budget phrases of :func:`caption_substitutions` (``{{ ch5_core }}``, ``{{ ch4_precomputed }}`` ...): the budgets and seeds the
-  captions state beside the thesis'.
+  budget phrases of :func:`caption_substitutions` (``{{ ch5_core }}``, ``{{ ch4_precomputed }}`` ...): the budgets and
+  seeds the captions state beside the thesis'.
 """
 
 from __future__ import annotations
@@ -99,9 +99,11 @@ class BuildInfoDirective(SphinxDirective):
 
         rows = [
             ("scale (THESISLIB_SCALE)", _scale.current()),
-            ("chapter 5 runs (THESISLIB_RUNS)", os.environ.get("THESISLIB_RUNS", "").strip() or "computed in the build"),
+            ("chapter 5 runs (THESISLIB_RUNS)",
+             os.environ.get("THESISLIB_RUNS", "").strip() or "computed in the build"),
             ("Python", platform.python_version()),
-            ("machine", f"{platform.machine()}, {os.cpu_count()} logical cores, {platform.system()} {platform.release()}"),
+            ("machine", f"{platform.machine()}, {os.cpu_count()} logical cores, "
+                        f"{platform.system()} {platform.release()}"),
             ("processor", _cpu_name()),
         ] + [(f"package {name}", version) for name, version in _versions()]
         table = nodes.table(classes=["build-info"])
@@ -158,7 +160,7 @@ def caption_substitutions(scale: str | None = None, runs: str = "") -> dict[str,
         "ch3_small": f"{_seeds(b3.seeds_small)}, {b3.trials_small} trials (thesis: one run of 70)",
         "ch4_collection": f"{_seeds(b4.seeds)} per add condition, {_n(b4.evaluations)} evaluations per collection "
                           "(thesis: 5 seeds, 2,000,000)",
-        "ch5_core": (f"{', '.join(f'{_seeds(st.seeds)} and {_n(st.budget.evaluations)} evaluations per run on {env}' for env, st in core.items())} "
+        "ch5_core": (f"{', '.join(f'{_seeds(st.seeds)} and {_n(st.budget.evaluations)} evaluations per run on {env}' for env, st in core.items())} "  # noqa: E501
                      f"({thesis5})"),
         "ch5_small": f"{_seeds(small.seeds)}, {_n(small.budget.evaluations)} evaluations per run ({thesis5})",
     }

@@ -167,8 +167,8 @@ def summary_html(tables: list[dict], link) -> str:
             counts[row["verdict"]] += 1
             totals[row["verdict"]] += 1
         checks = len(data["claims"]) - len(claims)
-        out.append(f'<tr><th><a href="#{html.escape(_section_id(data["chapter"]))}">{html.escape(_title(data["chapter"]))}'
-                   f'</a> ({html.escape(data["scale"])})</th>')
+        out.append(f'<tr><th><a href="#{html.escape(_section_id(data["chapter"]))}">'
+                   f'{html.escape(_title(data["chapter"]))}</a> ({html.escape(data["scale"])})</th>')
         out += [f'<td class="count{" zero" if not counts[v] else ""}">{counts[v]}</td>' for v in VERDICTS]
         out.append(f'<td class="count"><span class="claims-total">{len(built)}</span>'
                    + (f'<br><small>+{checks} self-check{"s" if checks > 1 else ""}</small>' if checks else "")
@@ -208,7 +208,8 @@ def _machine_html(tables: list[dict]) -> str:
     """One paragraph: the CPU and numeric settings the chapters ran (``machine`` in each claims file)."""
     machines = [d["machine"] for d in tables if d.get("machine")]
     if not machines:
-        return '<p class="claims-machine">The claims files record no numeric settings (written before thesislib.dispatch).</p>'
+        return ('<p class="claims-machine">The claims files record no numeric settings '
+                '(written before thesislib.dispatch).</p>')
     cpus = sorted({m["cpu"]["model"] or m["cpu"]["arch"] for m in machines})
     problems = sorted({p for m in machines for p in m.get("problems", [])})
     pins = machines[0]["dispatch"].get("pins") or {}

@@ -42,7 +42,8 @@ CHROMIUM_FLAGS = [
     "--disable-quic",
 ]
 MAX_IMAGE_BYTES = 500_000
-SLIDER_PAGES = ("notebooks/01_background_kernels", "notebooks/02_informed_search", "notebooks/04_policy_manifold_search")
+SLIDER_PAGES = ("notebooks/01_background_kernels", "notebooks/02_informed_search",
+                "notebooks/04_policy_manifold_search")
 VERDICTS = ("holds", "inconclusive", "undecidable", "not at this scale", "contradicted")
 
 # Everything on the page that must fit the text column.
@@ -73,7 +74,8 @@ _FIGURES_JS = """() => {
     const alt = (img.getAttribute('alt') || '').trim();
     const cap = fig ? fig.querySelector('figcaption') : null;
     const num = cap ? cap.querySelector('.caption-number') : null;
-    if (!fig || !cap || !num || cap.innerText.trim().length < 20) bad.push('no numbered caption: ' + img.src.slice(0, 60));
+    if (!fig || !cap || !num || cap.innerText.trim().length < 20)
+      bad.push('no numbered caption: ' + img.src.slice(0, 60));
     if (alt.length < 10 || /\\.(png|jpe?g|svg)$/i.test(alt)) bad.push('no alt text: ' + img.src.slice(0, 60));
   }
   return bad;
@@ -228,7 +230,9 @@ def test_page_loads_cleanly_in_chromium(entry, server, browser, scale_of_build):
         if entry.startswith("notebooks/"):
             figures = page.locator("div.cell_output img")
             assert figures.count() >= 1, f"{entry} shows no figure"
-            assert figures.first.evaluate("img => img.complete && img.naturalWidth > 0"), f"{entry}: first figure is broken"
+            assert figures.first.evaluate("img => img.complete && img.naturalWidth > 0"), (
+                f"{entry}: first figure is broken"
+            )
             captions = page.locator("figure figcaption").all_inner_texts()
             assert captions and all(f"{scale_of_build} scale" in c for c in captions), (
                 f"{entry}: a caption does not name the scale: {[c for c in captions if 'scale' not in c][:3]}"
@@ -248,7 +252,9 @@ def test_page_loads_cleanly_in_chromium(entry, server, browser, scale_of_build):
             # the chapter opens with what it shows and what it cost in this build, and ends with what held
             frame = page.locator("div.chapter-frame")
             assert frame.count() == 1, f"{entry} has no opening box"
-            assert frame.bounding_box()["y"] < figures.first.bounding_box()["y"], f"{entry}: the opening box is not first"
+            assert frame.bounding_box()["y"] < figures.first.bounding_box()["y"], (
+                f"{entry}: the opening box is not first"
+            )
             cost = frame.locator("p.chapter-cost").inner_text()
             assert re.search(r"took \d[\d.]* (s|minutes) when they last ran", cost), f"{entry}: {cost!r}"
             summary = page.locator("div.chapter-summary")
@@ -263,7 +269,8 @@ def test_page_loads_cleanly_in_chromium(entry, server, browser, scale_of_build):
                 f"the table has {judged} rows")
             # figures are PNGs at twice the size they are shown at (sharp on high-density screens)
             sizes = figures.evaluate_all("imgs => imgs.filter(i => !i.closest('.frame-slider'))"
-                                         ".map(i => [i.naturalWidth, i.getBoundingClientRect().width, i.src.slice(-40)])")
+                                         ".map(i => [i.naturalWidth, i.getBoundingClientRect().width, "
+                                         "i.src.slice(-40)])")
             soft = [s for s in sizes if s[1] > 0 and s[0] < 1.8 * s[1]]
             assert not soft, f"{entry}: figures drawn at less than twice their shown size: {soft[:3]}"
     finally:
@@ -275,7 +282,8 @@ def test_page_loads_cleanly_in_chromium(entry, server, browser, scale_of_build):
 _UNCLIPPED = """() => { const out = []; document.querySelectorAll('article *').forEach(e => {
   const r = e.getBoundingClientRect(); if (r.right <= window.innerWidth + 2 || r.width == 0) return;
   let a = e.parentElement; while (a) { if (getComputedStyle(a).overflowX != 'visible') return; a = a.parentElement; }
-  out.push(e.tagName + '.' + e.className + ': ' + (e.textContent || '').trim().slice(0, 50)); }); return out.slice(0, 5); }"""
+  out.push(e.tagName + '.' + e.className + ': ' + (e.textContent || '').trim().slice(0, 50)); });
+  return out.slice(0, 5); }"""
 
 
 @pytest.mark.slow
@@ -303,10 +311,13 @@ def test_claims_cells_keep_a_readable_width(entry, width, server, browser):
     visit = Visit(browser, server, entry, width=width)
     try:
         cells = visit.page.locator("table.claims-table td, table.claims-table caption").evaluate_all(
-            "els => els.filter(e => e.innerText.trim().length > 3).map(e => [Math.round(e.getBoundingClientRect().width), e.innerText.slice(0, 30)])")
+            "els => els.filter(e => e.innerText.trim().length > 3)"
+            ".map(e => [Math.round(e.getBoundingClientRect().width), e.innerText.slice(0, 30)])")
         assert cells, f"{entry}: no claims cells"
         narrow = [c for c in cells if c[0] < MIN_CLAIMS_CELL_PX[width]]
-        assert not narrow, f"{entry} at {width} px: claims cells narrower than {MIN_CLAIMS_CELL_PX[width]} px: {narrow[:4]}"
+        assert not narrow, (
+            f"{entry} at {width} px: claims cells narrower than {MIN_CLAIMS_CELL_PX[width]} px: {narrow[:4]}"
+        )
     finally:
         visit.close()
 
@@ -329,7 +340,8 @@ def test_reproduction_page_sums_up_and_links_every_row(server, browser, scale_of
         assert page.locator("ul.claims-list .verdict-badge").count() == items.count()
         assert f"{scale_of_build} scale" in page.inner_text("div.claims-summary")
         # the dashboard comes first, the rules after it; the filters work without a kernel or a CDN
-        assert page.locator("div.claims-summary").bounding_box()["y"] < page.locator("h2", has_text="How a verdict is reached").bounding_box()["y"]
+        assert page.locator("div.claims-summary").bounding_box()["y"] < page.locator(
+            "h2", has_text="How a verdict is reached").bounding_box()["y"]
         page.uncheck("input[name=claims-verdict][value='holds']")
         hidden = page.locator("ul.claims-list li[data-verdict='holds']:visible").count()
         assert hidden == 0 and f"{items.count() - page.locator('ul.claims-list li[data-verdict=holds]').count()} of " \

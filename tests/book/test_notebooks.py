@@ -27,8 +27,8 @@ def test_notebook_runs_at_smoke_scale(source, tmp_path, smoke_env):
     env = {k: v for k, v in smoke_env.items() if k != "MPLBACKEND"}  # the kernel's inline backend, as in the book:
     # figures are drawn, so the output lint sees them
     proc = subprocess.run(
-        [sys.executable, "-m", "pytest", "--nbmake", "--nbmake-timeout=600", "--overwrite", "-p", "no:cacheprovider", "-q",
-         str(target)],
+        [sys.executable, "-m", "pytest", "--nbmake", "--nbmake-timeout=600", "--overwrite", "-p", "no:cacheprovider",
+         "-q", str(target)],
         cwd=tmp_path,
         env=env,
         capture_output=True,

@@ -66,6 +66,7 @@ def test_figures_are_at_most_the_column_wide_and_fonts_at_least_9_pt():
 def test_chapter5_methods_have_distinct_colours():
     methods = ("poms", "mape-iso", "mape-isolinedd", "dde", "poms-pca", "poms-no-jacobian", "ps-uniform", "ps-glorot")
     assert len({plotting.color(m) for m in methods}) == len(methods)
-    conditions = ("fitness", "random", "timing-first", "timing-last", "neighbour-similar", "neighbour-different", "hybrid")
+    conditions = ("fitness", "random", "timing-first", "timing-last", "neighbour-similar", "neighbour-different",
+                  "hybrid")
     assert len({plotting.color(c) for c in conditions}) == len(conditions)
     assert plotting.linestyle("ps-uniform") == "--" and plotting.linestyle("poms") == "-"

@@ -205,7 +205,8 @@ def test_unknown_engine_is_a_clear_error():
 
 
 def test_panda_has_one_engine():
-    assert type(make_env("panda", "compiled")) is type(make_env("panda", "lean")) is type(make_env("panda", "gymnasium"))
+    assert type(make_env("panda", "compiled")) is type(make_env("panda", "lean")) is type(
+        make_env("panda", "gymnasium"))
 
 
 _WITHOUT_EXTENSION = """

@@ -53,7 +53,8 @@ def test_uncertainty_design_beats_random_on_average():
     grid = _grid(12)
     kernel = make_kernel("se", sigma_l=0.2)
     informed = mean_posterior_std(kernel, grid, max_variance_design(kernel, grid, 30, make_rng(0, "u")))
-    randoms = [mean_posterior_std(kernel, grid, random_design(grid, 30, make_rng(0, "r", str(s))))[-1] for s in range(5)]
+    randoms = [mean_posterior_std(kernel, grid, random_design(grid, 30, make_rng(0, "r", str(s))))[-1]
+               for s in range(5)]
     assert informed[0] == pytest.approx(1.0)
     assert informed[-1] < np.median(randoms)
 

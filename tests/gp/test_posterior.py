@@ -110,8 +110,10 @@ def test_the_gpytorch_cross_check_runs_under_the_pins():
     import sys
 
     code = ("import thesislib, numpy as np; from thesislib import dispatch; "
-            "from thesislib.gp.kernels import SquaredExponential; from thesislib.gp.reference import gpytorch_posterior; "
-            "X = np.linspace(0, 1, 5)[:, None]; gpytorch_posterior(SquaredExponential(0.3), X, np.sin(X[:, 0]), X, 1e-4); "
+            "from thesislib.gp.kernels import SquaredExponential; "
+            "from thesislib.gp.reference import gpytorch_posterior; "
+            "X = np.linspace(0, 1, 5)[:, None]; "
+            "gpytorch_posterior(SquaredExponential(0.3), X, np.sin(X[:, 0]), X, 1e-4); "
             "print(dispatch.problems())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]

@@ -253,7 +253,8 @@ def test_the_diagnosis_is_run_only_when_named(scale):
     assert shape.methods == ("poms", "mape-iso") and shape.budget.n_init > core.n_init
     assert shape.budget.iterations_per_loop == 2 * core.iterations_per_loop
     assert {c.train for c, _ in jobs if c.label == "thesis-training"} == {thesis_training(scale)}
-    assert len({run_name(c) for c, _ in jobs}) == len(jobs) == 7 * core.seeds  # rows (a), (d), (c) PoMS and MAPE-Iso, (b), (e), the control
+    assert len({run_name(c) for c, _ in jobs}) == len(jobs) == 7 * core.seeds  # rows (a), (d), (c) PoMS and MAPE-Iso,
+    # (b), (e), the control
     if scale == "book":
         assert shape.budget.n_init == 2000 and core.evaluations == 100_500 and shape.budget.evaluations == 102_000
         assert thesis_training(scale) == TrainConfig(lr=1e-5, max_epochs=20_000)

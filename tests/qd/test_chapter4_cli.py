@@ -276,8 +276,9 @@ def test_a_stop_size_study_made_in_parts_on_two_machines_equals_it_made_at_once(
         with pytest.raises(PrecomputedError, match="made in parts"):
             ch4_files.read(out)
         held, _, missing = ch4_files.read_partial(out)
-        assert sorted(e["folder"] for e in held) == sorted(ch4_files.read_partial(tmp_path / "whole.json")[0][i]["folder"]
-                                                           for i in range(4) if names[i] in parts[order[0]])
+        assert sorted(e["folder"] for e in held) == sorted(
+            ch4_files.read_partial(tmp_path / "whole.json")[0][i]["folder"]
+            for i in range(4) if names[i] in parts[order[0]])
         assert sorted(missing) == sorted(set(reference) - {e["folder"] for e in held})
         assert main(["summarise", "--merge", "--runs", str(tmp_path / order[1]), "--out", str(out)]) == 0
         assert "holds 4 of 4 collections: the study is complete" in capsys.readouterr().out

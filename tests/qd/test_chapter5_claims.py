@@ -33,7 +33,8 @@ def test_a1_and_a4_judge_poms_against_the_thesis_rivals_only():
     assert a1.verdict == "holds" and "MAPE-Iso" in a1.claim and "(paired)" in a1.seeds and a1.design == "ch5.A1[core]"
     a4 = _row(table, "A4")
     assert a4.verdict == "holds" and "poms-pinv" not in a4.measured.split("not in this comparison")[0]
-    assert "relative increase over the next best (dde) +35 %" in a4.measured and "the thesis' 9 % is outside" in a4.measured
+    assert ("relative increase over the next best (dde) +35 %" in a4.measured
+            and "the thesis' 9 % is outside" in a4.measured)
     assert "mape-isolinedd not in this comparison" in a4.measured
     # §5.4.4 is the thesis' own unpaired test and a claim at convergence: not at this scale at 20,500
     latent = _row(table, "§5.4.4")

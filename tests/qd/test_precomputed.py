@@ -23,7 +23,8 @@ COMMITTED4 = sorted((REPO / "book" / "precomputed" / "chapter4").glob("*.json"))
 
 def test_a_run_records_its_provenance_and_summaries_round_trip(tmp_path, capsys):
     runs = tmp_path / "runs"
-    args = ["chapter5", "--scale", "smoke", "--study", "param-noise", "--budget-factor", "2", "--out", str(runs), "--run"]
+    args = ["chapter5", "--scale", "smoke", "--study", "param-noise", "--budget-factor", "2", "--out", str(runs),
+            "--run"]
     assert main(args) == 0
     assert main(args) == 0  # a second call skips the finished run and is recorded too
     prov = json.loads((runs / "provenance.json").read_text())
@@ -109,7 +110,8 @@ def test_a_provenance_from_other_settings_is_named():
     assert "recorded no numeric settings" in settings_differ(old)
     from thesislib import dispatch
 
-    other = {"calls": [{"commit": "abc", "machine": {**dispatch.provenance(), "problems": ["torch runs its AVX512 kernels, not AVX2"]}}]}
+    other = {"calls": [{"commit": "abc", "machine": {**dispatch.provenance(),
+                                                     "problems": ["torch runs its AVX512 kernels, not AVX2"]}}]}
     assert "AVX512 kernels" in settings_differ(other)
     same = {"calls": [{"commit": "abc", "machine": dispatch.provenance()}]}
     assert settings_differ(same) is None
@@ -285,7 +287,8 @@ def test_the_precomputed_size_figure_draws_every_condition_once_in_one_legend(pa
             assert [ax.get_legend() for ax in fig.axes] == [None] * (2 * n)
             (legend,) = fig.legends
             assert [t.get_text() for t in legend.get_texts()] == conditions
-            assert [line.get_label() for line in fig.axes[0].get_lines() if not line.get_label().startswith("_")] == conditions
+            assert [line.get_label() for line in fig.axes[0].get_lines()
+                    if not line.get_label().startswith("_")] == conditions
             assert fig.axes[0].get_title() == f"{path.stem}-0: size against evaluations"
             plt.close(fig)
     finally:
@@ -323,7 +326,8 @@ def test_a_chapter5_study_made_in_parts_lists_what_it_lacks(tmp_path, capsys):
     thin = tmp_path / "thin.json"  # a row per loop: the same loops' counts, the same final archive
     assert main(["summarise", "--runs", str(runs), "--study", "diagnose-shape", "--resolution", "loop",
                  "--out", str(thin)]) == 0
-    assert json.loads(thin.read_text())["resolution"] == "loop" and json.loads(part.read_text())["resolution"] == "iteration"
+    assert (json.loads(thin.read_text())["resolution"] == "loop"
+            and json.loads(part.read_text())["resolution"] == "iteration")
     for a, b in zip(read(thin)[0], read(part)[0]):
         assert len(a["log"]) == a["loops"] + 1 and a["log"][-1] == b["log"][-1] | {"added": a["log"][-1]["added"],
                "replaced": a["log"][-1]["replaced"], "operators": a["log"][-1]["operators"],
@@ -335,7 +339,8 @@ def test_a_chapter5_study_made_in_parts_lists_what_it_lacks(tmp_path, capsys):
     assert main(["summarise", "--runs", str(runs), "--out", str(out)]) == 0  # the whole folder: 2 held, 1 missing
     assert "lacks 1 runs of its plan" in capsys.readouterr().out and missing_runs(out) == ["kicker/poms-rerun/seed-0"]
     assert main(["summarise", "--runs", str(runs), "--study", "diagnose", "--out", str(out)]) == 2
-    assert "study 'diagnose': the folder's recorded plans hold diagnose-shape, diagnose-control" in capsys.readouterr().err
+    assert ("study 'diagnose': the folder's recorded plans hold diagnose-shape, diagnose-control"
+            in capsys.readouterr().err)
 
 
 def test_calls_of_other_studies_into_one_folder_plan_their_union():
@@ -350,7 +355,8 @@ def test_calls_of_other_studies_into_one_folder_plan_their_union():
     old = {"calls": [{}, {"plan": one}], **two}  # a call recorded before calls kept their plan: the folder's last
     assert len(planned_jobs(old)) == 5 and planned_jobs({"calls": [{}]}) is None
     assert [run_name(c) for c, _ in planned_jobs(prov, ["diagnose-control"])] == ["kicker/poms-rerun/seed-0"]
-    with pytest.raises(ValueError, match="study 'nope': the folder's recorded plans hold diagnose-control, diagnose-shape"):
+    with pytest.raises(ValueError, match="study 'nope': the folder's recorded plans hold "
+                                         "diagnose-control, diagnose-shape"):
         planned_jobs(prov, ["nope"])
 
 

@@ -34,5 +34,5 @@ from .verdicts import (
                        similar,
 )
 
-__all__ = ["VERDICTS", "ALPHA", "Evidence", "Claim", "ClaimsTable", "compare", "holm", "all_of", "best", "similar", "exact",
-           "beyond_budget", "seeds_needed"]
+__all__ = ["VERDICTS", "ALPHA", "Evidence", "Claim", "ClaimsTable", "compare", "holm", "all_of", "best", "similar",
+           "exact", "beyond_budget", "seeds_needed"]

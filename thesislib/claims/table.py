@@ -4,8 +4,8 @@
 :mod:`thesislib.claims.verdicts` and whose design (test, rivals, margin, seeds per scale) was declared
 before the data in :mod:`thesislib.claims.designs` (checked here); ``self_check=True`` marks a row that checks
 this project rather than a claim of the thesis (matched step sizes, a time
-budget): such rows are shown apart and left out of the chapter's tallies; the table renders as HTML (``_repr_html_``) and
-as Markdown, and :meth:`ClaimsTable.save` writes ``claims_<chapter>.json`` through
+budget): such rows are shown apart and left out of the chapter's tallies; the table renders as HTML (``_repr_html_``)
+and as Markdown, and :meth:`ClaimsTable.save` writes ``claims_<chapter>.json`` through
 the library's atomic writer (:func:`thesislib.files.atomic_write_text`), with the
 numeric settings that decided its numbers (:func:`thesislib.dispatch.provenance`).
 """
@@ -65,7 +65,8 @@ def _budget(budget) -> tuple[str, float] | None:
         run, thesis, what = budget
         run, thesis = float(run), float(thesis)
     except (TypeError, ValueError):
-        raise ValueError(f"budget must be (run, thesis, what), two positive numbers and a unit; got {budget!r}") from None
+        raise ValueError(f"budget must be (run, thesis, what), two positive numbers and a unit; "
+                         f"got {budget!r}") from None
     if not (run > 0 and thesis > 0):
         raise ValueError(f"budget must be (run, thesis, what) with positive numbers; got {budget!r}")
     return f"{run:,.0f} of {thesis:,.0f} {what}", run / thesis

@@ -102,7 +102,8 @@ def beyond_budget(run_budget, thesis_budget, detail: str = "", what: str = "eval
     try:
         run, thesis = float(run_budget), float(thesis_budget)
     except (TypeError, ValueError):
-        raise ValueError(f"run_budget and thesis_budget must be numbers; got {run_budget!r}, {thesis_budget!r}") from None
+        raise ValueError(f"run_budget and thesis_budget must be numbers; "
+                         f"got {run_budget!r}, {thesis_budget!r}") from None
     if not (run > 0 and thesis > 0):
         raise ValueError(f"run_budget and thesis_budget must be positive; got {run_budget!r}, {thesis_budget!r}")
     if run >= thesis:
@@ -358,8 +359,8 @@ def all_of(parts: dict, *, what: str = "every part") -> Evidence:
         ("other" if any(v.lean == "other" for v in parts.values()) else "none")
     summary = "; ".join(f"vs {k}: {v.summary.split(';')[0]} (p = {v.p:.2g})" for k, v in parts.items())
     first = next(iter(parts.values()))
-    return Evidence(verdict, rule, summary, seeds=first.seeds, spread="", p=float(p), n=min(v.n for v in parts.values()),
-                    lean=lean, p_min=p_min, parts=len(parts))
+    return Evidence(verdict, rule, summary, seeds=first.seeds, spread="", p=float(p),
+                    n=min(v.n for v in parts.values()), lean=lean, p_min=p_min, parts=len(parts))
 
 
 def best(values: dict, claimed: str, expect: str = ">", **options) -> Evidence:
@@ -439,7 +440,8 @@ def similar(a, b, tolerance: float, *, names: tuple[str, str] = ("a", "b"), unit
         verdict, rule, p = "holds", f"equivalent within {margin}: both one-sided p ≤ {p_equiv:.2g} ≤ {ALPHA:g}", p_equiv
     elif p_out <= ALPHA + 1e-12:
         side = "above" if above_high <= below_low else "below"
-        verdict, rule, p = "contradicted", f"{names[0]} significantly {side} the margin {margin} (p = {p_out:.2g})", p_out
+        verdict, rule, p = "contradicted", (f"{names[0]} significantly {side} the margin {margin} "
+                                            f"(p = {p_out:.2g})"), p_out
     else:
         undecidable = p_min > ALPHA + 1e-12
         need = (f"; undecidable at this design: {_count(n, per)} cannot show it (smallest possible p = {p_min:.2g})"

@@ -1,4 +1,5 @@
-"""The compiled engine of the Box2D tasks (``engine="compiled"``): the lean engine's episode loop in C++, on its own Box2D.
+"""The compiled engine of the Box2D tasks (``engine="compiled"``): the lean engine's episode loop in C++,
+on its own Box2D.
 
 A compiled class is its lean class with :meth:`episode` replaced by one call of
 the extension :mod:`thesislib.envs._box2d_episodes`, which holds its own copy of
@@ -144,7 +145,8 @@ def _biped_parts(env, handles: dict) -> object:
 
 
 #: the 2D-Striker's arena, as striker2d_task.Arena builds it
-_ARENA = {"width": WIDTH, "puck_start": tuple(map(float, PUCK_START)), "striker_start": tuple(map(float, STRIKER_START))}
+_ARENA = {"width": WIDTH, "puck_start": tuple(map(float, PUCK_START)),
+          "striker_start": tuple(map(float, STRIKER_START))}
 
 
 class CompiledWalker(_Compiled, LeanWalker):
@@ -156,7 +158,8 @@ class CompiledWalker(_Compiled, LeanWalker):
             return super().episode(spec, layers, keep_trace, trace_every)
         h = self.handles()
         values, accel, length, trace = _finish(_ext.walker_episode(
-            h, _biped_parts(self, h), policy(spec, layers), self.max_steps, keep_trace, trace_every, h["terrain_end_x"]), keep_trace)
+            h, _biped_parts(self, h), policy(spec, layers), self.max_steps, keep_trace, trace_every,
+            h["terrain_end_x"]), keep_trace)
         return np.array(values), accel, length, trace
 
 

@@ -144,13 +144,18 @@ def striker_xml(n_links: int, puck: PuckProperties = PuckProperties()) -> str:
   <worldbody>
     <light pos="0 0 2" dir="0 0 -1"/>
     <geom name="table" type="plane" pos="0 0 -0.03" size="0.4 0.4 0.01" rgba="0.93 0.93 0.93 1"/>
-    <geom name="wall_S" type="capsule" fromto="-0.16 -0.25 0.01 0.16 -0.25 0.01" size="0.02" conaffinity="1" rgba="0.1 0.1 0.1 1"/>
-    <geom name="wall_E" type="capsule" fromto="0.16 -0.25 0.01 0.16 0 0.01" size="0.02" conaffinity="1" rgba="0.1 0.1 0.1 1"/>
-    <geom name="wall_W" type="capsule" fromto="-0.16 -0.25 0.01 -0.16 0 0.01" size="0.02" conaffinity="1" rgba="0.1 0.1 0.1 1"/>
+    <geom name="wall_S" type="capsule" fromto="-0.16 -0.25 0.01 0.16 -0.25 0.01" size="0.02" conaffinity="1"
+          rgba="0.1 0.1 0.1 1"/>
+    <geom name="wall_E" type="capsule" fromto="0.16 -0.25 0.01 0.16 0 0.01" size="0.02" conaffinity="1"
+          rgba="0.1 0.1 0.1 1"/>
+    <geom name="wall_W" type="capsule" fromto="-0.16 -0.25 0.01 -0.16 0 0.01" size="0.02" conaffinity="1"
+          rgba="0.1 0.1 0.1 1"/>
     {arm}
     <body name="puck" pos="0 0 0">
-      <joint name="puck_x" type="slide" axis="1 0 0" range="-0.3 0.3" armature="{puck.mass_scale:.9g}" damping="{puck.damping:.9g}"/>
-      <joint name="puck_y" type="slide" axis="0 1 0" range="-0.3 0.3" armature="{puck.mass_scale:.9g}" damping="{puck.damping:.9g}"/>
+      <joint name="puck_x" type="slide" axis="1 0 0" range="-0.3 0.3" armature="{puck.mass_scale:.9g}"
+             damping="{puck.damping:.9g}"/>
+      <joint name="puck_y" type="slide" axis="0 1 0" range="-0.3 0.3" armature="{puck.mass_scale:.9g}"
+             damping="{puck.damping:.9g}"/>
       <geom name="puck" type="sphere" size="0.025" mass="{puck_mass:.9g}" contype="2" conaffinity="3"
             friction="{puck.friction:.9g} 0.1 0.1" rgba="0.0 0.3 0.9 1"/>
     </body>

@@ -6,8 +6,8 @@ a stray ``kill``. A plain ``concurrent.futures.ProcessPoolExecutor`` is then
 broken for good (``BrokenProcessPool``), and the whole run stops.
 :class:`WorkerPool` is a process pool that can *restart*: it rebuilds the
 workers, and :func:`run_chunks` (through which :func:`thesislib.evaluation.evaluate`
-sends every batch to an executor) re-runs the chunks the dead worker took with it. Episodes are deterministic, so the batch's results are the ones an
-undisturbed pool would have given. Each restart is counted
+sends every batch to an executor) re-runs the chunks the dead worker took with it. Episodes are deterministic, so the
+batch's results are the ones an undisturbed pool would have given. Each restart is counted
 (:attr:`WorkerPool.restarts`, and ``EvaluationBatch.restarts`` per batch). A
 second loss in one batch may be a policy that crashes its simulator every time:
 the lost policies then run one at a time, and one that kills its worker twice

@@ -49,7 +49,8 @@ class IncrementalGP:
         var: ``(m,)`` posterior variance of the latent function at the test points.
     """
 
-    def __init__(self, kernel: Kernel, test_points, n_outputs: int = 1, noise: float = 1e-8, jitter_floor: float = 1e-10):
+    def __init__(self, kernel: Kernel, test_points, n_outputs: int = 1, noise: float = 1e-8,
+                 jitter_floor: float = 1e-10):
         if not isinstance(kernel, Kernel):
             raise TypeError(f"kernel must be a thesislib.gp Kernel; got {type(kernel).__name__}")
         self.kernel = kernel

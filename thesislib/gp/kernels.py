@@ -275,7 +275,8 @@ class Periodic(StationaryKernel):
     name = "periodic"
     DISTANCES = ("per-dimension", "euclidean")
 
-    def __init__(self, sigma_f: float = 1.0, sigma_l: float = 1.0, period: float = 1.0, distance: str = "per-dimension"):
+    def __init__(self, sigma_f: float = 1.0, sigma_l: float = 1.0, period: float = 1.0,
+                 distance: str = "per-dimension"):
         super().__init__(sigma_f, sigma_l)
         self.period = _positive(period, "period")
         if distance not in self.DISTANCES:

@@ -63,7 +63,8 @@ def test_heatmap(ax, result, title: str = "", vmax: float = 40.0, colorbar: bool
     cmap = matplotlib.colormaps["magma_r"].copy()
     cmap.set_bad(FAILED_COLOUR)
     im = ax.imshow(err, origin="lower", cmap=cmap, vmin=0, vmax=vmax, aspect="auto",
-                   extent=(TEST_ANGLES[0] - 2.5, TEST_ANGLES[-1] + 2.5, TEST_DISTANCES[0] - 2.5, TEST_DISTANCES[-1] + 2.5))
+                   extent=(TEST_ANGLES[0] - 2.5, TEST_ANGLES[-1] + 2.5,
+                           TEST_DISTANCES[0] - 2.5, TEST_DISTANCES[-1] + 2.5))
     ax.set_xlabel("target angle (deg)")
     ax.set_ylabel("target distance (cm)")
     ax.set_title(title)

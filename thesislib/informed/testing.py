@@ -90,7 +90,8 @@ class TestResult:
         return float(self.errors.mean())
 
 
-def assess_models(search, simulator=None, targets=None, delta: float = 0.5, eps: float = 0.1, models=None) -> TestResult:
+def assess_models(search, simulator=None, targets=None, delta: float = 0.5, eps: float = 0.1,
+                  models=None) -> TestResult:
     """Test a :class:`~thesislib.informed.search.Search`'s task models on ``targets`` (default: the 140).
 
     Args:

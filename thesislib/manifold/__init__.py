@@ -21,4 +21,5 @@ from .models import AECNN, AEFC, MODELS, VAE, LipschitzAE, PCAModel, make_model,
 from .training import TrainConfig, TrainHistory, train
 
 __all__ = ["AECNN", "AEFC", "MODELS", "VAE", "LipschitzAE", "PCAModel", "make_model", "xavier_init", "TrainConfig",
-           "TrainHistory", "train", "decoder_jacobian", "decoder_jacobian_vmap", "decoder_jacobian_loop", "latent_grid", "transformation", "transformation_map"]
+           "TrainHistory", "train", "decoder_jacobian", "decoder_jacobian_vmap", "decoder_jacobian_loop",
+           "latent_grid", "transformation", "transformation_map"]

@@ -18,8 +18,8 @@ from torch.func import jacfwd, vmap
 
 from .models import AEFC
 
-__all__ = ["decoder_gram", "decoder_jacobian", "decoder_jacobian_vmap", "decoder_jacobian_loop", "transformation", "latent_grid",
-           "transformation_map"]
+__all__ = ["decoder_gram", "decoder_jacobian", "decoder_jacobian_vmap", "decoder_jacobian_loop", "transformation",
+           "latent_grid", "transformation_map"]
 
 
 def _chain_jacobian(net: torch.nn.Sequential, Z: torch.Tensor) -> torch.Tensor | None:

@@ -93,7 +93,8 @@ class LipschitzAE(AEFC):
         d_out = torch.cdist(x_hat, x_hat) ** 2
         iu = torch.triu_indices(x.shape[0], x.shape[0], offset=1)
         lip = torch.relu(d_out[iu[0], iu[1]] - self.k2 * d_in[iu[0], iu[1]]).mean() if x.shape[0] > 1 else 0 * rec
-        return rec + self.lam * lip, {"reconstruction": float(rec.detach()), "lipschitz": float(lip.detach()) if torch.is_tensor(lip) else float(lip)}
+        return rec + self.lam * lip, {"reconstruction": float(rec.detach()),
+                                      "lipschitz": float(lip.detach()) if torch.is_tensor(lip) else float(lip)}
 
 
 class VAE(AEFC):

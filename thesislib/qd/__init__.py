@@ -37,6 +37,6 @@ from .methods import METHOD_NAMES, METHODS, Run, RunConfig, get_method, make_run
 
 __all__ = ["ADD_CONDITIONS", "AddStatus", "ArchiveError", "GridArchive", "Emitter", "IsoEmitter", "IsoLineEmitter",
            "RandomEmitter", "DDEEmitter", "LatentEmitter", "select_parents", "LogEntry", "MapElites", "Retraining",
-           "METHODS", "METHOD_NAMES", "get_method", "RunConfig", "make_run", "Run", "checkpoints", "resume", "run_loops",
-           "average_fitness", "correlation_spread", "coverage_percent", "neighbour_distance_map",
+           "METHODS", "METHOD_NAMES", "get_method", "RunConfig", "make_run", "Run", "checkpoints", "resume",
+           "run_loops", "average_fitness", "correlation_spread", "coverage_percent", "neighbour_distance_map",
            "parameter_correlation", "qd_score"]

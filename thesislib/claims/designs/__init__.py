@@ -109,7 +109,8 @@ def rows(scales=SCALES) -> list[dict]:
         tests = d.test if isinstance(d.test, dict) else {"": d.test}
         rivals = d.rivals if isinstance(d.rivals, dict) else {"": d.rivals}
         rivals_text = "; ".join((f"{v}: " if v else "") + (", ".join(r) if not isinstance(r, dict) else
-                                " / ".join(f"{s} {', '.join(x)}" for s, x in r.items())) for v, r in rivals.items() if r)
+                                " / ".join(f"{s} {', '.join(x)}" for s, x in r.items()))
+                                for v, r in rivals.items() if r)
         out.append({"key": d.key, "claim": d.claim, "source": d.source,
                     "test": "; ".join((f"{v}: " if v else "") + t for v, t in tests.items()), "expect": d.expect,
                     "rivals": rivals_text, "margin": "" if d.margin is None else f"{d.margin:g} ({d.margin_source})",

@@ -58,7 +58,8 @@ DESIGNS: tuple[Design, ...] = (
         at_convergence=True,
         note="the median size of each of the seven add conditions against 3,000 cells; a number the thesis "
              "reached at 2e6 evaluations per collection, so not at this scale below that budget (the full "
-             "scale's 2e6 reaches it). Replaces a beyond_budget row below the budget and a comparison at the full scale: one test at every scale."),
+             "scale's 2e6 reaches it). Replaces a beyond_budget row below the budget and a comparison at the full "
+             "scale: one test at every scale."),
     Design(
         "ch4.sigma-neighbour-similar",
         "neighbour-similar gives the most correlated parameters",

@@ -50,8 +50,8 @@ DESIGNS = (
            note="Was an exact check on two rms values of 300 seeded children (issue 40): now each no-Jacobian "
                 "child's step length against 10 times each eq. 5.7 child's (300 vs 300)."),
     Design("ch5.A1", "PoMS systematically achieves higher behaviour coverage than MAPE-Iso (the 2D-Striker "
-           "excepted: all methods converge to the same value)", "§5.4.4 A1, Fig. 5.3", _CORE_TESTS | {"pairs": "unpaired"},
-           ">", units=_CORE_UNITS | {"pairs": {"smoke": 1, "book": 1}},
+           "excepted: all methods converge to the same value)", "§5.4.4 A1, Fig. 5.3",
+           _CORE_TESTS | {"pairs": "unpaired"}, ">", units=_CORE_UNITS | {"pairs": {"smoke": 1, "book": 1}},
            note="Was 'PoMS reaches the highest coverage', against every method of the comparison including the "
                 "book's PoMS-pinv (issue 40): the thesis' A1 compares PoMS with MAPE-Iso, on each task but the "
                 "2D-Striker (the Panda included)."),

@@ -31,6 +31,6 @@ from .operators import iso, iso_line, reconstructive_crossover, select_parents
 from .retraining import Retraining
 
 __all__ = ["ADD_CONDITIONS", "AddStatus", "ArchiveError", "GridArchive", "Emitter", "IsoEmitter", "IsoLineEmitter",
-           "RandomEmitter", "DDEEmitter", "LatentEmitter", "LatentMutation", "LogEntry", "MapElites", "EmptyStart", "Retraining",
-           "select_parents", "iso", "iso_line", "reconstructive_crossover", "average_fitness", "correlation_spread",
-           "coverage_percent", "neighbour_distance_map", "parameter_correlation", "qd_score"]
+           "RandomEmitter", "DDEEmitter", "LatentEmitter", "LatentMutation", "LogEntry", "MapElites", "EmptyStart",
+           "Retraining", "select_parents", "iso", "iso_line", "reconstructive_crossover", "average_fitness",
+           "correlation_spread", "coverage_percent", "neighbour_distance_map", "parameter_correlation", "qd_score"]

@@ -52,7 +52,8 @@ def count_by_kind(names: tuple[str, ...], kinds: np.ndarray, status: np.ndarray,
         raise ValueError(f"kinds, status and ok must have one entry per child; got shapes {kinds.shape}, "
                          f"{status.shape}, {ok.shape}")
     if kinds.size and (kinds.min() < 0 or kinds.max() >= len(names)):
-        raise ValueError(f"kinds must index the {len(names)} kind names {names}; got values {sorted(set(kinds.tolist()))}")
+        raise ValueError(f"kinds must index the {len(names)} kind names {names}; "
+                         f"got values {sorted(set(kinds.tolist()))}")
     out = {}
     for k, name in enumerate(names):
         mine = kinds == k

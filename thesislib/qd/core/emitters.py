@@ -216,7 +216,8 @@ class LatentEmitter(Emitter):
         scaling: ``transpose`` (eq. 5.7), ``pinv``, ``pinv-matched`` (``pinv`` with sigma times the
             loop's :func:`~thesislib.qd.core.latent.measured_matching_factor`, measured on up to
             ``match_parents`` evenly spaced elites among those region mixing sends to the latent space,
-            with a generator of its own, from ``match_seed`` and the loop) or ``none`` (PoMS-no-jacobian: noise scaled by the codes' spread per latent dimension).
+            with a generator of its own, from ``match_seed`` and the loop) or ``none`` (PoMS-no-jacobian: noise scaled
+            by the codes' spread per latent dimension).
         mixing: a name of :data:`~thesislib.qd.core.mixing.MIXINGS`.
         param_noise: how sigma sets parameter-space children: ``std`` (``theta + sigma N(0, I)``, the
             authors' code) or ``variance`` (``theta + N(0, sigma I)``, Sigma_theta as the thesis writes it).
@@ -305,7 +306,8 @@ class LatentEmitter(Emitter):
         return self._latent.copy()
 
     def state_dict(self):
-        return {"mixing": self.mixing.state_dict(), "factors": list(self.factors), "first_order": list(self.first_order)}
+        return {"mixing": self.mixing.state_dict(), "factors": list(self.factors),
+                "first_order": list(self.first_order)}
 
     def load_state_dict(self, state):
         self.mixing.load_state_dict(state["mixing"])

@@ -10,8 +10,8 @@ no model; chapter 5 builds it from a :class:`~thesislib.qd.methods.config.RunCon
 (:func:`thesislib.qd.methods.build.make_run`, whose :class:`~thesislib.qd.methods.build.Run`
 keeps the configuration beside the loop, which makes it checkpointable:
 :mod:`thesislib.qd.io.checkpoints`). Every setting but the environment, the emitter and the add
-condition is a keyword; the initial batch is evaluated by one path (:meth:`MapElites._start`), once. Evaluation goes through
-:func:`thesislib.evaluation.evaluate`, so any executor works. This module knows
+condition is a keyword; the initial batch is evaluated by one path (:meth:`MapElites._start`), once. Evaluation goes
+through :func:`thesislib.evaluation.evaluate`, so any executor works. This module knows
 nothing of method names, configurations or files: those layers sit above it.
 """
 
@@ -249,8 +249,9 @@ class MapElites:
     def run_loops(self, loops: int, after_each: Callable[["MapElites"], None] | None = None,
                   progress: bool = False) -> "MapElites":
         """Run until ``loops`` loops are done (counting loops already done), or until the archive holds
-        :attr:`stop_size` elites, with ``torch_threads`` torch threads. ``after_each(self)`` runs after the initial batch (if this call makes it) and
-        after every loop: :func:`thesislib.qd.io.checkpoints.run_loops` writes a checkpoint there."""
+        :attr:`stop_size` elites, with ``torch_threads`` torch threads. ``after_each(self)`` runs after the initial
+        batch (if this call makes it) and after every loop: :func:`thesislib.qd.io.checkpoints.run_loops` writes a
+        checkpoint there."""
         before = torch.get_num_threads()
         torch.set_num_threads(self.torch_threads)
         try:

@@ -7,8 +7,8 @@ log), the archive (``loop-NNNN.npz``, no pickle) and, for runs with a manifold
 model, its weights (``loop-NNNN.pt``, ``state_dict``, read with
 ``weights_only=True``) and, if its bookkeeping keeps arrays too large for JSON (the
 dataset of the ``authors`` bookkeeping), those (``loop-NNNN-retraining.npz``).
-:func:`save` writes the new loop's files under new names first and replaces ``state.json`` last, atomically, then deletes the previous
-loop's files: whatever fails (a full disk, a folder made read-only, an
+:func:`save` writes the new loop's files under new names first and replaces ``state.json`` last, atomically, then
+deletes the previous loop's files: whatever fails (a full disk, a folder made read-only, an
 interrupt), ``state.json`` names a complete set of files. SIGINT and SIGTERM
 that arrive while a checkpoint is written wait until it is complete
 (:func:`thesislib.interrupts.deferred_interrupts`). :func:`resume` continues the run; the result
@@ -125,8 +125,8 @@ def _state(run, tag: str) -> dict:
     return {
         "version": CHECKPOINT_VERSION, "method": run.config.method, "env": run.config.env,
         "config": run.config.to_dict(), "tag": tag, "loop": run.loop, "target_loops": run.target_loops,
-        "stop_size": run.stop_size, "iteration": run.iteration, "evaluations": run.evaluations, "rng": _rng_state(run.rng),
-        "archive_rng": _rng_state(run.archive.rng), "emitter": run.emitter.state_dict(),
+        "stop_size": run.stop_size, "iteration": run.iteration, "evaluations": run.evaluations,
+        "rng": _rng_state(run.rng), "archive_rng": _rng_state(run.archive.rng), "emitter": run.emitter.state_dict(),
         "retraining": None if run.retraining is None else run.retraining.state_dict(),
         "log": [e.to_dict() for e in run.log], "timing": run.timing, "meta": run.meta,
     }

@@ -234,7 +234,8 @@ def check_provenance(provenance, where, command: str = "chapter5") -> None:
     """A :class:`PrecomputedError` naming what is wrong if ``provenance`` (read from ``where``) is not a
     record of ``python -m thesislib <command>`` calls in :data:`FORMAT` (both chapters' files)."""
     if not isinstance(provenance, dict) or provenance.get("format") != FORMAT:
-        raise PrecomputedError(f"{where}: provenance format {provenance.get('format') if isinstance(provenance, dict) else None!r}, "
+        raise PrecomputedError(f"{where}: provenance format "
+                               f"{provenance.get('format') if isinstance(provenance, dict) else None!r}, "
                                f"expected {FORMAT}")
     calls = provenance.get("calls")
     if not isinstance(calls, list) or not calls:

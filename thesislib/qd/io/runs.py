@@ -29,8 +29,8 @@ from pathlib import Path
 from ..methods.config import RunConfig
 from .checkpoints import resume
 
-__all__ = ["RunsError", "summarise", "run_name", "summary_name", "variant", "load_run", "load_runs", "missing_runs", "runs_scale",
-           "load_model"]
+__all__ = ["RunsError", "summarise", "run_name", "summary_name", "variant", "load_run", "load_runs", "missing_runs",
+           "runs_scale", "load_model"]
 
 
 class RunsError(ValueError):
@@ -39,7 +39,8 @@ class RunsError(ValueError):
 
 def variant(config) -> str:
     """What sets ``config`` apart from its method's defaults on its environment, as a name part:
-    ``""`` for the defaults, else e.g. ``"ucb"`` (a mixing), ``"sigma0.001"``, ``"variance"``, ``"authors-bookkeeping"``, a ``label``."""
+    ``""`` for the defaults, else e.g. ``"ucb"`` (a mixing), ``"sigma0.001"``, ``"variance"``,
+    ``"authors-bookkeeping"``, a ``label``."""
     base = RunConfig(env=config.env, method=config.method)
     tags = [config.mixing] if config.mixing != base.mixing else []
     if config.scaling != base.scaling:

@@ -10,4 +10,5 @@ from .build import Run, make_run
 from .config import RunConfig
 from .registry import METHOD_NAMES, METHODS, TABLE_5_1, Method, get_method, table_latent
 
-__all__ = ["Method", "METHODS", "METHOD_NAMES", "TABLE_5_1", "get_method", "table_latent", "RunConfig", "make_run", "Run"]
+__all__ = ["Method", "METHODS", "METHOD_NAMES", "TABLE_5_1", "get_method", "table_latent",
+           "RunConfig", "make_run", "Run"]

@@ -30,9 +30,10 @@ from ..methods.build import Run
 from ..methods.config import RunConfig
 from .plans import check_budget_factor, chosen_names, study_named
 
-__all__ = ["CollectionBudget", "collection_budget", "collection_config", "collection_run", "run_collection", "run_collections",
-           "CH4_ENV", "CH4_MODELS", "CH4_STUDIED", "Chapter4Study", "Chapter4Plan", "chapter4_plan", "select4",
-           "chapter4_jobs", "study_jobs", "study_folder", "model_jobs", "train_config", "collection_finished"]
+__all__ = ["CollectionBudget", "collection_budget", "collection_config", "collection_run", "run_collection",
+           "run_collections", "CH4_ENV", "CH4_MODELS", "CH4_STUDIED", "Chapter4Study", "Chapter4Plan", "chapter4_plan",
+           "select4", "chapter4_jobs", "study_jobs", "study_folder", "model_jobs", "train_config",
+           "collection_finished"]
 
 #: the task of chapter 4: the original Bipedal-Kicker, raw positions as observations (what §5.4.1
 #: later calls the mixed-scale Kicker; chapter 4 ran before the rescaled task existed)

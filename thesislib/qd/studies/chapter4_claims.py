@@ -23,8 +23,8 @@ from ... import claims
 from ...claims import designs
 from .chapter4 import CH4_STUDIED
 
-__all__ = ["EXPECTED_TOP", "size_after", "evaluations_to", "size_rows", "correlation_rows", "tz_rows", "training_rows", "precomputed_rows",
-           "THESIS_EVALUATIONS"]
+__all__ = ["EXPECTED_TOP", "size_after", "evaluations_to", "size_rows", "correlation_rows", "tz_rows", "training_rows",
+           "precomputed_rows", "THESIS_EVALUATIONS"]
 
 #: the thesis' evaluations per collection (§4.3.2)
 THESIS_EVALUATIONS = 2e6

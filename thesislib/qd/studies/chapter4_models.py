@@ -51,7 +51,8 @@ def model_study(archive, model_name: str, study: Chapter4Study) -> dict:
     logT = np.log10(np.maximum(T, 1e-300))
     return {"model": model_name, "size": int(archive.size), "epochs": len(history.test),
             "stopped_early": bool(history.stopped_early), "train": _round(history.train), "test": _round(history.test),
-            "median_T": float(np.median(T)), "log10_T_quantiles": _round(np.quantile(logT, [0.05, 0.25, 0.5, 0.75, 0.95])),
+            "median_T": float(np.median(T)),
+            "log10_T_quantiles": _round(np.quantile(logT, [0.05, 0.25, 0.5, 0.75, 0.95])),
             "train_seconds": round(t_train, 2), "seconds": round(time.perf_counter() - t0, 2)}
 
 

@@ -69,8 +69,9 @@ def neighbour_distance_figure(maps: dict, archives: dict, grid):
     hi = max(np.nanmax(d) for d in maps.values())
     for ax, c in zip(axes.flat, conditions):
         img = maps[c].reshape(grid.shape)[r0:r1, c0:c1]
-        im = ax.imshow(img, origin="lower", aspect="auto", cmap=failed_cmap("viridis", "white"), interpolation="nearest",
-                       extent=(col_edges[c0], col_edges[c1], row_edges[r0], row_edges[r1]), vmin=lo, vmax=hi)
+        im = ax.imshow(img, origin="lower", aspect="auto", cmap=failed_cmap("viridis", "white"),
+                       interpolation="nearest", extent=(col_edges[c0], col_edges[c1], row_edges[r0], row_edges[r1]),
+                       vmin=lo, vmax=hi)
         ax.set_title(f"{c}\n{archives[c].size} elites")  # two lines: four long names side by side would overlap
         ax.grid(False)
     axes[1, 3].axis("off")

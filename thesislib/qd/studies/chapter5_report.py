@@ -37,8 +37,8 @@ __all__ = ["PCT", "Chapter5Runs", "plan_evaluations", "final_coverage", "median"
            "plot_band", "steps_figure", "coverage_figure", "reconstruction_by_loop", "reconstruction_figure",
            "all_methods_figure", "sweep_figure", "mixing_figure", "mixed_figure", "archives_figure", "archive_frame",
            "qd_logs", "qd_score_curve", "quality_figure", "split_precomputed", "precomputed_summary",
-           "precomputed_figure", "fitness_trend", "coverage_rows", "quality_rows", "core_rows", "THESIS_LATENT_VS_ISO_P",
-           "LATENT_METHODS", "STRIKERS", "SIMILAR", "THESIS_EVALUATIONS"]
+           "precomputed_figure", "fitness_trend", "coverage_rows", "quality_rows", "core_rows",
+           "THESIS_LATENT_VS_ISO_P", "LATENT_METHODS", "STRIKERS", "SIMILAR", "THESIS_EVALUATIONS"]
 
 #: how the coverage claims print their numbers (percent, two decimals)
 PCT = dict(unit=" %", fmt=".2f")
@@ -517,8 +517,9 @@ def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluat
                       "one-sided Mann-Whitney-Wilcoxon at convergence: PoMS p = 0.047 (the other latent methods: "
                       "inconclusive, highest p 0.25)",
                       claims.compare(values["poms"], values["mape-iso"], ">", names=("PoMS", "MAPE-Iso"), **PCT),
-                      measured=f"final coverage{measured}; "
-                               f"{_thesis_test(mann_whitney(values['poms'], values['mape-iso']), 'PoMS against MAPE-Iso')}",
+                      measured=(
+                          f"final coverage{measured}; "
+                          f"{_thesis_test(mann_whitney(values['poms'], values['mape-iso']), 'PoMS against MAPE-Iso')}"),
                       design="ch5.5.4.4-walker", **row)
         if "poms-pinv" in methods:
             table.add(f"§5.3.3.1{label}: both Jacobian scalings achieve similar performance on {e}",
@@ -533,7 +534,8 @@ def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluat
             inc, low, high, nxt = relative_increase(values["poms"], {m: values[m] for m in sota}, paired)
             thesis = THESIS_A4_INCREASE.get(e)
             where = ("" if thesis is None else
-                     f"; the thesis' {100 * thesis:.0f} % is {'inside' if low <= thesis <= high else 'outside'} the interval")
+                     f"; the thesis' {100 * thesis:.0f} % is "
+                     f"{'inside' if low <= thesis <= high else 'outside'} the interval")
             table.add(f"A4{label}: PoMS covers more than the next best state-of-the-art method on {e}",
                       "§5.4.4 A4: +15 % (Walker) and +9 % (Kicker) median coverage over the next best",
                       claims.all_of({m: claims.compare(values["poms"], values[m], ">", names=("PoMS", m), paired=paired,
@@ -560,7 +562,7 @@ def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluat
                                                        names=(m, "MAPE-Iso"), **PCT) for m in others},
                                     what=f"each method within ±{SIMILAR:.0%} of MAPE-Iso"),
                       measured=f"final coverage, medians: {spread}{measured}; "
-                               f"{_thesis_test(max(mann_whitney(values[m], values['mape-iso']) for m in others), 'highest p against MAPE-Iso')}",
+                               f"{_thesis_test(max(mann_whitney(values[m], values['mape-iso']) for m in others), 'highest p against MAPE-Iso')}",  # noqa: E501
                       design="ch5.5.4.4-converge", **row)
 
 

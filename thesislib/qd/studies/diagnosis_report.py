@@ -28,8 +28,8 @@ from ...plotting import color, figure, linestyle
 from ..core.accounting import loop_rates
 from .stats import curve, quartiles
 
-__all__ = ["BOOK_POMS", "BOOK_ISO", "CONTROL", "kind_rates", "operators_figure", "rates_rows", "thesis_reading", "DIAGNOSIS_ROWS", "diagnosis_groups",
-           "coverage_at", "diagnosis_figure", "diagnosis_rows"]
+__all__ = ["BOOK_POMS", "BOOK_ISO", "CONTROL", "kind_rates", "operators_figure", "rates_rows", "thesis_reading",
+           "DIAGNOSIS_ROWS", "diagnosis_groups", "coverage_at", "diagnosis_figure", "diagnosis_rows"]
 
 PCT = dict(unit=" %", fmt=".2f")
 
@@ -169,8 +169,8 @@ CONTROL = "(0) book PoMS, rerun"
 #: (the book's PoMS and MAPE-Iso as committed) come from the core comparison at the same budget (kicker-5x.json)
 DIAGNOSIS_ROWS = (
     (CONTROL, "the book's PoMS, rerun by the study's code (fused Adam, issue 38)", "poms", "rerun"),
-    ("(a) authors' bookkeeping", "unsquared threshold, latent children stored with error 0, errors never refreshed, training on the "
-     "dataset of found cells",
+    ("(a) authors' bookkeeping", "unsquared threshold, latent children stored with error 0, errors never refreshed, "
+     "training on the dataset of found cells",
      "poms", "authors-bookkeeping"),
     ("(b) thesis' training", "Adam at lr 1e-5, up to 2·10⁴ epochs, the slope rule", "poms", "thesis-training"),
     ("(c) thesis' loop shape", "2000 initial policies, loops of 100 × 200", "poms", "thesis-shape"),

@@ -307,8 +307,9 @@ class Estimate:
                             if r.get("mutation_seconds") else "") + ")")
         evals = sum(r["evaluation_seconds"] for r in self.rows)
         trains = sum(r["training_seconds"] for r in self.rows)
-        lines.append(f"  wall time: about {_hours(evals)} of evaluations, plus at most {_hours(trains)} of training and "
-                     f"latent mutation (epochs and archive sizes as noted): {_hours(evals)} to {_hours(evals + trains)}")
+        lines.append(f"  wall time: about {_hours(evals)} of evaluations, plus at most {_hours(trains)} of training "
+                     f"and latent mutation (epochs and archive sizes as noted): {_hours(evals)} to "
+                     f"{_hours(evals + trains)}")
         if len(self.studies) > 1:
             lines += [f"    study {name}: {_hours(e)} of evaluations + {_hours(t)} of training and mutation = "
                       f"{_hours(e + t)}" for name, e, t in self.studies]
@@ -460,7 +461,8 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
             base = env.replace("-mixed", "")
             cal = calibration(env, dask, "ae-fc", table_latent(base) if st.budget.latent is None else st.budget.latent)
             speed = _speedup(est.workers, cal["scaling_2"])
-            row = by_env.setdefault(env, {"env": env, "evaluations": 0, "runs": 0, "rate": cal["evaluations_per_core_second"],
+            row = by_env.setdefault(env, {"env": env, "evaluations": 0, "runs": 0,
+                                          "rate": cal["evaluations_per_core_second"],
                                           "speedup": speed, "evaluation_seconds": 0.0, "training_seconds": 0.0,
                                           "trainings": 0, "epochs": st.budget.epochs})
             n_cells = env_class(env).descriptor.n_cells
