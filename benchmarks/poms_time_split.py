@@ -2,7 +2,7 @@
 
 Runs book-scale PoMS on the Bipedal-Kicker (chapter 5's budget: 600 random policies + 2 loops x 5
 iterations x 200 children, AE retrained after each loop), two seeds side by side on a 2-worker
-process pool (``thesislib.evaluation.pool.process_pool``), as notebook 04 runs them, twice:
+process pool (``thesislib.evaluation.pool.process_pool``), as chapter 5's notebook runs them, twice:
 
 1. with ``torch_threads=1`` (the default of :class:`~thesislib.qd.methods.config.RunConfig`), and
 2. with ``torch_threads=2``, one per core: torch's own default, which the notebook had before,

@@ -57,7 +57,7 @@ def test_the_scan_finds_the_projects_paths():
     """The scan is not vacuous: it sees mentions of files that exist and recognises a moved one."""
     named = named_paths()
     assert len(named) > 40 and "tests/envs/test_lean_engine.py" in named
-    assert "thesislib/envs/build_compiled.py" in named and _exists("notebooks/04_policy_manifold_search")
+    assert "thesislib/envs/build_compiled.py" in named and _exists("notebooks/ch5_policy_manifold_search")
     assert not _exists("tests/test_lean_engine.py") and not _exists("tests/test_qd_regression.py")
 
 

@@ -14,7 +14,7 @@
     python -m thesislib summarise --runs runs/c4 --out book/precomputed/chapter4/large.json
     python -m thesislib summarise --merge --runs runs/c4k --out book/precomputed/chapter4/thousand.json  # in parts
     python -m thesislib chapter5 --scale full --estimate --workers 16        # what a plan costs, before it runs
-    THESISLIB_RUNS=runs/full make book                                   # notebook 04 plots those runs
+    THESISLIB_RUNS=runs/full make book                                   # chapter 5's notebook plots those runs
 
 ``run`` runs one chapter-5 run of any method (``--method``, one of
 :data:`thesislib.qd.methods.registry.METHODS`; ``poms`` is the subcommand's old
@@ -39,7 +39,7 @@ the file; an unreachable ``--scheduler`` is one after ``--connect-timeout``
 seconds. ``chapter5 --run`` goes on past a run that fails, lists the failures
 at the end (exit code 1), and a second call retries them.
 
-``chapter4`` does the same for notebook 03 (:mod:`thesislib.qd.studies.chapter4`): one
+``chapter4`` does the same for chapter 4's notebook (:mod:`thesislib.qd.studies.chapter4`): one
 ``chapter4 --collection CONDITION/SEED --run`` command per collection (add condition x seed;
 MAPE-Iso on the core loop with chapter 4's random streams, checkpointed; a study with a stop size
 runs each collection until it holds that many elites), then the autoencoder studies on the finished collections
@@ -48,7 +48,7 @@ collections (``--stage`` picks one part); both resume and go on past failures.
 ``--estimate`` (both) prints what a plan costs on this machine
 (:mod:`thesislib.qd.studies.estimate`) instead of running it.
 
-``chapter5`` lists the runs behind notebook 04
+``chapter5`` lists the runs behind chapter 5's notebook
 (:func:`thesislib.qd.studies.chapter5.chapter5_jobs`) as ``run`` command lines,
 each with its own folder (:func:`thesislib.qd.io.runs.run_name`), ready for a
 cluster's job array or GNU parallel; with ``--run`` it runs them one after
@@ -409,7 +409,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_executor_args(p)
     p.add_argument("--out", required=True, help="results and checkpoint folder")
     p.add_argument("--resume", action="store_true", help="continue the checkpoint in --out")
-    c = sub.add_parser("chapter5", help="list (or run) the runs behind notebook 04 at a scale")
+    c = sub.add_parser("chapter5", help="list (or run) the runs behind chapter 5's notebook at a scale")
     c.add_argument("--scale", default=None, help="smoke, book or full (default: THESISLIB_SCALE)")
     c.add_argument("--seeds", type=int, default=None, help="seeds of the main comparison (default: the scale's)")
     c.add_argument("--out", required=True, help="runs folder (one sub-folder per run)")
@@ -431,7 +431,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_executor_args(c)
     c.add_argument("--estimate", action="store_true", help="print what the plan costs on this machine (evaluations, "
                    "measured throughput, training time, wall time on --workers cores or Dask workers) instead")
-    g = sub.add_parser("chapter4", help="list (or run) the collections and autoencoder studies behind notebook 03")
+    g = sub.add_parser("chapter4",
+                       help="list (or run) the collections and autoencoder studies behind chapter 4's notebook")
     g.add_argument("--scale", default=None, help="smoke, book or full (default: THESISLIB_SCALE)")
     g.add_argument("--out", required=True, help="runs folder (one sub-folder per study and collection)")
     g.add_argument("--run", action="store_true", help="run them here instead of printing (each call is recorded in "

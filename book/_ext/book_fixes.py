@@ -168,7 +168,8 @@ def caption_substitutions(scale: str | None = None, runs: str = "") -> dict[str,
     ch4 = []
     for f in sorted((REPO / "book" / "precomputed" / "chapter4").glob("*.json")):
         entries, _, missing = read_ch4(f)
-        if missing:  # a study still being made in parts: notebook 03 shows it (and its caption names it) once complete
+        # a study still being made in parts: chapter 4's notebook shows it (and its caption names it) once complete
+        if missing:
             continue
         conditions = {e["condition"] for e in entries}
         seeds = {e["seed"] for e in entries}

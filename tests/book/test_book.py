@@ -42,8 +42,8 @@ CHROMIUM_FLAGS = [
     "--disable-quic",
 ]
 MAX_IMAGE_BYTES = 500_000
-SLIDER_PAGES = ("notebooks/01_background_kernels", "notebooks/02_informed_search",
-                "notebooks/04_policy_manifold_search")
+SLIDER_PAGES = ("notebooks/ch2_background", "notebooks/ch3_informed_search",
+                "notebooks/ch5_policy_manifold_search")
 VERDICTS = ("holds", "inconclusive", "undecidable", "not at this scale", "contradicted")
 
 # Everything on the page that must fit the text column.

@@ -1,4 +1,4 @@
-"""Run summaries read back from CLI folders, the chapter-5 job list, and notebook 04 plotting a runs folder."""
+"""Run summaries read back from CLI folders, the chapter-5 job list, and chapter 5's notebook plotting a runs folder."""
 
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ from thesislib.qd.io.runs import (
     summarise,
 )
 
-NOTEBOOK = REPO_ROOT / "notebooks" / "04_policy_manifold_search.md"
+NOTEBOOK = REPO_ROOT / "notebooks" / "ch5_policy_manifold_search.md"
 
 
 def test_a_loaded_run_equals_the_summary_of_the_run_in_memory(tmp_path):

@@ -1,6 +1,6 @@
 """The designs of the ch2 claims rows (see :mod:`thesislib.claims.designs`).
 
-Notebook ``notebooks/01_background_kernels.md`` (chapter id ``ch2_background``), one design per row, in
+Notebook ``notebooks/ch2_background.md`` (chapter id ``ch2_background``), one design per row, in
 the table's order. Its sizes per scale (the notebook's first cell): ``N_PATHS`` prior sample paths per
 lengthscale (40 / 400 / 2000 at smoke / book / full), judged as the means of ``N_BATCHES = 20`` batches
 of paths at every scale; ``N_OBS_SETS`` observation sets for the posterior-std row (10 / 20 / 50);

@@ -1,6 +1,6 @@
 """The designs of the ch3 claims rows (see :mod:`thesislib.claims.designs`).
 
-Notebook ``notebooks/02_informed_search.md`` (chapter id ``ch3_informed_search``), one design per row, in
+Notebook ``notebooks/ch3_informed_search.md`` (chapter id ``ch3_informed_search``), one design per row, in
 the table's order. Its sizes per scale come from :func:`thesislib.informed.experiment.budget`
 (smoke / book / full): ``seeds_small`` 2 / 10 / 20 seeds of the 10×10 study (30 / 70 / 70 trials),
 ``seeds_2link`` 1 / 3 / 5 seeds of the 2-link study (30 / 150 / 150 trials), ``seeds_5link`` 1 / 3 / 5

@@ -1,4 +1,4 @@
-"""The designs of chapter 5's claims rows (notebook 04; see :mod:`thesislib.claims.designs`).
+"""The designs of chapter 5's claims rows (chapter 5's notebook; see :mod:`thesislib.claims.designs`).
 
 Variants name where a row's runs come from: ``core`` (the core comparison this build runs: the Kicker
 and the 2D-Striker at smoke and book scale, every task at full), ``core-unpaired`` (the same, read from

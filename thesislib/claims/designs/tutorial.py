@@ -1,6 +1,6 @@
 """The designs of the tutorial claims rows (see :mod:`thesislib.claims.designs`).
 
-Notebook ``notebooks/05_your_own_problem.md`` (chapter id ``tutorial_your_own_problem``), one design per
+Notebook ``notebooks/tutorial_your_own_problem.md`` (chapter id ``tutorial_your_own_problem``), one design per
 row. Its sizes per scale are the notebook's ``B = scale.pick(...)``: 2 / 5 / 5 seeds per method at smoke /
 book / full scale. A reader who changes the seeds declares a design of their own
 (``claims.designs.Design(...)``, passed as ``design=``) before the runs.

@@ -16,7 +16,7 @@ the first-order ones beside them. :func:`summarise` makes one from a finished
 :class:`~thesislib.qd.core.loop.MapElites` run; :func:`load_run` reads one from a checkpoint folder
 through :func:`thesislib.qd.io.checkpoints.resume` (JSON, ``.npz`` with ``allow_pickle=False``, model
 weights with ``weights_only=True``); :func:`load_runs` reads every run under a folder, which is
-how notebook 04 plots thesis-scale runs made on a cluster (``THESISLIB_RUNS=path``).
+how chapter 5's notebook plots thesis-scale runs made on a cluster (``THESISLIB_RUNS=path``).
 
 Run folders are named by :func:`run_name`: ``<env>/<method>[-<variant>]/seed-<seed>``, where the
 variant (:func:`variant`) lists what differs from the method's defaults (a mixing, a sigma, ...).

@@ -1,4 +1,4 @@
-"""Chapter 5's plan: the budgets per scale, the comparisons, and the runs behind notebook 04.
+"""Chapter 5's plan: the budgets per scale, the comparisons, and the runs behind chapter 5's notebook.
 
 :func:`run_config` gives the :class:`~thesislib.qd.methods.config.RunConfig` of a method
 on an environment at a budget; :func:`chapter5_jobs` lists every run of the
@@ -160,7 +160,7 @@ def _budget(base: SearchBudget, **changes) -> SearchBudget:
 
 
 def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter5Plan:
-    """The comparisons of notebook 04 at ``scale``.
+    """The comparisons of chapter 5's notebook at ``scale``.
 
     ``full``: the thesis' budget (2000 + 50 loops x 100 x 200) for the core comparison on all four
     tasks and the mixing and mixed-scale studies, 5 seeds. ``book``: the core comparison at 20,000
@@ -302,7 +302,7 @@ def select(plan: Chapter5Plan, studies=None, budget_factor: int = 1, multiplies:
 
 
 def chapter5_jobs(plan: Chapter5Plan) -> list[tuple[RunConfig, int]]:
-    """The runs behind notebook 04, as ``[(RunConfig, loops), ...]`` (also ``python -m thesislib chapter5``);
+    """The runs behind chapter 5's notebook, as ``[(RunConfig, loops), ...]`` (also ``python -m thesislib chapter5``);
     every run has its own folder name (:func:`thesislib.qd.io.runs.run_name`)."""
     jobs, names = [], {}
     for study in plan.studies:
