@@ -5,9 +5,10 @@ from thesislib.seeding import make_rng, seed_sequence, torch_generator
 
 
 def test_same_seed_and_names_give_the_same_stream():
-    a = make_rng(7, "sampler", "se").standard_normal(5)
-    b = make_rng(7, "sampler", "se").standard_normal(5)
-    np.testing.assert_array_equal(a, b)
+    """Pinned values (two calls of one function would agree even if the stream moved)."""
+    a = make_rng(7, "sampler", "se").standard_normal(3)
+    assert a.tolist() == [-0.1068184642498134, 0.8639815066072756, -1.4858809049705708]
+    np.testing.assert_array_equal(a, make_rng(7, "sampler", "se").standard_normal(3))
 
 
 def test_names_and_seeds_separate_streams():
@@ -36,9 +37,11 @@ def test_stream_is_pinned_and_the_same_in_another_process_with_another_hash_seed
 def test_torch_generator_is_reproducible():
     import torch
 
-    x = torch.randn(3, generator=torch_generator(1, "ae"))
-    y = torch.randn(3, generator=torch_generator(1, "ae"))
-    assert torch.equal(x, y)
+    g = torch_generator(1, "ae")
+    assert g.initial_seed() == 7247206622314195496  # pinned: every autoencoder's initial weights derive from it
+    x = torch.randn(3, generator=g)
+    assert x.tolist() == [-0.7180171012878418, 0.2736479341983795, 0.7561922073364258]
+    assert torch.equal(x, torch.randn(3, generator=torch_generator(1, "ae")))
 
 
 @pytest.mark.parametrize("bad", [-1, 1.5, "3", True])

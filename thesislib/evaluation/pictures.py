@@ -13,7 +13,7 @@ Neither needs a display or OpenGL, so the book renders them on a headless build 
 
 * :func:`render_frame` ``(env) -> (H, W, 3) uint8``: the current state.
 * :func:`rollout_frames` runs one policy and keeps a frame every few steps.
-* :func:`draw_strip` lays frames side by side; :func:`draw_trace` plots a trajectory.
+* :func:`draw_strip` lays frames side by side.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from ..envs.registry import env_info, make_env
 from ..plotting import draw_to_array
 from .rollout import rollout
 
-__all__ = ["render_frame", "rollout_frames", "draw_strip", "draw_trace"]
+__all__ = ["render_frame", "rollout_frames", "draw_strip"]
 
 
 def _box2d_axes_limits(env):
@@ -100,10 +100,3 @@ def draw_strip(ax, frames, title: str = "") -> None:
     ax.imshow(np.concatenate(list(frames), axis=1))
     ax.set_title(title)
     ax.axis("off")
-
-
-def draw_trace(ax, evaluation, label: str | None = None, **kwargs) -> None:
-    """Plot an evaluation's trajectory (the environment's trace point)."""
-    t = evaluation.trace
-    ax.plot(t[:, 0], t[:, 1], label=label, **kwargs)
-    ax.plot(t[-1, 0], t[-1, 1], "o", ms=4, color=ax.lines[-1].get_color())

@@ -29,7 +29,7 @@ def count_upcrossings(samples: np.ndarray, level: float = 0.0) -> np.ndarray:
     return np.count_nonzero(below & above, axis=1)
 
 
-def rice_upcrossing_rate(kernel, dim: int = 1) -> float:
+def rice_upcrossing_rate(kernel) -> float:
     """Expected zero up-crossings per unit length of a 1-D sample path (Rice 1944).
 
     Defined for mean-square differentiable kernels: SE (``1 / (2 pi sigma_l)``),

@@ -140,11 +140,6 @@ class GridArchive:
         return self._store["cells"][: self.size]
 
     @property
-    def occupied(self) -> np.ndarray:
-        """``(size,)`` cell indices of the elites, in storage order (the same as :attr:`cells`)."""
-        return self.cells
-
-    @property
     def coverage(self) -> float:
         """Fraction of the grid's cells that hold an elite."""
         return self.size / self.descriptor.n_cells

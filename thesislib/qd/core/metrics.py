@@ -20,7 +20,7 @@ def neighbour_distance_map(archive: GridArchive) -> np.ndarray:
     """``(n_cells,)`` mean L2 distance of each elite to the elites of its neighbouring cells
     (the 24 of two rings on a 2-D grid); NaN for empty cells and elites without neighbours (Fig. 4.3)."""
     out = np.full(archive.descriptor.n_cells, np.nan)
-    for row, cell in enumerate(archive.occupied):
+    for row, cell in enumerate(archive.cells):
         out[cell] = archive.mean_neighbour_distance(archive.params[row], int(cell))
     return out
 

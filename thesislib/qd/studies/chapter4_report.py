@@ -60,7 +60,7 @@ def neighbour_distance_figure(maps: dict, archives: dict, grid):
         grid: their :class:`~thesislib.envs.descriptors.GridDescriptor` (2-D: max ball height x final ball x).
     """
     conditions = list(maps)
-    filled = np.concatenate([np.array(np.unravel_index(archives[c].occupied, grid.shape)).T for c in conditions])
+    filled = np.concatenate([np.array(np.unravel_index(archives[c].cells, grid.shape)).T for c in conditions])
     (r0, c0), (r1, c1) = filled.min(axis=0), filled.max(axis=0) + 1
     row_edges = np.linspace(grid.lows[0], grid.highs[0], grid.shape[0] + 1)
     col_edges = np.linspace(grid.lows[1], grid.highs[1], grid.shape[1] + 1)
