@@ -313,3 +313,13 @@ def test_large_unpaired_samples_do_not_overflow_the_smallest_p():
     assert ev.verdict == "holds" and ev.p_min == 0.0
     assert similar(big, big, tolerance=0.5).verdict == "holds"
     assert Design("t.big", "large", "x", "unpaired", ">", units={"": 600}).p_min("book") == 0.0
+
+
+def test_the_decision_is_a_few_symmetric_lines_apart_from_the_wording():
+    from thesislib.claims.verdicts import decide, significant
+
+    assert decide("thesis", 0.03, 0.97, 0.03) == "holds" and decide("other", 0.97, 0.03, 0.03) == "contradicted"
+    assert decide("thesis", 0.2, 0.8, 0.03) == decide("other", 0.8, 0.2, 0.03) == "inconclusive"
+    assert decide("thesis", 0.0625, 0.9375, 0.0625) == decide("none", 0.5, 0.5, 0.0625) == "undecidable"
+    assert decide("thesis", 0.01, 0.99, 0.01, beyond=True) == "not at this scale"
+    assert significant(0.05 + 1e-13) and not significant(0.0501)

@@ -39,12 +39,32 @@ import numpy as np
 from .statistics import inverse_binomial, permutation_p_signed, permutation_p_unpaired
 
 __all__ = ["VERDICTS", "ALPHA", "Evidence", "compare", "all_of", "best", "similar", "exact", "beyond_budget",
-           "seeds_needed", "holm"]
+           "seeds_needed", "holm", "significant", "decide"]
 
 VERDICTS = ("holds", "inconclusive", "undecidable", "not at this scale", "contradicted")
 #: significance level of every one-sided test, whatever the seeds allow (never raised to their smallest p)
 ALPHA = 0.05
 _EXPECT = {">": 1, "<": -1}
+#: exact p-values are sums of float probabilities: a p of exactly ALPHA may come out a rounding above it
+_ROUNDING = 1e-12
+
+
+def significant(p: float) -> bool:
+    """Whether a p-value reaches :data:`ALPHA` (up to float rounding of an exact p)."""
+    return p <= ALPHA + _ROUNDING
+
+
+def decide(lean: str, p_thesis: float, p_other: float, p_min: float, beyond: bool = False) -> str:
+    """The verdict of one comparison, from the direction the data lean (``"thesis"``, ``"other"`` or
+    ``"none"``), the one-sided p of each direction and the smallest p the design can reach; ``beyond``:
+    the claim is about a budget this run does not reach. The wording is :func:`compare`'s."""
+    if beyond:
+        return "not at this scale"
+    if lean == "thesis" and significant(p_thesis):
+        return "holds"
+    if lean == "other" and significant(p_other):
+        return "contradicted"
+    return "inconclusive" if significant(p_min) else "undecidable"
 
 
 @dataclass(frozen=True)
@@ -140,7 +160,7 @@ def seeds_needed(paired: bool, alpha: float = ALPHA) -> int:
     """The fewest seeds (per side; pairs if ``paired``) whose exact test can reach ``p <= alpha``:
     3 + 3 unpaired (p = 1/20 at perfect separation), 5 paired or against a constant (p = 1/32)."""
     n = 1
-    while (0.5**n if paired else 1.0 / math.comb(2 * n, n)) > alpha + 1e-12:
+    while (0.5**n if paired else 1.0 / math.comb(2 * n, n)) > alpha + _ROUNDING:
         n += 1
     return n
 
@@ -151,7 +171,7 @@ def _leans(lean: str, p: float) -> str:
 
 
 def _undecided(lean: str, p: float, p_min: float, n: int, per: str, paired: bool, constant: bool = False) -> str:
-    if p_min > ALPHA + 1e-12:
+    if not significant(p_min):
         unit = " pairs" if paired and not constant else (" seeds" if constant else " per side")
         need = (f"undecidable at this design: {_count(n, per)} cannot reach p ≤ {ALPHA:g} (smallest possible "
                 f"p = {p_min:.2g}); {seeds_needed(paired or constant)}{unit} can")
@@ -258,16 +278,11 @@ def compare(a, b, expect: str, *, paired: bool = False, names: tuple[str, str] =
     if lean == "none":  # a zero median difference: the ranks may still lean one way
         lean = "thesis" if p_thesis < p_other else ("other" if p_other < p_thesis else "none")
     p = p_other if lean == "other" else p_thesis
-    if short:
-        verdict, rule = "not at this scale", f"{short}; here it {_leans(lean, p)}"
-    elif lean == "thesis" and p_thesis <= ALPHA + 1e-12:
-        verdict, rule = "holds", f"the thesis' direction, p = {p_thesis:.2g} ≤ {ALPHA:g} (one-sided)"
-    elif lean == "other" and p_other <= ALPHA + 1e-12:
-        verdict, rule = "contradicted", f"the other direction, p = {p_other:.2g} ≤ {ALPHA:g} (one-sided)"
-    elif p_min > ALPHA + 1e-12:
-        verdict, rule = "undecidable", _undecided(lean, p, p_min, n, per, paired, constant)
-    else:
-        verdict, rule = "inconclusive", _undecided(lean, p, p_min, n, per, paired, constant)
+    verdict = decide(lean, p_thesis, p_other, p_min, beyond=bool(short))
+    rule = {"not at this scale": lambda: f"{short}; here it {_leans(lean, p)}",
+            "holds": lambda: f"the thesis' direction, p = {p_thesis:.2g} ≤ {ALPHA:g} (one-sided)",
+            "contradicted": lambda: f"the other direction, p = {p_other:.2g} ≤ {ALPHA:g} (one-sided)",
+            }.get(verdict, lambda: _undecided(lean, p, p_min, n, per, paired, constant))()
     return Evidence(verdict, rule, f"{summary}; {spread}", seeds=seeds, spread=spread, p=float(p), n=n, lean=lean,
                     p_min=float(p_min))
 
@@ -324,12 +339,12 @@ def all_of(parts: dict, *, what: str = "every part") -> Evidence:
     verdicts = {k: v.verdict for k, v in parts.items()}
     thesis_side = [v.p for v in parts.values() if v.lean == "thesis" and v.p is not None]
     adjusted = holm({k: (v.p if v.verdict == "contradicted" and v.p is not None else 1.0) for k, v in parts.items()})
-    against = [k for k, v in verdicts.items() if v == "contradicted" and adjusted[k] <= ALPHA + 1e-12]
+    against = [k for k, v in verdicts.items() if v == "contradicted" and significant(adjusted[k])]
     unadjusted = [k for k, v in verdicts.items() if v == "contradicted" and k not in against]
     floors = [v.p_min for v in parts.values() if v.p_min is not None]
     p_min = max(floors) if len(floors) == len(parts) else None  # the smallest p of "holds": every part's
-    cannot_hold = any(v.p_min is not None and v.p_min > ALPHA + 1e-12 for v in parts.values())
-    cannot_refute = all(v.p_min is not None and len(parts) * v.p_min > ALPHA + 1e-12 for v in parts.values())
+    cannot_hold = any(v.p_min is not None and not significant(v.p_min) for v in parts.values())
+    cannot_refute = all(v.p_min is not None and not significant(len(parts) * v.p_min) for v in parts.values())
     if all(v == "holds" for v in verdicts.values()):
         p = max(v.p for v in parts.values())
         verdict, rule = "holds", f"{what}: each holds; largest p = {p:.2g} ≤ {ALPHA:g} (intersection-union)"
@@ -436,14 +451,14 @@ def similar(a, b, tolerance: float, *, names: tuple[str, str] = ("a", "b"), unit
     if short:
         verdict, rule, p = "not at this scale", f"{short}; here the medians differ by {_fmt(d, fmt, unit)} " \
                                                 f"(margin {margin})", p_equiv
-    elif p_equiv <= ALPHA + 1e-12:
+    elif significant(p_equiv):
         verdict, rule, p = "holds", f"equivalent within {margin}: both one-sided p ≤ {p_equiv:.2g} ≤ {ALPHA:g}", p_equiv
-    elif p_out <= ALPHA + 1e-12:
+    elif significant(p_out):
         side = "above" if above_high <= below_low else "below"
         verdict, rule, p = "contradicted", (f"{names[0]} significantly {side} the margin {margin} "
                                             f"(p = {p_out:.2g})"), p_out
     else:
-        undecidable = p_min > ALPHA + 1e-12
+        undecidable = not significant(p_min)
         need = (f"; undecidable at this design: {_count(n, per)} cannot show it (smallest possible p = {p_min:.2g})"
                 if undecidable else "; more seeds would decide it")
         where = "within" if lean == "thesis" else "outside"
