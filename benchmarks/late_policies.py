@@ -2,7 +2,7 @@
 
 ``chapter4 --estimate`` and ``chapter5 --estimate`` time a search's first
 policies (its random start and two batches of mutants,
-``thesislib.qd.studies.estimate._policies``). A long collection's mutants come
+``thesislib.qd.studies.estimate.calibrate._policies``). A long collection's mutants come
 from elites that have been selected for hundreds of thousands of evaluations:
 their episodes may be longer or shorter, so each evaluation costs more or less.
 This script evaluates, serially and alternately (``--repeats`` rounds, best of
@@ -22,7 +22,7 @@ import numpy as np
 
 from thesislib.evaluation import evaluate
 from thesislib.qd.io.checkpoints import resume
-from thesislib.qd.studies.estimate import _policies
+from thesislib.qd.studies.estimate.calibrate import _policies
 from thesislib.seeding import make_rng
 
 

@@ -12,6 +12,9 @@ import pytest
 from thesislib.cli import main
 from thesislib.qd.studies import estimate
 from thesislib.qd.studies.chapter4 import chapter4_plan, select4
+from thesislib.qd.studies.estimate import calibrate
+from thesislib.qd.studies.estimate import chapter4 as estimate4
+from thesislib.qd.studies.estimate import chapter5 as estimate5
 
 
 @pytest.fixture
@@ -22,7 +25,7 @@ def cache(tmp_path, monkeypatch):
 
 @pytest.mark.slow
 def test_the_calibration_is_measured_once_per_machine_and_then_read(cache, monkeypatch):
-    monkeypatch.setattr(estimate, "ROUND_SECONDS", 0.3)  # shorter rounds than a real calibration's
+    monkeypatch.setattr(calibrate, "ROUND_SECONDS", 0.3)  # shorter rounds than a real calibration's
     first = estimate.calibration("kicker-mixed")
     assert first["evaluations_per_core_second"] > 0 and 0.5 < first["scaling_2"] < 2.5
     assert first["seconds_per_epoch_row"] > 0 and first["seconds_per_tz_point"] > 0
@@ -33,11 +36,11 @@ def test_the_calibration_is_measured_once_per_machine_and_then_read(cache, monke
     def measured_again(*args):
         raise AssertionError("calibrated twice on one machine")
 
-    monkeypatch.setattr(estimate, "_rate", measured_again)
-    monkeypatch.setattr(estimate, "_scaling", measured_again)
+    monkeypatch.setattr(calibrate, "_rate", measured_again)
+    monkeypatch.setattr(calibrate, "_scaling", measured_again)
     assert estimate.calibration("kicker-mixed") == first
     # another machine (here: another key) calibrates again
-    monkeypatch.setattr(estimate, "machine_key", lambda: "another machine")
+    monkeypatch.setattr(calibrate, "machine_key", lambda: "another machine")
     with pytest.raises(AssertionError, match="calibrated twice"):
         estimate.calibration("kicker-mixed")
 
@@ -52,7 +55,7 @@ def _fake_rates(monkeypatch, rate=100.0, scaling=1.8):
             return 1e-3
         return {"seconds_per_epoch_row": 1e-4, "seconds_per_tz_point": 1e-3}
 
-    monkeypatch.setattr(estimate, "_cached", fake)
+    monkeypatch.setattr(calibrate, "_cached", fake)
 
 
 def test_the_estimate_adds_evaluations_at_the_measured_rate_over_the_workers(monkeypatch):
@@ -94,18 +97,18 @@ def test_a_stop_size_study_is_estimated_from_the_committed_logs_to_that_size(mon
     per_loop = st.checkpoint_every * st.budget.batch_size
     evals = np.arange(1000, 41_001, 200.0)
     log = np.column_stack([evals, 50 * (evals / 1000) ** 0.5])  # grows as the square root: 316 at 40,000
-    monkeypatch.setattr(estimate, "_committed_logs4", lambda env: [log])
-    low, high = estimate._committed_evaluations4(st)
+    monkeypatch.setattr(estimate4, "_committed_logs4", lambda env: [log])
+    low, high = estimate4._committed_evaluations4(st)
     assert (low - st.budget.n_init) % per_loop == 0 and (high - st.budget.n_init) % per_loop == 0
     assert high == 401_000  # the power law: 400,000, rounded up to a checkpoint...
     assert low < high / 1.5  # ... while the last fifth's rate, continued, gets there far sooner
     small = replace(st, stop_size=200)
-    assert estimate._committed_evaluations4(small) == (16_000, 16_000)  # inside the log: its first entry there
+    assert estimate4._committed_evaluations4(small) == (16_000, 16_000)  # inside the log: its first entry there
     # (200 at 16,000)
-    assert estimate._committed_evaluations4(replace(st, stop_size=2000))[1] == st.budget.evaluations  # the cap
+    assert estimate4._committed_evaluations4(replace(st, stop_size=2000))[1] == st.budget.evaluations  # the cap
     flat = np.array([[1000, 50], [11000, 50], [21000, 50]], float)
-    monkeypatch.setattr(estimate, "_committed_logs4", lambda env: [flat])
-    assert estimate._committed_evaluations4(st) == (st.budget.evaluations,) * 2  # never grows: the budget
+    monkeypatch.setattr(estimate4, "_committed_logs4", lambda env: [flat])
+    assert estimate4._committed_evaluations4(st) == (st.budget.evaluations,) * 2  # never grows: the budget
     est = estimate.estimate_chapter4(select4(chapter4_plan("book"), ["thousand"]), 1)
     assert est.rows[0]["evaluations"] == st.collections * st.budget.evaluations
     assert "bounded by its budget" in est.text()
@@ -124,7 +127,7 @@ def test_chapter4_trains_each_model_at_its_own_calibrated_rate(monkeypatch):
         return {"seconds_per_epoch_row": per_row[name.split("/")[2]],
                 "seconds_per_tz_point": per_row[name.split("/")[2]]}
 
-    monkeypatch.setattr(estimate, "_cached", fake)
+    monkeypatch.setattr(calibrate, "_cached", fake)
     plan = select4(chapter4_plan("book"), ["large"])
     st = plan.study("large")
     est = estimate.estimate_chapter4(plan, 1, sizes={"large": 1000})
@@ -137,9 +140,9 @@ def test_chapter4_trains_each_model_at_its_own_calibrated_rate(monkeypatch):
 def test_a_calibration_says_what_it_measures_once(cache, capsys):
     """The first call measures (and says so on stderr, naming the cache); the second reads the cache."""
     calls = []
-    assert estimate._cached("rate/example", lambda: calls.append(1) or 12.5) == 12.5
+    assert calibrate._cached("rate/example", lambda: calls.append(1) or 12.5) == 12.5
     assert "calibrating rate/example" in capsys.readouterr().err
-    assert estimate._cached("rate/example", lambda: calls.append(1) or 99.0) == 12.5
+    assert calibrate._cached("rate/example", lambda: calls.append(1) or 99.0) == 12.5
     assert calls == [1] and capsys.readouterr().err == ""
 
 
@@ -156,8 +159,8 @@ def test_a_stop_size_study_costs_the_mean_of_its_collections(monkeypatch):
     evals = np.arange(1000, 601_001, 5000.0)
     evals = np.arange(1000, 601_001, 1000.0)  # finer than the study's checkpoints (5,000 apart)
     fast, slow = _reaching(st, evals, 103_000), _reaching(st, evals, 411_000)  # 103,000 off a checkpoint
-    monkeypatch.setattr(estimate, "_committed_logs4", lambda env: [fast, fast, slow])
-    low, high = estimate._committed_evaluations4(st)
+    monkeypatch.setattr(estimate4, "_committed_logs4", lambda env: [fast, fast, slow])
+    low, high = estimate4._committed_evaluations4(st)
     at = lambda e: st.budget.n_init + per_loop * np.ceil((e - st.budget.n_init) / per_loop)  # noqa: E731
     assert (at(103_000), at(411_000)) == (106_000, 411_000)
     assert low == high == at((2 * at(103_000) + at(411_000)) / 3) == 211_000  # each rounded up; their mean, too
@@ -172,18 +175,18 @@ def test_a_collection_two_committed_studies_hold_is_read_once(monkeypatch, tmp_p
     fast, slow = _reaching(st, evals, 101_000), _reaching(st, evals, 401_000)
     files = {"large.json": [slow[evals <= 41_000], fast[evals <= 41_000] + [0, 1]],
              "thousand.json": [slow, fast], "thousand-copy.json": [fast]}
-    monkeypatch.setattr(estimate.chapter4_files, "read_partial",
+    monkeypatch.setattr(estimate4.chapter4_files, "read_partial",
                         lambda path: ([{"env": "kicker-mixed", "log": log.tolist()} for log in files[path.name]], {},
                                       ["thousand/missing/seed-9"] if path.name == "thousand.json" else []))
     folder = tmp_path / "book" / "precomputed" / "chapter4"
     folder.mkdir(parents=True)
     for name in files:
         (folder / name).touch()
-    monkeypatch.setattr(estimate, "REPO_ROOT", tmp_path)
-    got = estimate._committed_logs4("kicker-mixed")
+    monkeypatch.setattr(estimate4, "REPO_ROOT", tmp_path)
+    got = estimate4._committed_logs4("kicker-mixed")
     assert len(got) == 3  # slow once; fast; and the short log that fast does not continue (one elite more)
     assert sum(np.array_equal(g, slow) for g in got) == 1 and sum(np.array_equal(g, fast) for g in got) == 1
-    assert estimate._committed_logs4("walker") == []
+    assert estimate4._committed_logs4("walker") == []
 
 
 @pytest.mark.parametrize("shape", ["saturating", "plateau"])
@@ -191,8 +194,8 @@ def test_the_range_to_a_stop_size_is_ordered_and_a_log_that_stopped_growing_cost
     st = chapter4_plan("book").study("thousand")
     evals = np.arange(1000, 41_001, 200.0)
     sizes = 900 * (1 - np.exp(-evals / 8000)) + 10 if shape == "saturating" else np.minimum(evals / 40, 700)
-    monkeypatch.setattr(estimate, "_committed_logs4", lambda env: [np.column_stack([evals, sizes])] * 2)
-    low, high = estimate._committed_evaluations4(st)
+    monkeypatch.setattr(estimate4, "_committed_logs4", lambda env: [np.column_stack([evals, sizes])] * 2)
+    low, high = estimate4._committed_evaluations4(st)
     assert low <= high <= st.budget.evaluations
     if shape == "plateau":  # flat for its last half: its last fifth's rate never gets there
         assert high == st.budget.evaluations
@@ -201,18 +204,18 @@ def test_the_range_to_a_stop_size_is_ordered_and_a_log_that_stopped_growing_cost
 def test_chapter5_retrainings_take_the_epochs_the_committed_runs_stopped_at():
     """Where committed runs of the same scale, method, task and training exist, a retraining is counted at
     the epochs their slope rule stopped at; otherwise at the cap."""
-    book = estimate._training_key(None, "book")
-    recorded = [r["epochs"] for r in estimate._committed_runs5()
+    book = estimate5._training_key(None, "book")
+    recorded = [r["epochs"] for r in estimate5._committed_runs5()
                 if (r["env"], r["method"], r["scale"], r["train"]) == ("kicker", "poms", "book", book) and r["epochs"]]
     if not recorded:
         pytest.skip("no committed book-scale PoMS runs on the Kicker")
     later = sorted(r[1] for r in recorded if len(r) > 1)
-    assert estimate._epochs5("kicker", "poms", 1, "book", book) == min(int(np.median(later)), 300) < 300
-    full = estimate._training_key(None, "full")
-    assert estimate._epochs5("kicker", "poms", 1, "full", full) == 20_000  # no committed full-scale runs
+    assert estimate5._epochs5("kicker", "poms", 1, "book", book) == min(int(np.median(later)), 300) < 300
+    full = estimate5._training_key(None, "full")
+    assert estimate5._epochs5("kicker", "poms", 1, "full", full) == 20_000  # no committed full-scale runs
     if not any(r["env"] == "striker2d" and r["method"] == "poms" and r["scale"] == "book"
-               for r in estimate._committed_runs5()):
-        assert estimate._epochs5("striker2d", "poms", 1, "book", book) == 300  # none committed: the cap
+               for r in estimate5._committed_runs5()):
+        assert estimate5._epochs5("striker2d", "poms", 1, "book", book) == 300  # none committed: the cap
 
 
 def test_chapter5_retrainings_take_the_epochs_of_runs_with_the_same_training(monkeypatch):
@@ -224,12 +227,12 @@ def test_chapter5_retrainings_take_the_epochs_of_runs_with_the_same_training(mon
              "log": [(500, 59)]},)
     pilot = ({"env": "kicker", "method": "poms", "scale": "book", "train": thesis, "epochs": [20_000, 125],
               "log": [(500, 59)]},)
-    monkeypatch.setattr(estimate, "_committed_runs5", lambda: runs)
-    assert [estimate._epochs5("kicker", "poms", k, "book", book) for k in range(4)] == [300, 101, 100, 100]
-    assert estimate._epochs5("kicker", "poms", 3, "book", thesis) == 20_000  # no run with that training: the cap
-    assert [estimate._epochs5("kicker", "poms", k, "book", thesis, pilot) for k in range(4)] == [20_000, 125, 125, 125]
-    assert estimate._training_key(None, "book") == book
-    assert estimate._training_key({"lr": 1e-5, "max_epochs": 20_000, "batch_size": 64}, "book") == thesis
+    monkeypatch.setattr(estimate5, "_committed_runs5", lambda: runs)
+    assert [estimate5._epochs5("kicker", "poms", k, "book", book) for k in range(4)] == [300, 101, 100, 100]
+    assert estimate5._epochs5("kicker", "poms", 3, "book", thesis) == 20_000  # no run with that training: the cap
+    assert [estimate5._epochs5("kicker", "poms", k, "book", thesis, pilot) for k in range(4)] == [20_000, 125, 125, 125]
+    assert estimate5._training_key(None, "book") == book
+    assert estimate5._training_key({"lr": 1e-5, "max_epochs": 20_000, "batch_size": 64}, "book") == thesis
 
 
 def test_a_latent_methods_children_cost_their_mutation_at_the_counted_share(monkeypatch):
@@ -237,14 +240,14 @@ def test_a_latent_methods_children_cost_their_mutation_at_the_counted_share(monk
     counts (issue 39) show, else all children (a bound)."""
     log = [{"iteration": 0, "operators": {"initial": [10, 5, 0, 0]}},
            {"iteration": 1, "operators": {"latent": [150, 1, 0, 0], "parameter": [50, 3, 0, 0]}}]
-    assert estimate._share_of(log, "latent") == 0.75
-    assert estimate._share_of([{"iteration": 1}], "latent") is None  # a log made before the counts
+    assert estimate5._share_of(log, "latent") == 0.75
+    assert estimate5._share_of([{"iteration": 1}], "latent") is None  # a log made before the counts
     runs = ({"env": "kicker", "method": "poms", "variant": "", "latent_share": 0.75},
             {"env": "kicker", "method": "poms", "variant": "", "latent_share": None},
             {"env": "kicker", "method": "poms", "variant": "ucb", "latent_share": 0.2})
-    monkeypatch.setattr(estimate, "_committed_runs5", lambda: runs)
-    assert estimate._latent_share("kicker", "poms") == 0.75
-    assert estimate._latent_share("kicker", "poms", "ucb") == 0.2  # another mixing, another share
-    assert estimate._latent_share("kicker", "poms", "authors-bookkeeping") == 1.0  # none counted: the bound
-    assert estimate._latent_share("striker2d", "poms") == 1.0
-    assert estimate._variant_of("kicker", "poms", {"bookkeeping": "authors"}) == "authors-bookkeeping"
+    monkeypatch.setattr(estimate5, "_committed_runs5", lambda: runs)
+    assert estimate5._latent_share("kicker", "poms") == 0.75
+    assert estimate5._latent_share("kicker", "poms", "ucb") == 0.2  # another mixing, another share
+    assert estimate5._latent_share("kicker", "poms", "authors-bookkeeping") == 1.0  # none counted: the bound
+    assert estimate5._latent_share("striker2d", "poms") == 1.0
+    assert estimate5._variant_of("kicker", "poms", {"bookkeeping": "authors"}) == "authors-bookkeeping"

@@ -1,0 +1,162 @@
+"""What a chapter-5 plan costs: its runs' evaluations, retrainings (archive sizes and epochs from the
+committed runs and those made so far) and latent mutation."""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+
+from ....envs.registry import env_class
+from ....paths import REPO_ROOT
+from ...io.precomputed import read as read_precomputed
+from ...io.runs import RunsError, load_runs
+from ...io.runs import variant as variant_tag
+from ...methods.config import RunConfig
+from ...methods.registry import METHODS, table_latent
+from ..chapter5 import search_budget
+from .calibrate import calibration, mutation_seconds_per_child, speedup
+from .report import Estimate, where
+
+__all__ = ["estimate_chapter5"]
+
+
+def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=None) -> Estimate:
+    """The cost of a :class:`~thesislib.qd.studies.chapter5.Chapter5Plan` on ``workers`` workers (the runs
+    one after another, each batch spread over the workers, the retrainings in the main process).
+    ``runs_folder``: runs of the plan made so far (a pilot), read as committed runs are."""
+    made = _runs_made(runs_folder)
+
+    est = Estimate(f"chapter 5 at {plan.scale} scale, studies {', '.join(s.name for s in plan.studies)}",
+                   max(1, int(workers)), where(dask))
+    by_env: dict[str, dict] = {}
+    for st in plan.studies:
+        for env in st.envs:
+            base = env.replace("-mixed", "")
+            cal = calibration(env, dask, "ae-fc", table_latent(base) if st.budget.latent is None else st.budget.latent)
+            speed = speedup(est.workers, cal["scaling_2"])
+            row = by_env.setdefault(env, {"env": env, "evaluations": 0, "runs": 0,
+                                          "rate": cal["evaluations_per_core_second"],
+                                          "speedup": speed, "evaluation_seconds": 0.0, "training_seconds": 0.0,
+                                          "trainings": 0, "epochs": st.budget.epochs})
+            n_cells = env_class(env).descriptor.n_cells
+            per_loop = st.budget.batch_size * st.budget.iterations_per_loop
+            spent = [0.0, 0.0, 0.0]  # evaluations, training, latent mutation
+            for method in st.methods:
+                for variant in (st.overrides(method, v) for v in st.variants):
+                    runs = st.seeds
+                    row["runs"] += runs
+                    row["evaluations"] += runs * st.budget.evaluations
+                    spent[0] += runs * st.budget.evaluations / (row["rate"] * speed)
+                    if METHODS[method].latent and METHODS[method].model != "pca" and \
+                            METHODS[method].scalings[0] != "none":  # PoMS-no-jacobian: no Jacobian to compute
+                        share = _latent_share(env, method, _variant_of(env, method, variant), made)
+                        latent = table_latent(base) if st.budget.latent is None else st.budget.latent
+                        children = runs * st.budget.loops * per_loop * share
+                        spent[2] += children * mutation_seconds_per_child(env, latent)
+                    if not (METHODS[method].uses_model and METHODS[method].model != "pca"):
+                        continue
+                    train = _training_key(variant.get("train"), plan.scale)
+                    for loop in range(st.budget.loops + 1):  # after the initial batch and after each loop
+                        size = _size5(env, st.budget.n_init + loop * per_loop, n_cells, made)
+                        epochs = _epochs5(env, method, loop, plan.scale, train, made)
+                        spent[1] += runs * epochs * 0.7 * size * cal["seconds_per_epoch_row"]
+                        row["trainings"] += runs
+            row["evaluation_seconds"] += spent[0]
+            row["training_seconds"] += spent[1] + spent[2]
+            row["mutation_seconds"] = row.get("mutation_seconds", 0.0) + spent[2]
+            est.studies.append((st.name, spent[0], spent[1] + spent[2]))
+    est.rows = list(by_env.values())
+    est.notes.append("archive sizes at each retraining from the committed runs' logs where they reach that far, "
+                     "else the evaluations so far (an upper bound); epochs per retraining as many as the committed "
+                     "runs of the same scale, method, task and training stopped at (the slope rule; past the last "
+                     "retraining they record, its epochs), else the epoch cap"
+                     + (f"; the runs made so far in {runs_folder} count as committed" if made else ""))
+    return est
+
+
+def _training_key(train, scale: str) -> tuple[float, int]:
+    """``(lr, max_epochs)`` of a run's training: ``train`` (a TrainConfig or its dict), else the scale's."""
+    if train is None:
+        budget = search_budget(scale)
+        return (float(budget.lr), int(budget.epochs))
+    get = train.get if isinstance(train, dict) else lambda k: getattr(train, k)
+    return (float(get("lr")), int(get("max_epochs")))
+
+
+def _runs_made(folder) -> tuple[dict, ...]:
+    """What the estimate reads of the runs under ``folder`` (none if it is ``None`` or holds no run)."""
+    if folder is None or not Path(folder).is_dir():
+        return ()
+    try:
+        return tuple(_what_estimates_read(r) for r in load_runs(folder))
+    except RunsError:
+        return ()
+
+
+def _variant_of(env: str, method: str, overrides: dict) -> str:
+    """The variant name (:func:`~thesislib.qd.io.runs.variant`) of a study's variant ``overrides``."""
+    return variant_tag(RunConfig(env=env, method=method, **overrides))
+
+
+def _latent_share(env: str, method: str, variant_name: str = "", made=()) -> float:
+    """The share of latent children in the committed (and ``made``) runs of ``method`` and its variant on
+    ``env`` that counted them (issue 39's accounting; the median over runs), else 1 (every child: a
+    bound; a mixing or a bookkeeping changes the share, so other variants' runs are not used)."""
+    shares = [r["latent_share"] for r in _committed_runs5() + tuple(made)
+              if (r["env"], r["method"], r.get("variant", "")) == (env, method, variant_name)
+              and r.get("latent_share") is not None]
+    return float(np.median(shares)) if shares else 1.0
+
+
+def _epochs5(env: str, method: str, loop: int, scale: str, train: tuple[float, int], made=()) -> int:
+    """The epochs the ``loop``-th retraining of a ``method`` run on ``env`` with training ``train``
+    (:func:`_training_key`) takes: the median the committed runs (and ``made``) of the same scale, method,
+    task and training record there; past the last retraining any of them records, the median of the
+    last ones (loop 1 on: loop 0 has no held-out set); else the epoch cap."""
+    recorded = [r["epochs"] for r in _committed_runs5() + tuple(made) if r["epochs"]
+                and (r["env"], r["method"], r["scale"], r["train"]) == (env, method, scale, train)]
+    cap = train[1]
+    found = [epochs[loop] for epochs in recorded if len(epochs) > loop]
+    if not found and loop > 0:
+        found = [epochs[-1] for epochs in recorded if len(epochs) > 1]
+    return min(int(np.median(found)), cap) if found else cap
+
+
+def _size5(env: str, evaluations: int, n_cells: int, made=()) -> int:
+    """The archive size a chapter-5 run has after ``evaluations`` (the committed runs' median, or a bound)."""
+    found = [next(size for e, size in r["log"] if e >= evaluations) for r in _committed_runs5() + tuple(made)
+             if r["env"] == env and r["log"][-1][0] >= evaluations]
+    return int(np.median(found)) if found else min(n_cells, evaluations)
+
+
+def _what_estimates_read(r: dict) -> dict:
+    return {"env": r["env"], "method": r["method"], "scale": r["scale"], "variant": r.get("variant", ""),
+            "train": _training_key(r.get("train"), r["scale"]),
+            "log": [(e["evaluations"], e["size"]) for e in r["log"]],
+            "epochs": [int(t["epochs"]) for t in r.get("reconstruction") or []],
+            "latent_share": _share_of(r["log"], "latent")}
+
+
+def _share_of(log: list[dict], kind: str) -> float | None:
+    """The share of ``kind`` among a run's children after the initial batch (``None`` without counts)."""
+    rows = [e.get("operators") for e in log if e.get("iteration", 0) > 0]
+    if not rows or any(r is None for r in rows):
+        return None
+    made = sum(sum(c[0] for c in r.values()) for r in rows)
+    return sum(r.get(kind, [0])[0] for r in rows) / made if made else None
+
+
+@functools.cache
+def _committed_runs5() -> tuple[dict, ...]:
+    """What the estimate reads of every committed chapter-5 run, read once: ``env``, ``method``, ``scale``,
+    ``log`` ``[(evaluations, size), ...]`` and ``epochs`` (of each retraining)."""
+    runs5 = []
+    for path in sorted((REPO_ROOT / "book" / "precomputed").glob("*.json")):
+        try:
+            runs, _ = read_precomputed(path)
+        except ValueError:
+            continue
+        runs5.extend(_what_estimates_read(r) for r in runs)
+    return tuple(runs5)
