@@ -180,6 +180,57 @@ def _undecided(lean: str, p: float, p_min: float, n: int, per: str, paired: bool
     return f"{_leans(lean, p)}, needs ≤ {ALPHA:g}; {need}"
 
 
+def _signed_numbers(A, B, constant: bool, names, unit: str, fmt: str, per: str) -> tuple:
+    """:func:`compare`'s numbers for pairs (or against a constant): ``(d, n, p_up, p_down, p_min,
+    spread, seeds, summary, dropped)``, the signed-rank test on the per-pair differences."""
+    if constant:
+        if np.isnan(B[0]):
+            raise ValueError("b is NaN: the constant to compare against must be a number")
+        B = np.full(A.size, B[0])
+    keep = ~(np.isnan(A) | np.isnan(B))
+    dropped = int((~keep).sum())
+    A, B = A[keep], B[keep]
+    if A.size == 0:
+        raise ValueError("a has no number that is not NaN (with b): nothing to judge")
+    with np.errstate(invalid="ignore"):
+        diffs = A - B
+    diffs = np.where(np.isnan(diffs), 0.0, diffs)  # inf - inf: a tie
+    d = float(np.median(diffs))
+    n = int(diffs.size)
+    p_up, p_down, p_min = permutation_p_signed(diffs)
+    spread = f"{names[0]} − {names[1]} per {per[:-1] if per.endswith('s') else per}: " \
+             f"{_fmt(float(diffs.min()), fmt, unit)} to {_fmt(float(diffs.max()), fmt, unit)}"
+    seeds = _count(n, per) + (" (paired)" if not constant else "")
+    if constant:
+        med_a = float(np.median(A))
+        summary = (f"{names[0]} {_fmt(med_a, fmt, unit)} (range {_fmt(float(A.min()), fmt, unit)}–"
+                   f"{_fmt(float(A.max()), fmt, unit)}) vs {names[1]} {_fmt(float(B[0]), fmt, unit)}")
+    else:
+        summary = (f"{names[0]} {_fmt(float(np.median(A)), fmt, unit)} vs {names[1]} "
+                   f"{_fmt(float(np.median(B)), fmt, unit)}; median difference {_fmt(d, fmt, unit)}")
+    return d, n, p_up, p_down, p_min, spread, seeds, summary, dropped
+
+
+def _unpaired_numbers(A, B, names, unit: str, fmt: str, per: str) -> tuple:
+    """:func:`compare`'s numbers for two independent samples (the same tuple as :func:`_signed_numbers`),
+    the permutation test on the pooled ranks."""
+    na_a, na_b = np.isnan(A), np.isnan(B)
+    dropped = int(na_a.sum() + na_b.sum())
+    A, B = A[~na_a], B[~na_b]
+    if A.size == 0 or B.size == 0:
+        raise ValueError(f"{'a' if A.size == 0 else 'b'} has no number that is not NaN: nothing to judge")
+    ma, mb = float(np.median(A)), float(np.median(B))
+    with np.errstate(invalid="ignore"):
+        d = ma - mb
+    d = 0.0 if np.isnan(d) else float(d)
+    n = int(min(A.size, B.size))
+    p_up, p_down, p_min = permutation_p_unpaired(A, B)
+    spread = f"ranges {_range(A, fmt, unit)} vs {_range(B, fmt, unit)}"
+    seeds = f"{A.size} vs {_count(B.size, per)}" if A.size != B.size else f"{_count(A.size, per)} each"
+    summary = f"{names[0]} {_fmt(ma, fmt, unit)} vs {names[1]} {_fmt(mb, fmt, unit)} (medians)"
+    return d, n, p_up, p_down, p_min, spread, seeds, summary, dropped
+
+
 def compare(a, b, expect: str, *, paired: bool = False, names: tuple[str, str] = ("a", "b"), unit: str = "",
             fmt: str = ".3g", per: str = "seeds", budget: tuple | None = None) -> Evidence:
     """Judge the claim "``a`` ``expect`` ``b``" from per-seed numbers, by the book's verdict rules.
@@ -229,48 +280,9 @@ def compare(a, b, expect: str, *, paired: bool = False, names: tuple[str, str] =
     if paired and not constant and A.size != B.size:
         raise ValueError(f"paired comparison needs as many numbers in a as in b; got {A.size} and {B.size}")
     sign = _EXPECT[expect]
-    dropped = 0
-    if paired or constant:
-        if constant:
-            if np.isnan(B[0]):
-                raise ValueError("b is NaN: the constant to compare against must be a number")
-            B = np.full(A.size, B[0])
-        keep = ~(np.isnan(A) | np.isnan(B))
-        dropped = int((~keep).sum())
-        A, B = A[keep], B[keep]
-        if A.size == 0:
-            raise ValueError("a has no number that is not NaN (with b): nothing to judge")
-        with np.errstate(invalid="ignore"):
-            diffs = A - B
-        diffs = np.where(np.isnan(diffs), 0.0, diffs)  # inf - inf: a tie
-        d = float(np.median(diffs))
-        n = int(diffs.size)
-        p_up, p_down, p_min = permutation_p_signed(diffs)
-        spread = f"{names[0]} − {names[1]} per {per[:-1] if per.endswith('s') else per}: " \
-                 f"{_fmt(float(diffs.min()), fmt, unit)} to {_fmt(float(diffs.max()), fmt, unit)}"
-        seeds = _count(n, per) + (" (paired)" if not constant else "")
-        if constant:
-            med_a = float(np.median(A))
-            summary = (f"{names[0]} {_fmt(med_a, fmt, unit)} (range {_fmt(float(A.min()), fmt, unit)}–"
-                       f"{_fmt(float(A.max()), fmt, unit)}) vs {names[1]} {_fmt(float(B[0]), fmt, unit)}")
-        else:
-            summary = (f"{names[0]} {_fmt(float(np.median(A)), fmt, unit)} vs {names[1]} "
-                       f"{_fmt(float(np.median(B)), fmt, unit)}; median difference {_fmt(d, fmt, unit)}")
-    else:
-        na_a, na_b = np.isnan(A), np.isnan(B)
-        dropped = int(na_a.sum() + na_b.sum())
-        A, B = A[~na_a], B[~na_b]
-        if A.size == 0 or B.size == 0:
-            raise ValueError(f"{'a' if A.size == 0 else 'b'} has no number that is not NaN: nothing to judge")
-        ma, mb = float(np.median(A)), float(np.median(B))
-        with np.errstate(invalid="ignore"):
-            d = ma - mb
-        d = 0.0 if np.isnan(d) else float(d)
-        n = int(min(A.size, B.size))
-        p_up, p_down, p_min = permutation_p_unpaired(A, B)
-        spread = f"ranges {_range(A, fmt, unit)} vs {_range(B, fmt, unit)}"
-        seeds = f"{A.size} vs {_count(B.size, per)}" if A.size != B.size else f"{_count(A.size, per)} each"
-        summary = f"{names[0]} {_fmt(ma, fmt, unit)} vs {names[1]} {_fmt(mb, fmt, unit)} (medians)"
+    numbers = (_signed_numbers(A, B, constant, names, unit, fmt, per) if paired or constant
+               else _unpaired_numbers(A, B, names, unit, fmt, per))
+    d, n, p_up, p_down, p_min, spread, seeds, summary, dropped = numbers
     if dropped:
         seeds += f", {dropped} NaN dropped"
     p_thesis, p_other = (p_up, p_down) if sign > 0 else (p_down, p_up)
