@@ -153,6 +153,8 @@ def caption_substitutions(scale: str | None = None, runs: str = "") -> dict[str,
     core = {env: st for st in plan.studies if st.name.startswith("core") for env in st.envs}
     small = plan.study("sweep")
     thesis5 = f"thesis: 5 seeds, {_n(THESIS_EVALUATIONS)} evaluations per run"
+    core_runs = ", ".join(f"{_seeds(st.seeds)} and {_n(st.budget.evaluations)} evaluations per run on {env}"
+                          for env, st in core.items())
     subs = {
         "ch3_2link": f"{_seeds(b3.seeds_2link)}, {b3.trials_2link} trials on a {b3.res_2link}×{b3.res_2link} grid "
                      "(thesis: 150 trials on 150×150)",
@@ -160,8 +162,7 @@ def caption_substitutions(scale: str | None = None, runs: str = "") -> dict[str,
         "ch3_small": f"{_seeds(b3.seeds_small)}, {b3.trials_small} trials (thesis: one run of 70)",
         "ch4_collection": f"{_seeds(b4.seeds)} per add condition, {_n(b4.evaluations)} evaluations per collection "
                           "(thesis: 5 seeds, 2,000,000)",
-        "ch5_core": (f"{', '.join(f'{_seeds(st.seeds)} and {_n(st.budget.evaluations)} evaluations per run on {env}' for env, st in core.items())} "  # noqa: E501
-                     f"({thesis5})"),
+        "ch5_core": f"{core_runs} ({thesis5})",
         "ch5_small": f"{_seeds(small.seeds)}, {_n(small.budget.evaluations)} evaluations per run ({thesis5})",
     }
     files = sorted((REPO / "book" / "precomputed").glob("*.json"))

@@ -556,13 +556,14 @@ def coverage_rows(table, final_of, envs, methods, label="", measured="", evaluat
         if e == "striker2d" and "mape-iso" in methods:
             others = [m for m in methods if m != "mape-iso"]
             spread = ", ".join(f"{m} {median(values[m]):.2f} %" for m in methods)
+            highest_p = max(mann_whitney(values[m], values["mape-iso"]) for m in others)
             table.add(f"§5.4.4{label}: all methods converge to the same coverage on {e}",
                       f"§5.4.4: p = {THESIS_LATENT_VS_ISO_P[e]:g}, \"all approaches converging to the same value\"",
                       claims.all_of({m: claims.similar(values[m], values["mape-iso"], tolerance=SIMILAR,
                                                        names=(m, "MAPE-Iso"), **PCT) for m in others},
                                     what=f"each method within ±{SIMILAR:.0%} of MAPE-Iso"),
                       measured=f"final coverage, medians: {spread}{measured}; "
-                               f"{_thesis_test(max(mann_whitney(values[m], values['mape-iso']) for m in others), 'highest p against MAPE-Iso')}",  # noqa: E501
+                               f"{_thesis_test(highest_p, 'highest p against MAPE-Iso')}",
                       design="ch5.5.4.4-converge", **row)
 
 
