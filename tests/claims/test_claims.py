@@ -102,6 +102,7 @@ def test_one_rival_ahead_at_an_unadjusted_005_among_several_is_no_contradiction(
     assert far.verdict == "contradicted" and far.p == pytest.approx(2 / 252)
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 @pytest.mark.parametrize("paired", [False, True])
 def test_best_over_rivals_of_one_distribution_rarely_holds_or_is_contradicted(paired):
     """On random data from one distribution, "best" over 3-6 rivals at 3-5 seeds says "contradicted" in at
@@ -307,6 +308,7 @@ def test_the_registry_declares_every_design_once_with_its_smallest_p():
         assert set(r["p_min"]) == {"smoke", "book", "full"}
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 def test_large_unpaired_samples_do_not_overflow_the_smallest_p():
     big = np.linspace(0.0, 1.0, 600)
     ev = compare(big + 0.5, big, ">")

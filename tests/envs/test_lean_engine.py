@@ -110,6 +110,7 @@ def test_random_and_glorot_policies_give_identical_evaluations(name):
     _assert_identical(name, params)
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 @pytest.mark.parametrize("name", IDENTITY_ENVS)
 def test_evolved_elites_give_identical_evaluations(name):
     """Elites of a MAP-Elites run (at this scale's chapter-4 budget) behave unlike random policies:
@@ -122,6 +123,7 @@ def test_evolved_elites_give_identical_evaluations(name):
     _assert_identical(name, elites)
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 def test_an_elite_run_is_the_same_archive_on_every_engine(monkeypatch):
     """The search itself: a MAP-Elites run on each engine equals the run on the gymnasium one. Each run
     wraps the original evaluate (not the previous run's wrapper) and records the engines it ran."""

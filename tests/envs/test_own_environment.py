@@ -33,6 +33,7 @@ def test_registration_reads_sizes_from_the_class(drifter):
     assert env_info("own-drifter") is drifter and drifter.policy.n_params == (3 * 32 + 33 * 32 + 33 * 2)
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 def test_evaluate_map_elites_and_poms_in_process_and_on_a_pool_agree(drifter):
     P = init_uniform(drifter.policy, 30, make_rng(0, "own"))
     serial = evaluate("own-drifter", P)

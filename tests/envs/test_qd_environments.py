@@ -84,6 +84,7 @@ def test_panda_episodes_last_more_than_one_step(batches):
     assert np.all(lengths > 1) and lengths.max() > 20
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 def test_same_results_through_a_process_pool_and_dask(batches):
     from distributed import Client, LocalCluster
 

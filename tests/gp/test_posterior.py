@@ -103,6 +103,7 @@ def test_posterior_samples_match_the_posterior():
     np.testing.assert_allclose(samples.var(axis=0), post.var, atol=0.05)
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 def test_the_gpytorch_cross_check_runs_under_the_pins():
     """Chapter 2 loads torch only through gpytorch: the cross-check turns oneDNN off like the rest of
     the library, so its claims file records no problem (a book built before said "torch's oneDNN is on")."""

@@ -56,6 +56,7 @@ def test_a_collection_option_is_checked(capsys, tmp_path):
         assert "--collection must be CONDITION/SEED" in err and repr(bad) in err
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 def test_a_command_line_collection_is_the_notebooks_collection(tmp_path):
     """The notebook's run_collection and the checkpointed run in loops give the same archive."""
     st = chapter4_plan("smoke").study("collections")
@@ -131,6 +132,7 @@ def test_chapter4_options_are_checked(capsys, tmp_path):
     assert "--budget-factor must be a positive integer" in capsys.readouterr().err
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 def test_a_stop_size_collection_is_the_fixed_budget_run_cut_where_it_first_held_that_many(tmp_path):
     st = chapter4_plan("smoke").study("thousand")
     config, loops = study_jobs(st)[0]
@@ -195,6 +197,7 @@ def test_a_stop_size_study_runs_trains_and_summarises(tmp_path):
         assert size_after(e["log"], reached - 1) < st.stop_size <= size_after(e["log"], reached)
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 def test_a_resumed_collection_gets_the_plans_stop_size_in_its_checkpoint(tmp_path):
     """A collection checkpointed without a stop size exactly where it first held that many elites is
     finished once a stop-size study resumes it (the checkpoint says so afterwards); one checkpointed past
@@ -220,6 +223,7 @@ def test_a_resumed_collection_gets_the_plans_stop_size_in_its_checkpoint(tmp_pat
         Batch([], past, "smoke", stop_size=0)
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 def test_one_printed_collection_command_runs_that_collection_and_its_models_only(tmp_path, capsys):
     plan = chapter4_plan("smoke")
     st = plan.study("large")

@@ -115,6 +115,7 @@ def test_the_matching_factor_is_the_same_on_both_routes():
                                                                   rel=1e-4)
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 def test_the_measured_matching_factor_is_the_first_order_one_on_a_linear_decoder(ae):
     """On a linear decoder the decoded step is the first-order one, so both factors must agree once
     each parent's mean step is averaged over enough draws for the median to be the mean."""

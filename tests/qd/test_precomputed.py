@@ -295,6 +295,7 @@ def test_the_precomputed_size_figure_draws_every_condition_once_in_one_legend(pa
         plt.close("all")
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 def test_a_chapter5_study_made_in_parts_lists_what_it_lacks(tmp_path, capsys):
     """A pilot (``--loops``) stops every run early; a file written then holds only finished runs and lists
     the others; the same command without ``--loops`` continues them (issue 39's diagnosis)."""

@@ -171,6 +171,7 @@ def test_configuration_fields_are_checked_against_the_method():
     assert RunConfig.from_dict(c.to_dict()) == c
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 def test_serial_pool_and_dask_give_the_same_archive():
     import concurrent.futures as cf
 

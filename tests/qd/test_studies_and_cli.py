@@ -159,6 +159,7 @@ def test_a_budget_factor_adds_loops_no_longer_than_the_thesis():
     assert select(chapter5_plan("book"), ["core-kicker"], 5).core.budget.evaluations - 500 >= 100_000
 
 
+@pytest.mark.long  # seconds: out of make test-fast
 def test_every_method_of_a_comparison_starts_from_the_same_population():
     """Per (environment, seed), the methods of a comparison share their initial policies, and so (the
     archive's generator is keyed by the environment) their initial archive; other seeds start elsewhere."""
