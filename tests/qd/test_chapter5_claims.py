@@ -83,3 +83,20 @@ def test_fig_5_8_a_slight_upward_trend_per_method_on_the_kicker(change, verdict)
     assert "slight upward trend" in row.claim and "upwards trend" in row.thesis
     assert row.verdict == verdict and "poms-pinv" not in row.measured  # the thesis' methods only
     assert row.design == "ch5.fig5.8-up[core]"
+
+
+def test_a_labelled_study_is_judged_on_its_main_line():
+    """Issue 41's file: every run carries the label thesis-budget; the chapter judges MAPE-Iso, DDE and PoMS
+    as the thesis ran it (the authors' bookkeeping), not the book's PoMS beside them."""
+    from thesislib.qd.studies.chapter5 import main_variants
+    from thesislib.qd.studies.chapter5_report import split_precomputed
+
+    main = main_variants("thesis-kicker")
+    assert main["poms"] == "authors-bookkeeping-thesis-budget" and main["mape-iso"] == main["dde"] == "thesis-budget"
+    runs = [{"env": "kicker", "method": m, "variant": v, "seed": s} for s in range(2) for m, v in
+            [("mape-iso", "thesis-budget"), ("poms", "authors-bookkeeping-thesis-budget"), ("poms", "thesis-budget")]]
+    envs, methods, by = split_precomputed(runs, ("poms", "dde", "mape-iso"), main)
+    assert envs == ["kicker"] and methods == ["poms", "mape-iso"]
+    assert {r["variant"] for r in by[("kicker", "poms")]} == {"authors-bookkeeping-thesis-budget"}
+    assert split_precomputed(runs, ("poms", "mape-iso"))[1] == []  # without it, no run is a method's defaults
+    assert main_variants("kicker-5x") == {}

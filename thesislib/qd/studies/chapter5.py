@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 from ... import scale as _scale
 from ...manifold import TrainConfig
 from ..io.runs import run_name, summarise
+from ..io.runs import variant as variant_tag
 from ..methods.build import make_run
 from ..methods.config import RunConfig
 from ..methods.registry import METHODS, TABLE_5_1
@@ -22,7 +23,8 @@ from .plans import check_budget_factor, chosen_names, study_named
 __all__ = ["SearchBudget", "search_budget", "run_config", "run_search", "run_searches", "Study", "Chapter5Plan",
            "chapter5_plan", "select", "chapter5_jobs", "CH5_CORE_METHODS", "CH5_OTHER_METHODS", "CH5_ALL_METHODS",
            "CH5_OTHER_MIXINGS", "CH5_SWEEP_FACTORS", "SMALL_SEED", "THESIS_LOOP_EVALUATIONS", "DIAGNOSE_FACTOR",
-           "DIAGNOSE_STUDIES", "thesis_training", "planned_jobs", "THESIS_KICKER_STUDIES", "thesis_kicker_budget"]
+           "DIAGNOSE_STUDIES", "thesis_training", "planned_jobs", "THESIS_KICKER_STUDIES", "thesis_kicker_budget",
+           "main_variants"]
 
 
 @dataclass(frozen=True)
@@ -205,6 +207,20 @@ def chapter5_plan(scale: str | None = None, seeds: int | None = None) -> Chapter
 
 #: the thesis' comparison on the Kicker at its budget (issue 41), in the order they are best run
 THESIS_KICKER_STUDIES = ("thesis-kicker", "thesis-kicker-book")
+
+
+def main_variants(file_stem: str, scale: str = "book") -> dict[str, str]:
+    """``{method: variant}`` of a committed file's main line, for a study whose every run carries a label
+    (``{}``: the methods' defaults). ``thesis-kicker``: MAPE-Iso, DDE and PoMS as the thesis ran it from
+    ``thesis-kicker``, PoMS-pinv from ``thesis-kicker-book`` (the book's PoMS there is the correction
+    beside the faithful line, not the main one)."""
+    if file_stem != "thesis-kicker":
+        return {}
+    plan = select(chapter5_plan(scale), list(THESIS_KICKER_STUDIES))
+    out = {c.method: variant_tag(c) for c, _ in chapter5_jobs(select(plan, ["thesis-kicker"]))}
+    out.update({c.method: variant_tag(c) for c, _ in chapter5_jobs(select(plan, ["thesis-kicker-book"]))
+                if c.method not in out})
+    return out
 
 
 def thesis_kicker_budget(scale: str, seeds: int = 5) -> SearchBudget:

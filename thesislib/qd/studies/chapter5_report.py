@@ -135,13 +135,17 @@ def qd_score_curve(rs, offset: float):
     return (grid, *quartiles(vals))
 
 
-def split_precomputed(pre_runs, methods) -> tuple[list, list, dict]:
-    """A precomputed file's runs by task and method: ``(envs, methods present, {(env, method): runs with
-    the method's defaults})``, methods in the order of ``methods``."""
+def split_precomputed(pre_runs, methods, main: dict | None = None) -> tuple[list, list, dict]:
+    """A precomputed file's runs by task and method: ``(envs, methods present, {(env, method): runs of
+    the method's main line})``, methods in the order of ``methods``. The main line is the method's
+    defaults (variant ``""``), or the variant ``main`` names for it (a study whose every run carries a
+    label, :func:`~thesislib.qd.studies.chapter5.main_variants`)."""
+    main = main or {}
+    line = lambda r: r["variant"] == main.get(r["method"], "")  # noqa: E731
     envs_p = sorted({r["env"] for r in pre_runs})
-    methods_p = [m for m in methods if any(r["method"] == m and r["variant"] == "" for r in pre_runs)]
-    return envs_p, methods_p, {(env, m): [r for r in pre_runs if r["env"] == env and r["method"] == m
-                                          and r["variant"] == ""] for env in envs_p for m in methods_p}
+    methods_p = [m for m in methods if any(r["method"] == m and line(r) for r in pre_runs)]
+    return envs_p, methods_p, {(env, m): [r for r in pre_runs if r["env"] == env and r["method"] == m and line(r)]
+                               for env in envs_p for m in methods_p}
 
 
 def precomputed_summary(runs_p: dict, envs_p, methods_p) -> tuple[dict, dict, dict]:
