@@ -222,6 +222,9 @@ def cmd_chapter5(args) -> int:
     except ValueError as err:  # before any run: an unreachable scheduler, a bad option
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
+    if batch.skipped:
+        print(f"thesislib: {len(batch.skipped)} runs were being made by another call into {root} and were left "
+              f"to it: {', '.join(batch.skipped)}", file=sys.stderr)
     if batch.failed:
         print(f"thesislib: {len(batch.failed)} of {len(jobs)} runs failed (the others are done); run the same "
               f"command again to retry them:\n  " + "\n  ".join(batch.failed), file=sys.stderr)
@@ -345,13 +348,16 @@ def cmd_summarise(args) -> int:
         if args.merge and kind not in ("chapter4", None):  # None: no provenance, which write names
             raise PrecomputedError(f"--merge adds the collections of a chapter-4 study made in parts; {args.runs} "
                                    "is not a chapter-4 runs folder")
-        if (args.study or args.resolution != "iteration") and (kind == "chapter4" or args.merge or not prov.exists()):
-            raise PrecomputedError(f"--study and --resolution write the runs of a chapter-5 runs folder; {args.runs} "
-                                   "is not one with a recorded plan")
+        if ((args.study or args.resolution != "iteration" or args.loops is not None)
+                and (kind == "chapter4" or args.merge or not prov.exists())):
+            raise PrecomputedError(f"--study, --resolution and --loops write the runs of a chapter-5 runs folder; "
+                                   f"{args.runs} is not one with a recorded plan")
+        if args.loops is not None and args.loops < 1:
+            raise PrecomputedError(f"--loops must be a positive integer; got {args.loops}")
         out = (ch4_files.write(args.runs, args.out, merge=args.merge) if kind == "chapter4" or args.merge
                else write(args.runs, args.out, jobs=_planned_jobs5(prov),
                           keep=_planned_jobs5(prov, args.study) if args.study else None, studies=args.study,
-                          resolution=args.resolution))
+                          resolution=args.resolution, loops=args.loops))
     except (PrecomputedError, RunsError, ValueError) as err:
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
@@ -459,6 +465,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--study", action="append", default=None, metavar="NAME",
                    help="chapter 5: only the runs of this study of the folder's plan (repeatable; one folder "
                    "committed as several files, each under the size limit)")
+    s.add_argument("--loops", type=int, default=None,
+                   help="chapter 5: runs that have reached this many loops count as finished (stopped by `chapter5 "
+                   "--run --loops N`: a study at the largest budget that fits, or an interim file); the file "
+                   "records it")
     return parser
 
 

@@ -10,7 +10,7 @@ import pytest
 from thesislib.cli import main
 from thesislib.paths import REPO_ROOT
 from thesislib.qd.core.accounting import loop_rates
-from thesislib.qd.io.precomputed import file_studies, missing_runs, read
+from thesislib.qd.io.precomputed import file_loops, file_studies, missing_runs, read
 from thesislib.qd.io.provenance import PrecomputedError, settings_differ
 from thesislib.qd.io.runs import load_runs, run_name
 from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan, planned_jobs, select
@@ -307,11 +307,21 @@ def test_a_chapter5_study_made_in_parts_lists_what_it_lacks(tmp_path, capsys):
     capsys.readouterr()
     assert main(["summarise", "--runs", str(runs), "--out", str(out)]) == 2  # no finished run to write yet
     assert "none of its runs has finished the loops of its plan yet (2 to go)" in capsys.readouterr().err
+    # the runs at the budget the pilot stopped them at (a row at the largest budget that fits): complete there
+    assert main(["summarise", "--runs", str(runs), "--loops", "1", "--out", str(out)]) == 0
+    assert "holds every run of its plan" in capsys.readouterr().out
+    assert file_loops(out) == 1 and missing_runs(out) == [] and all(r["loops"] == 1 for r in read(out)[0])
+    assert main(["summarise", "--runs", str(runs), "--loops", "0", "--out", str(out)]) == 2
+    assert "--loops must be a positive integer; got 0" in capsys.readouterr().err
     assert main(base + ["--run"]) == 0
+    assert main(["summarise", "--runs", str(runs), "--loops", "1", "--out", str(out)]) == 0  # past it: their own
+    assert all(r["loops"] > 1 for r in read(out)[0])  # the whole runs, written at their own loops
+    assert file_loops(out) == 1
     assert main(["summarise", "--runs", str(runs), "--out", str(out)]) == 0
     assert "holds every run of its plan" in capsys.readouterr().out
     got, prov = read(out)
-    assert missing_runs(out) == [] and sorted(r["variant"] for r in got) == ["thesis-shape", "thesis-shape"]
+    assert file_loops(out) is None and missing_runs(out) == []
+    assert sorted(r["variant"] for r in got) == ["thesis-shape", "thesis-shape"]
     (study,) = select(chapter5_plan("smoke", seeds=1), ["diagnose-shape"]).studies
     assert all(r["loops"] == study.budget.loops for r in got)
     assert [c["command"].endswith("--loops 1 --run") for c in prov["calls"]] == [True, False]

@@ -218,3 +218,22 @@ def test_a_run_sets_its_own_torch_thread_count_and_restores_it():
     _same(a, b)
     with pytest.raises(ValueError, match="torch_threads must be a positive integer"):
         RunConfig(**TINY, torch_threads=0)
+
+
+def test_calls_into_one_folder_share_its_runs(tmp_path):
+    """Two calls into one runs folder (one core each): a run another call is making is skipped, not
+    started twice; once its claim ends, the next call makes it (issue 39's row (b), whose training
+    runs on one core)."""
+    from thesislib.qd.io.runs import run_name
+    from thesislib.qd.studies.batch import Batch
+
+    jobs = [(RunConfig(**TINY, method="mape-iso", seed=s), 1) for s in (0, 1)]
+    holder = Batch(jobs, tmp_path, "smoke")
+    claim = holder._claim(run_name(jobs[0][0]))  # the other call, making seed 0
+    batch = Batch(jobs, tmp_path, "smoke", progress=False).run()
+    assert batch.skipped == [run_name(jobs[0][0])] and batch.done == 1 and batch.failed == []
+    assert not (tmp_path / run_name(jobs[0][0]) / "state.json").exists()
+    claim.close()
+    again = Batch(jobs, tmp_path, "smoke", progress=False).run()
+    assert again.skipped == [] and again.done == 2
+    assert (tmp_path / run_name(jobs[0][0]) / "state.json").exists()

@@ -102,7 +102,8 @@ def _expanded(run: dict, fmt: int) -> dict:
 RESOLUTIONS = ("iteration", "loop")
 
 
-def write(runs_folder, out, jobs=None, keep=None, studies=None, resolution: str = "iteration") -> Path:
+def write(runs_folder, out, jobs=None, keep=None, studies=None, resolution: str = "iteration",
+          loops: int | None = None) -> Path:
     """Summarise every run under ``runs_folder`` with its provenance into the JSON file ``out``.
 
     ``jobs``: the plan's ``[(RunConfig, loops), ...]`` (the command line rebuilds them from the
@@ -114,9 +115,15 @@ def write(runs_folder, out, jobs=None, keep=None, studies=None, resolution: str 
     several files, each under the size limit; :func:`file_studies`).
     ``resolution``: ``"iteration"`` (every log row) or ``"loop"`` (a row per loop,
     :func:`~thesislib.qd.core.accounting.per_loop`; runs of 10^6 evaluations in a file under 5 MB),
-    recorded in the file as ``"resolution"``."""
+    recorded in the file as ``"resolution"``.
+    ``loops``: the runs that have reached this many loops of their plan's count as finished, recorded
+    in the file as ``"loops"`` (a study run at the largest budget that fits, or an interim file of a long
+    one: runs stopped by ``chapter5 --run --loops N``, some perhaps further; each run keeps its own
+    ``"loops"``, and a reader compares them at the evaluations all of them reached)."""
     if resolution not in RESOLUTIONS:
         raise ValueError(f"resolution must be one of {', '.join(RESOLUTIONS)}; got {resolution!r}")
+    if loops is not None and (isinstance(loops, bool) or not isinstance(loops, int) or loops < 1 or jobs is None):
+        raise ValueError(f"loops must be a positive integer, with the plan's jobs; got {loops!r}")
     if (keep is None) != (studies is None) or (keep is not None and jobs is None):
         raise ValueError("write: keep (the jobs of some studies of the plan) goes with their names, studies, "
                          "and with the plan's jobs")
@@ -132,6 +139,8 @@ def write(runs_folder, out, jobs=None, keep=None, studies=None, resolution: str 
         if keep is not None:
             planned = {run_name(c): n for c, n in keep}
             runs = [r for r in runs if summary_name(r) in planned]
+        if loops is not None:
+            planned = {name: min(n, loops) for name, n in planned.items()}
         runs = [r for r in runs if r["loops"] >= planned[summary_name(r)]]
         missing = sorted(set(planned) - {summary_name(r) for r in runs})
         if not runs:
@@ -141,7 +150,8 @@ def write(runs_folder, out, jobs=None, keep=None, studies=None, resolution: str 
             "written": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
             "runs": [_jsonable(dict(r, log=per_loop(r["log"])) if resolution == "loop" else r) for r in runs],
             "resolution": resolution, **({"missing": missing} if missing else {}),
-            **({"studies": list(studies)} if studies is not None else {})}
+            **({"studies": list(studies)} if studies is not None else {}),
+            **({"loops": loops} if loops is not None else {})}
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out, json.dumps(data, separators=(",", ":")))
@@ -151,6 +161,11 @@ def write(runs_folder, out, jobs=None, keep=None, studies=None, resolution: str 
 def file_studies(path) -> list[str] | None:
     """The studies of its folder's plan a file holds (written with ``summarise --study``), ``None`` for all."""
     return load_checked(Path(path), _SUMMARY_READS, "chapter5").get("studies")
+
+
+def file_loops(path) -> int | None:
+    """The loops a file's runs were written at (``summarise --loops``), ``None`` for their plan's."""
+    return load_checked(Path(path), _SUMMARY_READS, "chapter5").get("loops")
 
 
 def missing_runs(path) -> list[str]:

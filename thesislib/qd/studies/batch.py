@@ -5,12 +5,16 @@ or the continuation of the checkpoint there. :class:`Batch` runs a list of jobs
 ``[(RunConfig, loops), ...]`` one after another into ``root / run_name(config)``
 (:func:`~thesislib.qd.io.runs.run_name`): finished runs are skipped, unfinished
 ones resumed, and a run that fails (a damaged checkpoint, workers that keep
-dying) is recorded and the others go on. ``python -m thesislib chapter5 --run``
+dying) is recorded and the others go on. Several calls may work on one folder at
+once (one core each, say, where a run's training uses one): each run is claimed
+by a file lock under ``root / ".claims"`` while a call makes it, and a call skips
+a run another call holds. ``python -m thesislib chapter5 --run``
 and ``run`` are thin layers over these two.
 """
 
 from __future__ import annotations
 
+import fcntl
 from pathlib import Path
 from typing import Callable
 
@@ -65,8 +69,9 @@ class Batch:
     (also a resumed run, whatever it was started with: the plan's stop size is written into its
     checkpoint first; a checkpoint past the first one that held that many is refused, since a run with
     that stop size would have ended there). After :meth:`run`: ``done`` counts
-    the runs completed, ``failed`` lists ``"<run name>: <error>"`` lines, ``current`` is the folder of
-    the run in progress (for an interrupt's message).
+    the runs completed, ``failed`` lists ``"<run name>: <error>"`` lines, ``skipped`` the runs another
+    call held (see the module docstring), ``current`` is the folder of the run in progress (for an
+    interrupt's message).
     """
 
     def __init__(self, jobs, root, scale: str, report: Callable[[str, bool], None] | None = None,
@@ -77,7 +82,21 @@ class Batch:
         self.progress = progress
         self.done = 0
         self.failed: list[str] = []
+        self.skipped: list[str] = []
         self.current: Path | None = None
+
+    def _claim(self, name: str):
+        """An open file holding this call's lock on run ``name``, or ``None`` if another call holds it
+        (the lock ends with the file's closing, or the process's end)."""
+        path = self.root / ".claims" / (name.replace("/", "+") + ".lock")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        f = open(path, "w")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.close()
+            return None
+        return f
 
     def _one(self, config: RunConfig, loops: int, executor) -> MapElites:
         folder = self.current = self.root / run_name(config)
@@ -105,12 +124,19 @@ class Batch:
         n = len(self.jobs)
         for k, (config, loops) in enumerate(self.jobs, 1):
             name = run_name(config)
+            claim = self._claim(name)
+            if claim is None:
+                self.skipped.append(name)
+                self.report(f"[{k}/{n}] {name}: skipped (another call into {self.root} is making it)", True)
+                continue
             try:
                 run = self._one(config, loops, executor)
             except Exception as err:  # this run's own fault (WorkerLost included): record it, run the others
                 self.failed.append(f"{name}: {one_line(err)}")
                 self.report(f"[{k}/{n}] {name}: FAILED ({one_line(err)})", False)
                 continue
+            finally:
+                claim.close()
             self.done += 1
             last = run.log[-1]
             self.report(f"[{k}/{n}] {name}: {last.evaluations} evaluations, {100 * last.coverage:.2f} % coverage",

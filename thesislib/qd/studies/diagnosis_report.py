@@ -29,7 +29,7 @@ from ..core.accounting import loop_rates
 from .stats import curve, quartiles
 
 __all__ = ["BOOK_POMS", "BOOK_ISO", "CONTROL", "kind_rates", "operators_figure", "rates_rows", "thesis_reading",
-           "DIAGNOSIS_ROWS", "diagnosis_groups", "coverage_at", "diagnosis_figure", "diagnosis_rows"]
+           "DIAGNOSIS_ROWS", "diagnosis_groups", "coverage_at", "reached", "diagnosis_figure", "diagnosis_rows"]
 
 PCT = dict(unit=" %", fmt=".2f")
 
@@ -211,7 +211,8 @@ def diagnosis_figure(groups: dict, evaluations: int):
     ax = axes[0, 0]
     palette = ["C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7"]
     for i, (label, rs) in enumerate(groups.items()):
-        logs = [[e for e in r["log"] if e["evaluations"] <= evaluations] for r in rs]
+        end = min(evaluations, reached(rs))  # a row that stopped earlier ends there (no value held past a run's end)
+        logs = [[e for e in r["log"] if e["evaluations"] <= end] for r in rs]
         grid, vals = curve(logs)
         med, lo, hi = quartiles(100.0 * vals)
         book = label.startswith("book")
@@ -230,8 +231,15 @@ def diagnosis_figure(groups: dict, evaluations: int):
 DIAGNOSIS_SEEDS = 5
 
 
+def reached(rs) -> int:
+    """The evaluations every run of ``rs`` reached (the smallest of their last log entries)."""
+    return int(min(r["log"][-1]["evaluations"] for r in rs))
+
+
 def diagnosis_rows(table, groups: dict, evaluations: int, measured: str = "", budget=None) -> dict:
-    """The diagnosis' rows into ``table``, each variant's coverage at ``evaluations`` paired by seed:
+    """The diagnosis' rows into ``table``, each variant's coverage at ``evaluations`` paired by seed
+    (a row whose runs stop earlier, run at the largest budget that fitted, at the evaluations they all
+    reached, and its references at the same count):
 
     * against the MAPE-Iso of its own loop shape: A1 under that ingredient ("PoMS covers more than
       MAPE-Iso", the thesis' claim; a thesis row);
@@ -239,18 +247,23 @@ def diagnosis_rows(table, groups: dict, evaluations: int, measured: str = "", bu
       else ``kicker-5x.json``'s): "the ingredient raises PoMS's coverage" (the book's question, not a
       thesis claim: a self-check row, shown apart and not tallied).
 
-    Returns ``{label: {"median": ..., "p_vs_poms": ..., "p_vs_iso": ..., "verdict_vs_poms": ...,
-    "verdict_vs_iso": ..., "p_raises_adjusted": ...}}`` for the prose; ``p_raises_adjusted`` is the
-    one-sided p that the row raises PoMS's coverage, Holm-adjusted over the rows (a statement that
-    picks which rows do needs it)."""
-    cov = {label: {r["seed"]: coverage_at(r, evaluations) for r in rs} for label, rs in groups.items()}
+    ``budget``: ``(evaluations, the thesis', unit)`` of the rows (:meth:`~thesislib.claims.ClaimTable.add`);
+    a row judged at fewer evaluations gets its own count in its place.
+
+    Returns ``{label: {"median": ..., "evaluations": ..., "p_vs_poms": ..., "p_vs_iso": ...,
+    "verdict_vs_poms": ..., "verdict_vs_iso": ..., "p_raises_adjusted": ...}}`` for the prose;
+    ``p_raises_adjusted`` is the one-sided p that the row raises PoMS's coverage, Holm-adjusted over the
+    rows (a statement that picks which rows do needs it)."""
     out = {}
-    poms = CONTROL if CONTROL in cov else BOOK_POMS
+    poms = CONTROL if CONTROL in groups else BOOK_POMS
     for label, _, method, variant in DIAGNOSIS_ROWS:
-        if label not in cov or method != "poms":
+        if label not in groups or method != "poms":
             continue
+        at = min(evaluations, reached(groups[label]))
+        cov = {lab: {r["seed"]: coverage_at(r, at) for r in rs} for lab, rs in groups.items()}
+        row_budget = budget if budget is None or at == evaluations else (at, *budget[1:])
         iso = "(c) MAPE-Iso, thesis' loop shape" if "shape" in variant else BOOK_ISO
-        res = {"median": float(np.median(list(cov[label].values()))), "reference": poms}
+        res = {"median": float(np.median(list(cov[label].values()))), "reference": poms, "evaluations": at}
         for key, ref, claim in (("iso", iso, f"A1, diagnosis {label}: PoMS covers more than MAPE-Iso on the Kicker"),
                                 ("poms", poms, f"Diagnosis {label}: the ingredient raises PoMS's coverage "
                                                 "above the book's PoMS on the Kicker")):
@@ -263,8 +276,10 @@ def diagnosis_rows(table, groups: dict, evaluations: int, measured: str = "", bu
             ev = claims.compare(a, b, ">", paired=True, names=(label, ref), **PCT)
             table.add(claim, "Fig. 5.3: PoMS above MAPE-Iso (Kicker: +9 % over the next best)" if key == "iso"
                       else "— (the book's question: does this ingredient close the gap?)", ev,
-                      measured=f"coverage at {evaluations:,} evaluations, paired by seed ({len(seeds)} seeds) "
-                               f"against {ref}{measured}", self_check=key == "poms", budget=budget, precomputed=True,
+                      measured=f"coverage at {at:,} evaluations"
+                               + (" (the largest budget that fitted)" if at < evaluations else "")
+                               + f", paired by seed ({len(seeds)} seeds) against {ref}{measured}",
+                      self_check=key == "poms", budget=row_budget, precomputed=True,
                       design="ch5.diagnosis-A1" if key == "iso" else "ch5.diagnosis-raises", variant="diagnose")
             res[f"p_vs_{key}"], res[f"verdict_vs_{key}"] = ev.p, ev.verdict
             res[f"median_{key}"] = float(np.median(b))
