@@ -201,6 +201,20 @@ def test_no_image_is_larger_than_500_kb_and_notebooks_can_be_downloaded(built_bo
         assert f"{Path(entry).name}.ipynb" in page, f"{entry}: the download menu lacks the .ipynb"
 
 
+#: a folder of the machine that built the book (a reader's own is elsewhere): no page or notebook names one
+_MACHINE_PATH = re.compile(r"(?<![\w.:/])/(?:work|root|home|tmp|Users|private|var/folders)/[\w.+-]+")
+
+
+@pytest.mark.slow
+def test_no_page_names_a_folder_of_the_building_machine(built_book):
+    found = {}
+    for path in [*built_book.rglob("*.html"), *(built_book / "_sources").glob("**/*.ipynb")]:
+        hits = sorted(set(_MACHINE_PATH.findall(path.read_text(encoding="utf-8", errors="replace"))))
+        if hits:
+            found[str(path.relative_to(built_book))] = hits[:3]
+    assert not found, f"pages name folders of the machine that built them: {found}"
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("entry", _toc_files())
 def test_page_loads_cleanly_in_chromium(entry, server, browser, scale_of_build):
@@ -284,6 +298,31 @@ _UNCLIPPED = """() => { const out = []; document.querySelectorAll('article *').f
   let a = e.parentElement; while (a) { if (getComputedStyle(a).overflowX != 'visible') return; a = a.parentElement; }
   out.push(e.tagName + '.' + e.className + ': ' + (e.textContent || '').trim().slice(0, 50)); });
   return out.slice(0, 5); }"""
+
+
+#: every shown picture's aspect ratio against its file's: [src, shown w/h, file w/h] of those that differ by
+#: more than 2 % (a height kept from the picture's own size while the column shrinks its width: issue 43)
+_ASPECT_JS = """() => [...document.querySelectorAll('article img')].filter(i => i.complete && i.naturalWidth > 0)
+  .map(i => { const r = i.getBoundingClientRect();
+    return [i.src.split('/').pop().slice(-40), r.width / Math.max(r.height, 1),
+            i.naturalWidth / i.naturalHeight, r.width]; })
+  .filter(([, shown, file, w]) => w > 0 && Math.abs(shown / file - 1) > 0.02)
+  .map(([src, shown, file]) => `${src}: shown ${shown.toFixed(3)}, file ${file.toFixed(3)}`)"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("width", [1280, 390])
+@pytest.mark.parametrize("entry", _toc_files())
+def test_pictures_keep_their_aspect_ratio(entry, width, server, browser):
+    """Every picture is shown with its file's aspect ratio at a desktop and a phone width (its height
+    follows its width, whatever size the notebook's output asked for)."""
+    visit = Visit(browser, server, entry, width=width)
+    try:
+        visit.page.evaluate("() => Promise.all([...document.images].map(i => i.decode().catch(() => null)))")
+        distorted = visit.page.evaluate(_ASPECT_JS)
+        assert not distorted, f"{entry} at {width} px: pictures stretched: {distorted[:5]}"
+    finally:
+        visit.close()
 
 
 @pytest.mark.slow
