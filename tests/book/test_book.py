@@ -281,6 +281,17 @@ def test_page_loads_cleanly_in_chromium(entry, server, browser, scale_of_build):
             assert counted == named and counted + precomputed == judged, (
                 f"{entry}: the summary counts {counted}, names {named} (+{precomputed} precomputed) claims; "
                 f"the table has {judged} rows")
+            # one count (issue 43): the table's caption says what the summary says, built and precomputed apart
+            caption = page.locator(f"{main} caption").inner_text()
+            said = re.search(r"\((\d+) judged by this build: ([^;)]*)(?:; (\d+) from precomputed runs, not rerun by "
+                             r"this build: ([^)]*))?\)", caption)
+            text = summary.inner_text()
+            tally = re.search(r"judged by this build at \w+ scale:\s*(.*?)\.", text).group(1)
+            pre_tally = re.search(r"From precomputed runs \([^)]*\): (.*?)\.", text)
+            assert said and int(said.group(1)) == counted and said.group(2) == tally, (
+                f"{entry}: the caption counts {caption!r}, the summary {tally!r} of {counted}")
+            assert int(said.group(3) or 0) == precomputed and (said.group(4) or None) == (
+                pre_tally.group(1) if pre_tally else None), f"{entry}: precomputed {caption!r} against {text[:300]!r}"
             # figures are PNGs at twice the size they are shown at (sharp on high-density screens)
             sizes = figures.evaluate_all("imgs => imgs.filter(i => !i.closest('.frame-slider'))"
                                          ".map(i => [i.naturalWidth, i.getBoundingClientRect().width, "

@@ -179,10 +179,16 @@ class ClaimsTable:
     def _repr_html_(self) -> str:
         head = "".join(f"<th>{h}</th>" for h in ("#", "Thesis claim", "Thesis", f"Measured ({self.scale} scale)",
                                                  "Seeds", "Verdict"))
-        counts = {v: sum(c.verdict == v for c in self.thesis_claims) for v in VERDICTS}
-        tally = ", ".join(f"{n} {v}" for v, n in counts.items() if n)
+        def tally(rows):  # as the chapter's closing summary and the reproduction page count them
+            counts = {v: sum(c.verdict == v for c in rows) for v in VERDICTS}
+            return ", ".join(f"{n} {v}" for v, n in counts.items() if n) or "none"
+
+        built = [c for c in self.thesis_claims if not c.precomputed]
+        pre = [c for c in self.thesis_claims if c.precomputed]
+        counted = (f"{len(built)} judged by this build: {tally(built)}"
+                   + (f"; {len(pre)} from precomputed runs, not rerun by this build: {tally(pre)}" if pre else ""))
         caption = (f"The thesis' claims checked by this chapter at {self.scale} scale, with the verdicts of the "
-                   f"rules on the reproduction page ({tally or 'none yet'})")
+                   f"rules on the reproduction page ({counted if self.thesis_claims else 'none yet'})")
         body = (f'<table class="claims-table"><caption>{html.escape(caption)}</caption><thead><tr>{head}</tr></thead>'
                 f"<tbody>{self._rows_html(self.thesis_claims)}</tbody></table>")
         if self.self_checks:
