@@ -70,3 +70,20 @@ def test_chapter5_methods_have_distinct_colours():
                   "hybrid")
     assert len({plotting.color(c) for c in conditions}) == len(conditions)
     assert plotting.linestyle("ps-uniform") == "--" and plotting.linestyle("poms") == "-"
+
+
+def test_no_chapter_shows_more_than_half_its_code_cells():
+    """A chapter reads as text with its method's code (issue 43): cells that only import, build tables,
+    claims rows or glue are collapsed (``hide-input``), so at most half of a chapter's code cells show."""
+    import jupytext
+
+    from thesislib.paths import REPO_ROOT
+
+    hidden = {"hide-input", "remove-input", "remove-cell", "hide-cell"}
+    for path in sorted((REPO_ROOT / "notebooks").glob("ch*.md")):
+        code = [c for c in jupytext.read(path).cells if c.cell_type == "code"]
+        shown = [c for c in code if not hidden & set(c.metadata.get("tags", []))]
+        assert 2 * len(shown) <= len(code), f"{path.name} shows {len(shown)} of its {len(code)} code cells"
+        loud = [c.source.splitlines()[0] for c in shown if "show_table(" in c.source or "table.add(" in c.source
+                and "figure(" not in c.source]
+        assert not loud, f"{path.name} shows cells that only build tables or claims rows: {loud[:3]}"
