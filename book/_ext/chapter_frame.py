@@ -6,6 +6,9 @@ has run:
 * ``chapter-cost``: one sentence, how long this build ran the chapter's cells, read from the
   execution statistics myst-nb keeps (the same numbers as the execution statistics page), with
   whether they ran now or came from the cache;
+* ``chapter-findings``: what the chapter found, first: the claims that held or were contradicted,
+  each as a sentence with what was measured and at which budget (linked to its row), then how many
+  the runs could not decide, from the same saved claims file;
 * ``chapter-summary``: the verdicts of the chapter's claims as counts and one line per verdict
   naming the claims (each linked to its row), read from the ``claims_<chapter>.json`` the
   chapter's closing cell saved. Rows from precomputed results and self-checks are named apart,
@@ -39,6 +42,10 @@ class chapter_summary(nodes.General, nodes.Element):
     pass
 
 
+class chapter_findings(nodes.General, nodes.Element):
+    pass
+
+
 class _Placeholder(SphinxDirective):
     has_content = False
     node = None
@@ -53,6 +60,10 @@ class ChapterCostDirective(_Placeholder):
 
 class ChapterSummaryDirective(_Placeholder):
     node = chapter_summary
+
+
+class ChapterFindingsDirective(_Placeholder):
+    node = chapter_findings
 
 
 def _duration(seconds: float) -> str:
@@ -111,6 +122,45 @@ def summary_html(data: dict, link) -> str:
     return "".join(out)
 
 
+def findings_html(data: dict, link) -> str:
+    """What a chapter found (``data``: its saved claims file), for the top of the chapter: each thesis
+    claim that held or was contradicted as a sentence (claim, measured, budget, linked to its row), the
+    build's rows before the precomputed ones, then how many rows the runs left undecided and why.
+    ``link(anchor)`` gives a row's URL."""
+    rows = data["claims"]
+    thesis = [r for r in rows if r.get("kind", "thesis") == "thesis"]
+    if not thesis:
+        return '<div class="chapter-findings"><p>This chapter judged no claim of the thesis in this build.</p></div>'
+
+    def sentence(r):
+        where = "precomputed runs" if r.get("precomputed") else "this build"
+        budget = f", at {html.escape(r['budget'])}" if r.get("budget") else ""
+        return (f'<li><span class="verdict-badge verdict-{r["verdict"].replace(" ", "-")}">{r["verdict"]}</span> '
+                f'<a href="{html.escape(link(r["anchor"]))}">#{rows.index(r) + 1}</a> {html.escape(r["claim"])}. '
+                f'<span class="finding-measured">Measured ({where}{budget}): {html.escape(r["measured"])}</span></li>')
+
+    decided = sorted((r for r in thesis if r["verdict"] in ("holds", "contradicted")),
+                     key=lambda r: (bool(r.get("precomputed")), r["verdict"] != "contradicted"))
+    rest = [r for r in thesis if r["verdict"] not in ("holds", "contradicted")]
+    out = ['<div class="chapter-findings">']
+    if decided:
+        out.append(f"<p>Of the {len(thesis)} rows judging the thesis' claims ({data['scale']} scale build, "
+                   f"precomputed rows included), {len(decided)} reach a verdict:</p><ul>"
+                   + "".join(sentence(r) for r in decided) + "</ul>")
+    else:
+        out.append(f"<p>None of the {len(thesis)} rows judging the thesis' claims ({data['scale']} scale build, "
+                   "precomputed rows included) reaches a verdict either way.</p>")
+    if rest:
+        counts = [(v, sum(r["verdict"] == v for r in rest)) for v in VERDICTS if v not in ("holds", "contradicted")]
+        why = {"inconclusive": "the runs lean one way or none, without significance",
+               "undecidable": "too few seeds for any test to reach p ≤ 0.05",
+               "not at this scale": "the thesis words them at a budget this run does not reach"}
+        out.append("<p>Undecided: " + "; ".join(f"{n} {v} ({why[v]})" for v, n in counts if n)
+                   + ". The claims table at the end has every row.</p>")
+    out.append("</div>")
+    return "".join(out)
+
+
 def _chapter_of(app, docname: str) -> str | None:
     path = Path(app.env.doc2path(docname))
     if not path.exists():
@@ -122,7 +172,8 @@ def _chapter_of(app, docname: str) -> str | None:
 def _fill(app, doctree, docname):
     costs = list(doctree.findall(chapter_cost))
     summaries = list(doctree.findall(chapter_summary))
-    if not costs and not summaries:
+    findings = list(doctree.findall(chapter_findings))
+    if not costs and not summaries and not findings:
         return
     from myst_nb.sphinx_ import NbMetadataCollector
 
@@ -136,12 +187,12 @@ def _fill(app, doctree, docname):
                                           classes=["chapter-cost"]))
     chapter = _chapter_of(app, docname)
     path = results_dir() / f"claims_{chapter}.json" if chapter else None
-    for node in summaries:
+    for node, render in [(n, summary_html) for n in summaries] + [(n, findings_html) for n in findings]:
         if path is None or not path.exists():
             node.replace_self(nodes.paragraph(text="This chapter saved no claims in this build."))
             continue
         data = json.loads(path.read_text(encoding="utf-8"))
-        node.replace_self(nodes.raw("", summary_html(data, lambda anchor: f"#{anchor}"), format="html"))
+        node.replace_self(nodes.raw("", render(data, lambda anchor: f"#{anchor}"), format="html"))
 
 
 def _started(app):
@@ -152,6 +203,8 @@ def setup(app):
     app.connect("builder-inited", _started)
     app.add_node(chapter_cost)
     app.add_node(chapter_summary)
+    app.add_node(chapter_findings)
+    app.add_directive("chapter-findings", ChapterFindingsDirective)
     app.add_directive("chapter-cost", ChapterCostDirective)
     app.add_directive("chapter-summary", ChapterSummaryDirective)
     app.connect("doctree-resolved", _fill)

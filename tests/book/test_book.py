@@ -281,6 +281,14 @@ def test_page_loads_cleanly_in_chromium(entry, server, browser, scale_of_build):
             assert counted == named and counted + precomputed == judged, (
                 f"{entry}: the summary counts {counted}, names {named} (+{precomputed} precomputed) claims; "
                 f"the table has {judged} rows")
+            # findings first (issue 43): the chapter's verdicts in sentences above everything else, the same rows
+            found = page.locator("div.chapter-findings")
+            assert found.count() == 1 and found.bounding_box()["y"] < frame.bounding_box()["y"], (
+                f"{entry}: no findings box above the opening box")
+            rows_said = re.search(r"(?:Of|None of) the (\d+) rows", found.inner_text())
+            assert rows_said and int(rows_said.group(1)) == judged, f"{entry}: {found.inner_text()[:200]!r}"
+            badges = page.locator(f"{main} td.verdict .verdict-badge").all_inner_texts()
+            assert found.locator("li").count() == sum(v in ("holds", "contradicted") for v in badges)
             # one count (issue 43): the table's caption says what the summary says, built and precomputed apart
             caption = page.locator(f"{main} caption").inner_text()
             said = re.search(r"\((\d+) judged by this build: ([^;)]*)(?:; (\d+) from precomputed runs, not rerun by "

@@ -54,3 +54,20 @@ def test_the_summary_counts_names_and_links_each_claim_once():
 def test_the_summary_escapes_claims():
     out = frame.summary_html({"scale": "book", "claims": [_row("holds", "x < y & z")]}, lambda a: f"#{a}")
     assert "x &lt; y &amp; z" in out
+
+
+def test_the_findings_say_what_held_and_was_contradicted_first_with_what_was_measured():
+    rows = [_row("inconclusive", "a"), _row("holds", "b", precomputed=True), _row("contradicted", "c"),
+            _row("undecidable", "d"), _row("holds", "e"), _row("holds", "check", kind="self-check")]
+    for k, r in enumerate(rows):
+        r.update(measured=f"m{k} < 1", budget="10 % of the thesis'" if k != 4 else "")
+    out = frame.findings_html({"scale": "book", "claims": rows}, lambda a: f"#{a}")
+    assert "Of the 5 rows judging the thesis' claims (book scale build, precomputed rows included), 3 reach" in out
+    items = re.findall(r"<li>(.*?)</li>", out)
+    assert [re.search(r"#claim-ch9-(\w+)", i).group(1) for i in items] == ["c", "e", "b"]  # this build's first
+    assert "Measured (this build, at 10 % of the thesis&#x27;): m2 &lt; 1" in items[0]
+    assert "Measured (this build): m4 &lt; 1" in items[1] and "Measured (precomputed runs, at" in items[2]
+    assert "Undecided: 1 inconclusive (" in out and "1 undecidable (" in out and "check" not in out
+    none = frame.findings_html({"scale": "smoke", "claims": [_row("undecidable", "a") | {"measured": "x"}]},
+                               lambda a: f"#{a}")
+    assert "None of the 1 rows" in none and "<li>" not in none

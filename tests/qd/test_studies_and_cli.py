@@ -223,3 +223,10 @@ def test_results_from_a_runs_folder_never_mix_with_computed_ones(monkeypatch, tm
     assert results_dir("book") == tmp_path / "book"
     monkeypatch.setenv("THESISLIB_RUNS", "runs/full")
     assert results_dir("book") == tmp_path / "book-runs"
+
+
+def test_every_method_has_a_display_name():
+    from thesislib.qd.methods.registry import DISPLAY_NAMES, METHODS, display_name
+
+    assert set(DISPLAY_NAMES) == set(METHODS) and display_name("mape-iso") == "MAPE-Iso"
+    assert display_name("mine") == "mine"  # a reader's own method keeps its name

@@ -104,6 +104,17 @@ METHODS: dict[str, Method] = {m.name: m for m in _METHODS}
 METHOD_NAMES = tuple(METHODS)
 
 
+#: how the book writes each method's name in prose and tables (the thesis' names where it has them)
+DISPLAY_NAMES = {"poms": "PoMS", "poms-pinv": "PoMS-pinv", "poms-pca": "PoMS-PCA",
+                 "poms-no-jacobian": "PoMS-no-Jacobian", "mape-iso": "MAPE-Iso", "mape-isolinedd": "MAPE-IsoLineDD",
+                 "dde": "DDE", "ps-uniform": "random search (uniform)", "ps-glorot": "random search (Glorot)"}
+
+
+def display_name(name: str) -> str:
+    """``name`` (a method of :data:`METHODS`) as prose writes it."""
+    return DISPLAY_NAMES.get(name, name)
+
+
 def get_method(name: str) -> Method:
     """The :class:`Method` called ``name``; an unknown name is an error listing the valid ones."""
     try:
