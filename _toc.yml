@@ -4,6 +4,7 @@ parts:
   - caption: Reading this book
     chapters:
       - file: book/notation
+      - file: book/glossary
   - caption: Background (thesis chapter 2)
     chapters:
       - file: notebooks/ch2_background

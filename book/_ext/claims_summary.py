@@ -179,6 +179,7 @@ def summary_html(tables: list[dict], link) -> str:
                + f'<td class="count"><span class="claims-total">{sum(totals.values())}</span></td><td></td><td></td>'
                f'<td class="count">{n_pre or "—"}</td></tr></tbody></table></div>')
     out.append(_machine_html(tables))
+    out.append(build_html(Path(__file__).resolve().parents[2]))
     # the filters
     boxes = "".join(f'<label><input type="checkbox" name="claims-verdict" value="{html.escape(v)}" checked> '
                     f"{_badge(v)}</label>" for v in VERDICTS)
@@ -202,6 +203,26 @@ def summary_html(tables: list[dict], link) -> str:
                    + "".join(_line(d, r, link) for d, r in checks) + "</ul></section>")
     out.append(f"<script>{_FILTER_SCRIPT}</script></div>")
     return "".join(out)
+
+
+def build_html(repo: Path, now=None) -> str:
+    """One line: the commit this build was made from (and whether its files had changed since) and when."""
+    import subprocess
+    from datetime import datetime, timezone
+
+    def git(*args):
+        try:
+            out = subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True, timeout=20)
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return out.stdout.strip() if out.returncode == 0 else None
+
+    commit = git("rev-parse", "--short=12", "HEAD")
+    dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
+    when = (now or datetime.now(timezone.utc)).strftime("%Y-%m-%d %H:%M UTC")
+    what = (f"commit <code>{html.escape(commit)}</code>" + (" with uncommitted changes" if dirty else "")
+            if commit else "a folder that is not a git checkout")
+    return f'<p class="claims-build">This build: {what}, {when}.</p>'
 
 
 def _machine_html(tables: list[dict]) -> str:

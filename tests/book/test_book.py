@@ -388,6 +388,9 @@ def test_reproduction_page_sums_up_and_links_every_row(server, browser, scale_of
         matrix = page.locator("table.claims-matrix")
         assert matrix.count() == 1, "no chapter x verdict matrix"
         assert matrix.locator("tbody tr").count() == len(CHAPTERS) + 1  # one row per chapter and the total
+        built = page.locator("p.claims-build").inner_text()
+        assert re.match(r"This build: (commit [0-9a-f]{12}|a folder that is not a git checkout).*, "
+                        r"\d{4}-\d\d-\d\d \d\d:\d\d UTC\.$", built), built
         items = page.locator("ul.claims-list li")
         links = page.locator("ul.claims-list li a")
         total = int(matrix.locator("tbody tr").last.locator(".claims-total").inner_text())

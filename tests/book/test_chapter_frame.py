@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import re
+import subprocess
 
 import pytest
 
@@ -71,3 +72,17 @@ def test_the_findings_say_what_held_and_was_contradicted_first_with_what_was_mea
     none = frame.findings_html({"scale": "smoke", "claims": [_row("undecidable", "a") | {"measured": "x"}]},
                                lambda a: f"#{a}")
     assert "None of the 1 rows" in none and "<li>" not in none
+
+
+def test_the_reproduction_page_names_the_commit_and_date_of_its_build(tmp_path):
+    from datetime import datetime, timezone
+
+    spec = importlib.util.spec_from_file_location("claims_summary", REPO_ROOT / "book" / "_ext" / "claims_summary.py")
+    summary = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(summary)
+    when = datetime(2026, 12, 24, 23, 5, tzinfo=timezone.utc)
+    head = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "--short=12", "HEAD"], capture_output=True,
+                          text=True).stdout.strip()
+    line = summary.build_html(REPO_ROOT, when)
+    assert f"This build: commit <code>{head}</code>" in line and "2026-12-24 23:05 UTC" in line
+    assert "not a git checkout" in summary.build_html(tmp_path, when)

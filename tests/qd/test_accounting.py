@@ -314,3 +314,18 @@ def test_the_diagnosis_rows_pair_by_seed_and_keep_the_books_question_apart():
     assert out["(c) thesis' loop shape"]["median_iso"] == 5.0
     assert [c.kind for c in table.claims] == ["thesis", "self-check"] * 2 and all(c.precomputed for c in table.claims)
     assert kind_rates(core) is None and thesis_reading(core) is None  # no counts: unknown
+
+
+def test_first_loop_reads_the_initial_training_set_and_the_shares_of_two_loops():
+    from thesislib.qd.studies.diagnosis_report import first_loop
+
+    run = make_run(_config("poms", seed=1)).run_loops(2)
+    s = summarise(run)
+    f = first_loop([s])
+    initial = run.log[0].operators["initial"][1]
+    assert f["initial"] == initial and f["grown"] == max(e.size for e in run.log if e.loop == 0)
+    first = [e.operators for e in run.log if e.loop == 0 and e.iteration > 0]
+    assert f["parameter_first"] == pytest.approx(sum(o["parameter"][0] for o in first)
+                                                 / sum(sum(c[0] for c in o.values()) for o in first))
+    assert 0 <= f["parameter_next"] <= 1
+    assert first_loop([dict(s, log=[dict(e, operators=None) for e in s["log"]])]) is None  # made before the counts

@@ -29,7 +29,8 @@ from ..core.accounting import loop_rates
 from .stats import curve, quartiles
 
 __all__ = ["BOOK_POMS", "BOOK_ISO", "CONTROL", "kind_rates", "operators_figure", "rates_rows", "thesis_reading",
-           "DIAGNOSIS_ROWS", "diagnosis_groups", "coverage_at", "reached", "diagnosis_figure", "diagnosis_rows"]
+           "first_loop", "DIAGNOSIS_ROWS", "diagnosis_groups", "coverage_at", "reached", "diagnosis_figure",
+           "diagnosis_rows"]
 
 PCT = dict(unit=" %", fmt=".2f")
 
@@ -157,6 +158,23 @@ def thesis_reading(rs) -> dict | None:
     return {"early": float(np.median(early)), "later": float(np.nanmedian(later)), "rho": float(np.nanmedian(rho)),
             "rho_runs": int(np.sum(rho < 0)), "runs": len(rs), "latent_rate": float(np.median(lat)),
             "parameter_rate": float(np.median(par))}
+
+
+def first_loop(rs) -> dict | None:
+    """What PoMS's first loop does on the runs ``rs`` (medians over runs), or ``None`` without counts:
+    ``initial``: the elites of the initial archive (the model's first training set), ``grown``: the archive's
+    size at the end of the first loop, ``parameter_first`` / ``parameter_next``: the share of
+    parameter-space children in the first loop and in the second (after the first retraining on the
+    grown archive)."""
+    kr = kind_rates(rs)
+    if kr is None or "parameter" not in kr["kinds"] or kr["kinds"]["parameter"]["share"].shape[1] < 2:
+        return None
+    initial = [next(e["operators"]["initial"][1] for e in r["log"] if "initial" in (e["operators"] or {}))
+               for r in rs]
+    grown = [max(e["size"] for e in r["log"] if e["loop"] == 0) for r in rs]
+    share = kr["kinds"]["parameter"]["share"]
+    return {"initial": float(np.median(initial)), "grown": float(np.median(grown)),
+            "parameter_first": float(np.nanmedian(share[:, 0])), "parameter_next": float(np.nanmedian(share[:, 1]))}
 
 
 # ---- the diagnosis study ----
