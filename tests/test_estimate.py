@@ -210,7 +210,7 @@ def test_chapter5_retrainings_take_the_epochs_the_committed_runs_stopped_at():
     if not recorded:
         pytest.skip("no committed book-scale PoMS runs on the Kicker")
     later = sorted(r[1] for r in recorded if len(r) > 1)
-    assert estimate5._epochs5("kicker", "poms", 1, "book", book) == min(int(np.median(later)), 300) < 300
+    assert estimate5._epochs5("kicker", "poms", 1, "book", book) == min(int(round(np.mean(later))), 300) < 300
     full = estimate5._training_key(None, "full")
     assert estimate5._epochs5("kicker", "poms", 1, "full", full) == 20_000  # no committed full-scale runs
     if not any(r["env"] == "striker2d" and r["method"] == "poms" and r["scale"] == "book"
@@ -231,6 +231,11 @@ def test_chapter5_retrainings_take_the_epochs_of_runs_with_the_same_training(mon
     assert [estimate5._epochs5("kicker", "poms", k, "book", book) for k in range(4)] == [300, 101, 100, 100]
     assert estimate5._epochs5("kicker", "poms", 3, "book", thesis) == 20_000  # no run with that training: the cap
     assert [estimate5._epochs5("kicker", "poms", k, "book", thesis, pilot) for k in range(4)] == [20_000, 125, 125, 125]
+    # the slope rule is erratic (issue 39's row (b)): the mean of the runs' epochs, which prices their sum
+    erratic = pilot + ({"env": "kicker", "method": "poms", "scale": "book", "train": thesis,
+                        "epochs": [20_000, 100, 1_000, 100], "log": [(500, 59)]},)
+    assert [estimate5._epochs5("kicker", "poms", k, "book", thesis, erratic) for k in range(5)] == [
+        20_000, 112, 1_000, 100, 331]  # loop 4: past every run, the mean of all retrainings from loop 1 on
     assert estimate5._training_key(None, "book") == book
     assert estimate5._training_key({"lr": 1e-5, "max_epochs": 20_000, "batch_size": 64}, "book") == thesis
 

@@ -112,16 +112,19 @@ def _latent_share(env: str, method: str, variant_name: str = "", made=()) -> flo
 
 def _epochs5(env: str, method: str, loop: int, scale: str, train: tuple[float, int], made=()) -> int:
     """The epochs the ``loop``-th retraining of a ``method`` run on ``env`` with training ``train``
-    (:func:`_training_key`) takes: the median the committed runs (and ``made``) of the same scale, method,
-    task and training record there; past the last retraining any of them records, the median of the
-    last ones (loop 1 on: loop 0 has no held-out set); else the epoch cap."""
+    (:func:`_training_key`) takes: the mean the committed runs (and ``made``) of the same scale, method,
+    task and training record there; past the last retraining any of them records, the mean of all their
+    retrainings from loop 1 on (loop 0 has no held-out set); else the epoch cap. The mean, not the
+    median: under the slope rule one retraining in ten can take ten to a hundred times the others
+    (issue 39's row (b): 100 epochs at most retrainings, 831 to 20,000 at a few), and the study's cost
+    is their sum."""
     recorded = [r["epochs"] for r in _committed_runs5() + tuple(made) if r["epochs"]
                 and (r["env"], r["method"], r["scale"], r["train"]) == (env, method, scale, train)]
     cap = train[1]
     found = [epochs[loop] for epochs in recorded if len(epochs) > loop]
     if not found and loop > 0:
-        found = [epochs[-1] for epochs in recorded if len(epochs) > 1]
-    return min(int(np.median(found)), cap) if found else cap
+        found = [e for epochs in recorded for e in epochs[1:]]
+    return min(int(round(np.mean(found))), cap) if found else cap
 
 
 def _size5(env: str, evaluations: int, n_cells: int, made=()) -> int:
