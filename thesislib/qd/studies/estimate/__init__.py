@@ -38,11 +38,11 @@ sizes given (chapter 4: the mean size the committed collections' logs give after
 the study's evaluations, if any collection on its task is committed, else every
 cell of the behaviour grid reached so far at most; chapter 5: the sizes its
 committed runs show at the same evaluation counts, else the same bound). Chapter
-5's retrainings take the epochs its committed runs of the same scale, method,
+5's retrainings take the mean epochs its committed runs of the same scale, method,
 task and training (learning rate and epoch cap) stopped at (the slope rule); a
-retraining later than any such run reached takes the epochs of the last one
-recorded (a pilot's: ``--out`` may hold runs of the plan made so far, which count
-as committed ones); without any such run, the cap. Chapter 4's are counted at the
+retraining later than any such run reached takes the mean of all their
+retrainings from loop 1 on (``--out`` may hold runs of the plan made so far, a
+pilot's, which count as committed ones); without any such run, the cap. Chapter 4's are counted at the
 cap, an upper bound. A latent method's children cost the calibrated mutation each,
 at the share of latent children the committed (or made) runs of the method counted
 (issue 39's accounting), else all of them (a bound).

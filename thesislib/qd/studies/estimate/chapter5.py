@@ -58,6 +58,7 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
                     if not (METHODS[method].uses_model and METHODS[method].model != "pca"):
                         continue
                     train = _training_key(variant.get("train"), plan.scale)
+                    row["epochs"] = max(row["epochs"], train[1])  # the largest cap of the row's trainings
                     for loop in range(st.budget.loops + 1):  # after the initial batch and after each loop
                         size = _size5(env, st.budget.n_init + loop * per_loop, n_cells, made)
                         epochs = _epochs5(env, method, loop, plan.scale, train, made)
@@ -70,8 +71,8 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
     est.rows = list(by_env.values())
     est.notes.append("archive sizes at each retraining from the committed runs' logs where they reach that far, "
                      "else the evaluations so far (an upper bound); epochs per retraining as many as the committed "
-                     "runs of the same scale, method, task and training stopped at (the slope rule; past the last "
-                     "retraining they record, its epochs), else the epoch cap"
+                     "runs of the same scale, method, task and training stopped at, their mean (the slope rule; past "
+                     "the last retraining they record, the mean of their retrainings), else the epoch cap"
                      + (f"; the runs made so far in {runs_folder} count as committed" if made else ""))
     return est
 
