@@ -44,6 +44,8 @@ def test_notebook_runs_at_smoke_scale(source, tmp_path, smoke_env):
     assert saved.is_file(), f"{source.name} did not save its claims table ({saved.name})"
     rows = json.loads(saved.read_text(encoding="utf-8"))["claims"]
     assert rows and all(r["verdict"] for r in rows), f"{source.name} saved an empty claims table"
+    garbled = [r["claim"] for r in rows if names_one_side_twice(r["claim"])]
+    assert not garbled, f"{source.name}: claims that compare a method with itself: {garbled}"
     # the verdict rules (issue 21): no row holds or is contradicted by seeds without a significant test
     for r in rows:
         if r["verdict"] in ("holds", "contradicted") and r["seeds"] != "exact":
@@ -51,6 +53,24 @@ def test_notebook_runs_at_smoke_scale(source, tmp_path, smoke_env):
     # the numbers and verdicts recorded for the notebook (tests/qd_digests.py; issue 21 re-recorded them)
     assert qd_digests.claims_digest(saved) == qd_digests.expected_layout()[f"claims/{source.stem}"], (
         f"{source.name}: its claims at smoke scale changed")
+
+
+#: a comparison's two sides: "<subject> covers ... than <object>" (issue 43: "A2: without the Jacobian, PoMS
+#: covers less than PoMS" named one method on both sides)
+_SIDES = re.compile(r"(?:^|, |: )([^,:]+?) (?:covers|reaches|beats|discovers|is|gives|finds|trains)\b[^,;]*? "
+                    r"(?:than|over|as) (?:the )?([^,;()]+?)(?: on [\w-]+)?\s*(?:$|[,;(.])")
+
+
+def names_one_side_twice(claim: str) -> bool:
+    """Whether a claim compares a method with itself (the same words on both sides of its comparison)."""
+    m = _SIDES.search(claim)
+    return bool(m) and m.group(1).strip().lower() == m.group(2).strip().lower()
+
+
+def test_a_claim_that_compares_a_method_with_itself_is_caught():
+    assert names_one_side_twice("A2: without the Jacobian, PoMS covers less than PoMS on kicker")
+    assert not names_one_side_twice("A2: PoMS without the Jacobian covers less than PoMS on kicker")
+    assert not names_one_side_twice("A1: PoMS reaches a higher coverage than MAPE-Iso on kicker")
 
 
 def _table_name(source: Path) -> str:
