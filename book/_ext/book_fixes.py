@@ -155,7 +155,17 @@ def caption_substitutions(scale: str | None = None, runs: str = "") -> dict[str,
     thesis5 = f"thesis: 5 seeds, {_n(THESIS_EVALUATIONS)} evaluations per run"
     core_runs = ", ".join(f"{_seeds(st.seeds)} and {_n(st.budget.evaluations)} evaluations per run on {env}"
                           for env, st in core.items())
+    from thesislib.qd.methods.registry import display_name
+
+    def listed(names) -> str:
+        names = [display_name(n) for n in names]
+        return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+
+    core_methods = list(dict.fromkeys(m for st in plan.studies if st.name.startswith("core") for m in st.methods))
+    smalls = [st for st in plan.studies if not st.name.startswith("core") and st.name in ("small", "pairs")]
     subs = {
+        "ch5_core_what": f"{listed(core_methods)} on {listed(core)}",
+        "ch5_small_what": "; ".join(f"{listed(st.methods)} on {listed(st.envs)}" for st in smalls),
         "ch3_2link": f"{_seeds(b3.seeds_2link)}, {b3.trials_2link} trials on a {b3.res_2link}×{b3.res_2link} grid "
                      "(thesis: 150 trials on 150×150)",
         "ch3_5link": f"{_seeds(b3.seeds_5link)}, {b3.trials_5link} trials (thesis: 300)",

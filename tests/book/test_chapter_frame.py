@@ -86,3 +86,18 @@ def test_the_reproduction_page_names_the_commit_and_date_of_its_build(tmp_path):
     line = summary.build_html(REPO_ROOT, when)
     assert f"This build: commit <code>{head}</code>" in line and "2026-12-24 23:05 UTC" in line
     assert "not a git checkout" in summary.build_html(tmp_path, when)
+
+
+def test_chapter_5s_opening_box_names_what_each_study_runs_from_the_plan():
+    """Issue 43: the opening box said "PoMS against MAPE-Iso, Iso+LineDD, DDE and random search on four tasks"
+    for a 5-seed comparison of four methods on two tasks; its phrases now come from the plan."""
+    spec = importlib.util.spec_from_file_location("book_fixes", REPO_ROOT / "book" / "_ext" / "book_fixes.py")
+    fixes = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fixes)
+    from thesislib.qd.studies.chapter5 import chapter5_plan
+
+    subs = fixes.caption_substitutions("book")
+    core = [st for st in chapter5_plan("book").studies if st.name.startswith("core")]
+    assert subs["ch5_core_what"].endswith(" on " + " and ".join(st.envs[0] for st in core))
+    assert "MAPE-IsoLineDD" not in subs["ch5_core_what"] and "MAPE-IsoLineDD" in subs["ch5_small_what"]
+    assert f"{core[0].seeds} seeds" in subs["ch5_core"] and "1 seed," in subs["ch5_small"]
