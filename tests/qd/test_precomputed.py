@@ -82,11 +82,14 @@ def test_committed_summaries_match_their_provenance(path):
     jobs = {run_name(c): (c, n) for c, n in planned_jobs(prov, file_studies(path))}  # before issue 21: iterations
     missing = missing_runs(path)  # a study made in parts lists the runs it does not hold yet
     assert len(runs) + len(missing) == len(jobs) and set(missing) <= set(jobs)
+    at_least = file_loops(path)  # written with summarise --loops: every run reached that many loops
     for r in runs:
         name = f"{r['env']}/{r['method']}{'-' + r['variant'] if r['variant'] else ''}/seed-{r['seed']}"
         config, loops = jobs[name]
-        assert r["loops"] == loops and r["scale"] == prov["scale"]
-        assert r["log"][-1]["evaluations"] == config.n_init + config.batch_size * config.iterations_per_loop * loops
+        assert (r["loops"] == loops if at_least is None else min(loops, at_least) <= r["loops"] <= loops)
+        assert r["scale"] == prov["scale"]
+        per_loop = config.batch_size * config.iterations_per_loop
+        assert r["log"][-1]["evaluations"] == config.n_init + per_loop * r["loops"]
         assert r["log"][-1]["size"] == len(r["cells"])
 
 
