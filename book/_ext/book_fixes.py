@@ -162,7 +162,7 @@ def caption_substitutions(scale: str | None = None, runs: str = "") -> dict[str,
         return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
 
     core_methods = list(dict.fromkeys(m for st in plan.studies if st.name.startswith("core") for m in st.methods))
-    smalls = [st for st in plan.studies if not st.name.startswith("core") and st.name in ("small", "pairs")]
+    smalls = [st for st in plan.studies if st.name in ("small", "pairs")]
     subs = {
         "ch5_core_what": f"{listed(core_methods)} on {listed(core)}",
         "ch5_small_what": "; ".join(f"{listed(st.methods)} on {listed(st.envs)}" for st in smalls),
