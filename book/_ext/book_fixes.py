@@ -215,27 +215,43 @@ BOUND_MINUTES = 45
 
 
 def _exec_table(app, doctree, docname):
-    """myst-nb's execution table, readable everywhere: the status in words (its emoji is a box where no
-    emoji font is installed), a total row, and a caption that sets the total against the 45-minute bound."""
+    """myst-nb's execution table, readable everywhere: instead of its "Method" (the book's execution mode,
+    "cache" for every row) whether this build ran the chapter or took it from the cache (the same rule as
+    the chapters' cost lines: a chapter ran now if its cells last ran after this build began), the status
+    in words (its emoji is a box where no emoji font is installed), a total row, and a caption that sets
+    the total against the 45-minute bound."""
+    from myst_nb.sphinx_ import NbMetadataCollector
+
+    started = getattr(app, "_book_fixes_started", 0.0)
     for table in list(doctree.findall(nodes.table)):
         thead = next(iter(table.findall(nodes.thead)), None)
         if thead is None or [e.astext() for e in thead.findall(nodes.entry)] != _EXEC_HEADER:
             continue
+        for entry in thead.findall(nodes.entry):
+            for text in list(entry.findall(nodes.Text)):
+                renamed = {"Method": "This build", "Status": "Result", "Modified": "Last ran"}.get(text.astext())
+                if renamed:
+                    text.parent.replace(text, nodes.Text(renamed))
         tbody = next(iter(table.findall(nodes.tbody)))
-        total, methods = 0.0, set()
-        for row in tbody.findall(nodes.row):
+        total, fresh = 0.0, 0
+        rows = list(tbody.findall(nodes.row))
+        for row in rows:
             entries = list(row.findall(nodes.entry))
             status = entries[-1]
             for text in list(status.findall(nodes.Text)):
                 if text.astext() in ("\u2705", "\u274c"):
-                    text.parent.replace(text, nodes.Text("ran" if text.astext() == "\u2705" else "failed"))
-            methods.add(entries[2].astext())
+                    text.parent.replace(text, nodes.Text("succeeded" if text.astext() == "\u2705" else "failed"))
+            data = NbMetadataCollector.get_exec_data(app.env, entries[0].astext().strip()) or {}
+            ran_now = data.get("method") != "cache" or float(data.get("mtime") or 0) >= started
+            fresh += ran_now
+            for text in list(entries[2].findall(nodes.Text)):
+                text.parent.replace(text, nodes.Text("ran it" if ran_now else "from the cache"))
             try:
                 total += float(entries[3].astext())
             except ValueError:
                 pass
         row = nodes.row()
-        for text in ("total", "", "", f"{total:.0f} ({total / 60:.1f} min)", ""):
+        for text in ("total", "", f"ran {fresh} of {len(rows)}", f"{total:.0f} ({total / 60:.1f} min)", ""):
             row += nodes.entry("", nodes.paragraph(text=text))
         tbody += row
         if _scale.current() == "book":
@@ -249,7 +265,14 @@ def _exec_table(app, doctree, docname):
             f"How long each chapter's cells ran when they last ran: {total / 60:.1f} min in all{against}")))
 
 
+def _started(app):
+    import time
+
+    app._book_fixes_started = time.time()
+
+
 def setup(app):
+    app.connect("builder-inited", _started)
     app.connect("config-inited", _scale_substitution)
     app.connect("doctree-resolved", _exec_table)
     app.connect("doctree-read", _drop_noise)

@@ -36,11 +36,24 @@ class claims_summary(nodes.General, nodes.Element):
     pass
 
 
+class results_summary(nodes.General, nodes.Element):
+    pass
+
+
 class ClaimsSummaryDirective(SphinxDirective):
     has_content = False
 
     def run(self):
         return [claims_summary("")]
+
+
+class ResultsSummaryDirective(SphinxDirective):
+    """``results-summary``: the landing page's one-screen summary (:func:`landing_html`)."""
+
+    has_content = False
+
+    def run(self):
+        return [results_summary("")]
 
 
 def _badge(verdict: str) -> str:
@@ -141,45 +154,75 @@ _FILTER_SCRIPT = """
 """
 
 
-def summary_html(tables: list[dict], link) -> str:
-    """The dashboard as HTML: the chapter x verdict matrix (with each chapter's budget against the
-    thesis', seeds and precomputed rows), the filters, one line per claim by chapter, the self-checks
-    apart. ``link(chapter, anchor)`` gives a row's URL or None.
-
-    The matrix counts each chapter's thesis claims computed by this build; rows from precomputed
-    results (which judge the same claims again, at a larger budget) are counted in their own column,
-    not in the verdicts, so no claim is counted twice."""
+def _matrix_html(tables: list[dict], precomputed: bool) -> str:
+    """The chapter x verdict matrix of the rows this build computed (``precomputed=False``, with each
+    chapter's budget, seeds and self-checks) or of the rows from precomputed runs (``True``: only the
+    chapters that have them; each claim there is judged again on larger runs, so the two tables are
+    never added up)."""
     head = "".join(f"<th>{_badge(v)}</th>" for v in VERDICTS)
-    out = ['<div class="claims-summary"><div class="claims-matrix-wrap"><table class="claims-matrix">',
-           "<caption>The thesis' claims by chapter and verdict in this build; budget: the runs' budget as a share "
-           "of the thesis' (per row on the lines below)</caption>",
-           f"<thead><tr><th>chapter (scale)</th>{head}<th>claims</th><th>budget</th><th>seeds</th>"
-           "<th>pre&shy;computed</th></tr></thead><tbody>"]
+    if precomputed:
+        caption = ("Rows judged on precomputed runs (made from the command line, not rerun by this build), by "
+                   "chapter and verdict: the same claims at a larger budget, counted apart")
+    else:
+        caption = ("The thesis' claims by chapter and verdict in this build; budget: the runs' budget as a share "
+                   "of the thesis' (per row on the lines below)")
+    out = ['<div class="claims-matrix-wrap"><table class="claims-matrix'
+           + (' claims-matrix-precomputed' if precomputed else '') + f'"><caption>{caption}</caption>',
+           f"<thead><tr><th>chapter (scale)</th>{head}<th>rows</th><th>budget</th><th>seeds</th></tr></thead><tbody>"]
     totals = dict.fromkeys(VERDICTS, 0)
-    n_pre = 0
+    shown = 0
     for data in tables:
         claims = [r for r in data["claims"] if not _is_check(r)]
-        built = [r for r in claims if not r.get("precomputed")]
-        pre = [r for r in claims if r.get("precomputed")]
-        n_pre += len(pre)
+        rows = [r for r in claims if bool(r.get("precomputed")) == precomputed]
+        if precomputed and not rows:
+            continue
+        shown += 1
         counts = dict.fromkeys(VERDICTS, 0)
-        for row in built:
+        for row in rows:
             counts[row["verdict"]] += 1
             totals[row["verdict"]] += 1
-        checks = len(data["claims"]) - len(claims)
+        checks = 0 if precomputed else len(data["claims"]) - len(claims)
         out.append(f'<tr><th><a href="#{html.escape(_section_id(data["chapter"]))}">'
                    f'{html.escape(_title(data["chapter"]))}</a> ({html.escape(data["scale"])})</th>')
         out += [f'<td class="count{" zero" if not counts[v] else ""}">{counts[v]}</td>' for v in VERDICTS]
-        out.append(f'<td class="count"><span class="claims-total">{len(built)}</span>'
+        out.append(f'<td class="count"><span class="claims-total">{len(rows)}</span>'
                    + (f'<br><small>+{checks} self-check{"s" if checks > 1 else ""}</small>' if checks else "")
-                   + f'</td><td>{html.escape(_budget_text(built))}</td><td>{html.escape(_seeds_text(built))}</td>'
-                   f'<td class="count">{len(pre) if pre else "—"}'
-                   + (f'<br><small>at {html.escape(_budget_text(pre))}</small>' if pre else "") + "</td></tr>")
+                   + f'</td><td>{html.escape(_budget_text(rows))}</td><td>{html.escape(_seeds_text(rows))}</td></tr>')
+    if precomputed and not shown:
+        return ""
     out.append("<tr><th>all chapters</th>" + "".join(f'<td class="count">{totals[v]}</td>' for v in VERDICTS)
                + f'<td class="count"><span class="claims-total">{sum(totals.values())}</span></td><td></td><td></td>'
-               f'<td class="count">{n_pre or "—"}</td></tr></tbody></table></div>')
-    out.append(_machine_html(tables))
-    out.append(build_html(Path(__file__).resolve().parents[2]))
+               "</tr></tbody></table></div>")
+    return "".join(out)
+
+
+def _findings_html(tables: list[dict], link) -> str:
+    """What each chapter found, first: the chapter's own findings box (``chapter_frame.findings_html``:
+    every claim that held or was contradicted as a sentence, then what stayed undecided), linked to the
+    rows in the chapter."""
+    from chapter_frame import findings_html
+
+    out = ['<div class="claims-findings">']
+    for data in tables:
+        out.append(f'<h3 id="{html.escape(_section_id(data["chapter"]))}-found">{html.escape(_title(data["chapter"]))}'
+                   f' <small>({html.escape(data["scale"])} scale)</small></h3>')
+        out.append(findings_html(data, lambda anchor, c=data["chapter"]: link(c, anchor) or "#"))
+    out.append("</div>")
+    return "".join(out)
+
+
+def summary_html(tables: list[dict], link) -> str:
+    """The dashboard as HTML: what each chapter found (in sentences), the chapter x verdict matrix of
+    this build's rows (with each chapter's budget against the thesis' and its seeds), the same matrix
+    for the rows from precomputed runs, the filters, one line per claim by chapter, the self-checks
+    apart, and last the build's commit and the machine's numeric settings. ``link(chapter, anchor)``
+    gives a row's URL or None.
+
+    No claim is counted twice: rows from precomputed results (which judge the same claims again, at a
+    larger budget) have their own matrix, never added to the build's."""
+    out = ['<div class="claims-summary">', '<h3 class="claims-part">What each chapter found</h3>',
+           _findings_html(tables, link), '<h3 class="claims-part">Counts</h3>', _matrix_html(tables, False),
+           _matrix_html(tables, True), '<h3 class="claims-part">Every claim</h3>']
     # the filters
     boxes = "".join(f'<label><input type="checkbox" name="claims-verdict" value="{html.escape(v)}" checked> '
                     f"{_badge(v)}</label>" for v in VERDICTS)
@@ -201,7 +244,61 @@ def summary_html(tables: list[dict], link) -> str:
         out.append('<section class="claims-section"><h3 id="summary-self-checks">Self-checks of this project '
                    '<small>(not claims of the thesis; not counted)</small></h3><ul class="claims-list">'
                    + "".join(_line(d, r, link) for d, r in checks) + "</ul></section>")
+    out.append('<h3 class="claims-part">This build</h3>' + build_html(Path(__file__).resolve().parents[2])
+               + _machine_html(tables))
     out.append(f"<script>{_FILTER_SCRIPT}</script></div>")
+    return "".join(out)
+
+
+#: at most this many findings per chapter on the landing page (the rest: on the chapter's page)
+LANDING_FINDINGS = 3
+
+
+def _short(claim: str) -> str:
+    """A claim without the parenthesis a precomputed row adds to it (its budget is said beside it)."""
+    return re.sub(r" \((precomputed|diagnosis)[^()]*(\([^()]*\)[^()]*)*\)$", "", claim)
+
+
+def landing_html(tables: list[dict], link, chapter_url) -> str:
+    """The landing page's results in one screen: per chapter, its verdict counts (this build's rows;
+    the precomputed rows apart) and up to :data:`LANDING_FINDINGS` of its claims that held or were
+    contradicted, this build's first and the contradicted first, each linked to its row, with a link
+    to the chapter's own findings for the rest. ``link(chapter, anchor)``: a row's URL or None;
+    ``chapter_url(chapter)``: the chapter page's URL or None."""
+    out = ['<div class="results-summary"><ul class="results-chapters">']
+    for data in tables:
+        thesis = [r for r in data["claims"] if not _is_check(r)]
+        if not thesis:
+            continue
+        built = [r for r in thesis if not r.get("precomputed")]
+        pre = [r for r in thesis if r.get("precomputed")]
+
+        def tally(rows):
+            return ", ".join(f"{n} {v}" for v in VERDICTS if (n := sum(r["verdict"] == v for r in rows))) or "none"
+
+        decided = sorted((r for r in thesis if r["verdict"] in ("holds", "contradicted")),
+                         key=lambda r: (bool(r.get("precomputed")), r["verdict"] != "contradicted"))
+        url = chapter_url(data["chapter"])
+        name = html.escape(_title(data["chapter"]))
+        head = f'<a href="{html.escape(url)}">{name}</a>' if url else name
+        counts = f"{len(built)} claims at {html.escape(data['scale'])} scale: {tally(built)}"
+        if pre:
+            counts += f"; {len(pre)} rows on precomputed runs: {tally(pre)}"
+        items = []
+        for r in decided[:LANDING_FINDINGS]:
+            target = link(data["chapter"], r.get("anchor") or "")
+            text = html.escape(_short(r["claim"]))
+            where = (f" <small>(precomputed runs{', ' + html.escape(r['budget']) if r.get('budget') else ''})</small>"
+                     if r.get("precomputed") else "")
+            items.append(f'<li>{_badge(r["verdict"])} ' + (f'<a href="{html.escape(target)}">{text}</a>' if target
+                                                          else text) + f"{where}</li>")
+        more = len(decided) - LANDING_FINDINGS
+        if more > 0 and url:
+            items.append(f'<li class="results-more"><a href="{html.escape(url)}">{more} more on the chapter\'s '
+                         "page</a></li>")
+        out.append(f'<li><strong>{head}</strong> <span class="results-counts">{counts}.</span>'
+                   + (f'<ul>{"".join(items)}</ul>' if items else "") + "</li>")
+    out.append("</ul></div>")
     return "".join(out)
 
 
@@ -257,7 +354,8 @@ def _fill(app, doctree, docname):
     from thesislib.paths import results_dir
 
     nodes_here = list(doctree.findall(claims_summary))
-    if not nodes_here:
+    landing = list(doctree.findall(results_summary))
+    if not nodes_here and not landing:
         return
     folder = results_dir()
     files = sorted(folder.glob("claims_*.json"))
@@ -269,6 +367,15 @@ def _fill(app, doctree, docname):
             return None
         return app.builder.get_relative_uri(docname, pages[chapter]) + "#" + anchor
 
+    def chapter_url(chapter):
+        return app.builder.get_relative_uri(docname, pages[chapter]) if chapter in pages else None
+
+    for node in landing:
+        if not files:
+            node.replace_self(nodes.paragraph(text="This build has no chapter results yet: build the whole book "
+                                                   "(make book) to fill this summary."))
+            continue
+        node.replace_self(nodes.raw("", landing_html(tables, link, chapter_url), format="html"))
     for node in nodes_here:
         if not files:
             node.replace_self(nodes.paragraph(text=f"No chapter has saved its claims in {folder} yet: build the whole "
@@ -306,7 +413,9 @@ class ClaimsDesignsDirective(SphinxDirective):
 
 def setup(app):
     app.add_node(claims_summary)
+    app.add_node(results_summary)
     app.add_directive("claims-summary", ClaimsSummaryDirective)
+    app.add_directive("results-summary", ResultsSummaryDirective)
     app.add_directive("claims-designs", ClaimsDesignsDirective)
     app.connect("doctree-resolved", _fill)
     return {"version": "0.2", "parallel_read_safe": True, "parallel_write_safe": True}

@@ -22,6 +22,7 @@ import shutil
 import subprocess
 import sys
 import threading
+import urllib.parse
 from pathlib import Path
 
 import pytest
@@ -385,9 +386,23 @@ def test_reproduction_page_sums_up_and_links_every_row(server, browser, scale_of
     visit = Visit(browser, server, "book/reproduction")
     page = visit.page
     try:
-        matrix = page.locator("table.claims-matrix")
+        matrix = page.locator("table.claims-matrix:not(.claims-matrix-precomputed)")
         assert matrix.count() == 1, "no chapter x verdict matrix"
         assert matrix.locator("tbody tr").count() == len(CHAPTERS) + 1  # one row per chapter and the total
+        # issue 43: findings first, the counts after them, the precomputed rows' verdicts in a matrix of their
+        # own, the build and the machine's settings last
+        found = page.locator("div.claims-findings")
+        assert found.count() == 1 and found.locator("h3").count() == len(CHAPTERS)
+        assert found.bounding_box()["y"] < matrix.bounding_box()["y"], "the findings do not come first"
+        pre_lines = page.locator("ul.claims-list li.precomputed:not(.self-check)").count()
+        pre_matrix = page.locator("table.claims-matrix-precomputed")
+        if pre_lines:
+            assert int(pre_matrix.locator("tbody tr").last.locator(".claims-total").inner_text()) == pre_lines
+        else:
+            assert pre_matrix.count() == 0
+        machine = page.locator("p.claims-machine")
+        assert machine.bounding_box()["y"] > page.locator("ul.claims-list").last.bounding_box()["y"], (
+            "the machine's settings come before the claims")
         built = page.locator("p.claims-build").inner_text()
         assert re.match(r"This build: (commit [0-9a-f]{12}|a folder that is not a git checkout).*, "
                         r"\d{4}-\d\d-\d\d \d\d:\d\d UTC\.$", built), built
@@ -409,6 +424,7 @@ def test_reproduction_page_sums_up_and_links_every_row(server, browser, scale_of
             in page.inner_text(".claims-filter-count")
         page.check("input[name=claims-verdict][value='holds']")
         hrefs = [links.nth(i).get_attribute("href") for i in range(links.count())]
+        hrefs += found.locator("a").evaluate_all("els => els.map(e => e.getAttribute('href'))")
     finally:
         visit.close()
     seen_pages = set()
@@ -422,6 +438,63 @@ def test_reproduction_page_sums_up_and_links_every_row(server, browser, scale_of
         assert chapter.locator(f"tr[id='{anchor}']").count() == 1, f"{href} leads to no claims row"
         chapter.close()
     assert len(seen_pages) == len(CHAPTERS)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("width", (1280, 390))
+def test_landing_page_sums_up_the_results_in_one_screen(width, server, browser):
+    """Issue 43: the landing page says what the book found, computed, with the reproduction page's counts,
+    each finding linked to its claims row, in about one screen (at most 1.5 screens on a phone)."""
+    visit = Visit(browser, server, "book/intro", width)
+    page = visit.page
+    try:
+        box = page.locator("div.results-summary")
+        assert box.count() == 1, "the landing page has no results summary"
+        lines = box.locator("ul.results-chapters > li")
+        assert lines.count() == len(CHAPTERS)
+        limit = 900 if width > 500 else 1.5 * 900
+        assert box.bounding_box()["height"] <= limit, f"the summary is {box.bounding_box()['height']:.0f} px high"
+        said = {}
+        for i in range(lines.count()):
+            text = lines.nth(i).inner_text()
+            said[text.split(" ")[0]] = int(re.search(r"(\d+) claims at \w+ scale", text).group(1))
+        hrefs = box.locator("a").evaluate_all("els => els.map(e => e.getAttribute('href'))")
+    finally:
+        visit.close()
+    visit = Visit(browser, server, "book/reproduction")
+    try:
+        rows = visit.page.locator("table.claims-matrix:not(.claims-matrix-precomputed) tbody tr")
+        counted = {rows.nth(i).locator("th").inner_text().split(" ")[0]:
+                   int(rows.nth(i).locator(".claims-total").inner_text()) for i in range(rows.count() - 1)}
+    finally:
+        visit.close()
+    assert said == counted, f"the landing page counts {said}, the reproduction page {counted}"
+    assert hrefs, "the summary links to nothing"
+    for href in hrefs:
+        anchor = href.partition("#")[2]
+        chapter = browser.new_page()
+        chapter.goto(urllib.parse.urljoin(f"{server}/book/intro.html", href), wait_until="domcontentloaded")
+        if anchor:
+            assert chapter.locator(f"[id='{anchor}']").count() == 1, f"{href} leads to no claims row"
+        chapter.close()
+
+
+@pytest.mark.slow
+def test_execution_page_says_what_this_build_ran(server, browser):
+    """Issue 43: the execution table said "Method: cache" and "Status: ran" for every chapter; it says
+    whether this build ran each chapter or took it from the cache, and whether it succeeded."""
+    visit = Visit(browser, server, "book/execution")
+    try:
+        heads = visit.page.locator("table thead").first.locator("th").all_inner_texts()
+        assert [h.strip() for h in heads] == ["Document", "Last ran", "This build", "Run Time (s)", "Result"], heads
+        rows = visit.page.locator("table tbody").first.locator("tr")
+        cells = [rows.nth(i).locator("td").all_inner_texts() for i in range(rows.count() - 1)]
+        assert len(cells) == len(CHAPTERS)
+        assert all(c[2].strip() in ("ran it", "from the cache") and c[4].strip() in ("succeeded", "failed")
+                   for c in cells), cells
+        assert rows.last.locator("td").nth(2).inner_text().startswith("ran ")
+    finally:
+        visit.close()
 
 
 @pytest.mark.slow

@@ -101,3 +101,51 @@ def test_chapter_5s_opening_box_names_what_each_study_runs_from_the_plan():
     assert subs["ch5_core_what"].endswith(" on " + " and ".join(st.envs[0] for st in core))
     assert "MAPE-IsoLineDD" not in subs["ch5_core_what"] and "MAPE-IsoLineDD" in subs["ch5_small_what"]
     assert f"{core[0].seeds} seeds" in subs["ch5_core"] and "1 seed," in subs["ch5_small"]
+
+
+def _summary_module():
+    import sys
+
+    sys.modules.setdefault("chapter_frame", frame)  # claims_summary imports it by name, as Sphinx loads both
+    spec = importlib.util.spec_from_file_location("claims_summary", REPO_ROOT / "book" / "_ext" / "claims_summary.py")
+    summary = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(summary)
+    return summary
+
+
+def _tables():
+    ch4 = [_row("holds", "a"), _row("contradicted", "b", precomputed=True), _row("holds", "c", precomputed=True),
+           _row("inconclusive", "d"), _row("holds", "e", kind="self-check")]
+    ch5 = [_row("undecidable", f"u{k}") for k in range(3)] + [_row("contradicted", f"x{k}") for k in range(4)]
+    for k, r in enumerate(ch4 + ch5):
+        r.update(measured=f"m{k}", thesis="t", budget="", seeds="5 seeds")
+    return [{"chapter": "ch4_parameter_manifolds", "scale": "book", "claims": ch4},
+            {"chapter": "ch5_policy_manifold_search", "scale": "book", "claims": ch5}]
+
+
+def test_the_reproduction_page_puts_findings_first_counts_precomputed_apart_and_the_machine_last():
+    """Issue 43: the page opened with tallies and CPU flags; the precomputed rows' verdicts were no tally."""
+    out = _summary_module().summary_html(_tables(), lambda chapter, anchor: f"{chapter}.html#{anchor}")
+    order = [out.index(s) for s in ('class="claims-findings"', 'class="claims-matrix"',
+                                    "claims-matrix-precomputed", 'class="claims-list"', 'class="claims-build"',
+                                    'class="claims-machine"')]
+    assert order == sorted(order), order
+    built, pre = out.split("claims-matrix-precomputed")[0], out.split("claims-matrix-precomputed")[1]
+    pre = pre.split('class="claims-filter"')[0]
+    # the precomputed matrix: ch4 only (1 holds, 1 contradicted), total 2; the build's: ch4 2 rows, ch5 7
+    assert "ch5" not in pre and re.findall(r'claims-total">(\d+)<', pre) == ["2", "2"]
+    assert re.findall(r'claims-total">(\d+)<', built) == ["2", "7", "9"]
+    assert 'href="ch4_parameter_manifolds.html#claim-ch9-b"' in out.split("claims-matrix")[0]  # a finding, linked
+
+
+def test_the_landing_summary_names_the_findings_of_each_chapter_with_links_and_counts():
+    summary = _summary_module()
+    out = summary.landing_html(_tables(), lambda chapter, anchor: f"../{chapter}.html#{anchor}",
+                               lambda chapter: f"../{chapter}.html")
+    ch4, ch5 = out.split('<li><strong>')[1:]
+    assert "2 claims at book scale: 1 holds, 1 inconclusive; 2 rows on precomputed runs: 1 holds, 1 contradicted" in ch4
+    assert re.findall(r"#claim-ch9-(\w+)", ch4) == ["a", "b", "c"]  # this build's first, then contradicted first
+    assert "e" not in re.findall(r"#claim-ch9-(\w+)", out)  # self-checks are not findings
+    assert len(re.findall(r"#claim-ch9-x", ch5)) == summary.LANDING_FINDINGS
+    assert f"{4 - summary.LANDING_FINDINGS} more on the chapter" in ch5
+    assert summary._short("PoMS covers more (precomputed, 100,500 evaluations (5 seeds))") == "PoMS covers more"

@@ -50,7 +50,8 @@ def test_a_run_records_its_provenance_and_summaries_round_trip(tmp_path, capsys)
     # the first summary format (log as rows, values as doubles) reads back the same
     old = tmp_path / "format1.json"
     old.write_text(json.dumps({"format": 1, "provenance": prov, "runs": [
-        {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in r.items() if k not in ("params", "folder")}
+        {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in r.items()
+         if k not in ("params", "folder", "showcase")}
         for r in direct]}))
     (first,), _ = read(old)
     for key in ("cells", "values", "fitness"):

@@ -12,7 +12,8 @@ of :mod:`thesislib.envs.protocol`), never its class name:
 Neither needs a display or OpenGL, so the book renders them on a headless build machine.
 
 * :func:`render_frame` ``(env) -> (H, W, 3) uint8``: the current state.
-* :func:`rollout_frames` runs one policy and keeps a frame every few steps.
+* :func:`rollout_frames` runs one policy and keeps a frame every few steps;
+  :func:`episode_frames` keeps a given number, spread over its whole episode.
 * :func:`draw_strip` lays frames side by side.
 """
 
@@ -24,7 +25,7 @@ from ..envs.registry import env_info, make_env
 from ..plotting import draw_to_array
 from .rollout import rollout
 
-__all__ = ["render_frame", "rollout_frames", "draw_strip"]
+__all__ = ["render_frame", "rollout_frames", "episode_frames", "draw_strip"]
 
 
 def _box2d_axes_limits(env):
@@ -93,6 +94,18 @@ def rollout_frames(name: str, params, every: int = 20, max_frames: int = 8, widt
     frames.append(render_frame(env, width, height))
     evaluation = rollout(env, info, info.policy.check(params))
     return frames, evaluation
+
+
+def episode_frames(name: str, params, n_frames: int = 5, width: int = 200, height: int = 130):
+    """Run the policy ``params`` on ``name`` twice: once for its episode's length, then keeping ``n_frames``
+    frames spread over that episode (the first at the start); returns ``(frames, evaluation)``.
+    Episodes are deterministic, so both runs are the same episode."""
+    if isinstance(n_frames, bool) or not isinstance(n_frames, int) or n_frames < 2:
+        raise ValueError(f"n_frames must be an integer of at least 2; got {n_frames!r}")
+    info = env_info(name)
+    length = rollout(make_env(name), info, info.policy.check(params)).length
+    every = max(1, int(length) // (n_frames - 1))
+    return rollout_frames(name, params, every=every, max_frames=n_frames, width=width, height=height)
 
 
 def draw_strip(ax, frames, title: str = "") -> None:

@@ -102,7 +102,8 @@ def striker_figure(sim2, sim5, displacement, outcome, targets):
     draw_striker(axes[0, 1], sim5)
     axes[0, 1].set_title("5 links: start pose")
     draw_striker(axes[0, 2], sim2, displacement=displacement, puck_path=outcome.path, targets=targets, ghost_steps=6)
-    axes[0, 2].set_title(f"a trial: puck at {outcome.angle:.0f}°, {outcome.distance:.0f} cm; test targets in green")
+    axes[0, 2].set_title(f"2-link trial: puck at {outcome.angle:.0f}°, {outcome.distance:.0f} cm\n"
+                         "test targets in green")
     return fig
 
 

@@ -46,7 +46,7 @@ def _jsonable(summary: dict) -> dict:
     out = {}
     where = f"run {summary.get('env')}/{summary.get('method')}/seed-{summary.get('seed')}"
     for k, v in summary.items():
-        if k in ("params", "folder"):
+        if k in ("params", "folder", "showcase"):  # no parameters in a committed file
             continue
         if k == "values" and _float32_exact(v):  # the shortest decimals that give back the same float32s
             out[k] = [float(str(x)) for x in np.asarray(v, dtype=np.float32).ravel()]

@@ -3,7 +3,8 @@
 A *summary* is a plain dict that the chapter's figures and claims are computed from::
 
     {"method", "env", "seed", "mixing", "variant", "sigma", "scaling", "train", "scale", "log", "cells", "values",
-     "fitness", "timing", "n_cells", "loops", "folder", "reconstruction", "matching", "matching_first_order"}
+     "fitness", "timing", "n_cells", "loops", "folder", "reconstruction", "matching", "matching_first_order",
+     "showcase"}
 
 ``log`` is the run's :class:`~thesislib.qd.core.loop.LogEntry` list as dicts (evaluations,
 coverage, mixing ratio, what each kind of child did, ...); ``train`` the model's training settings
@@ -12,7 +13,9 @@ written before issue 39); ``cells`` / ``values`` / ``fitness`` are the final eli
 ``(n,)``, ``(n, D)``, ``(n,)``; ``reconstruction`` the model's per-loop relative reconstruction errors
 (:attr:`~thesislib.qd.core.retraining.Retraining.history`, empty without a model); ``matching`` the
 per-loop matching factors of ``pinv-matched`` (measured on the decoded steps), ``matching_first_order``
-the first-order ones beside them. :func:`summarise` makes one from a finished
+the first-order ones beside them; ``showcase`` a few elites spread across the final archive with their
+parameters, for pictures of what the run found (:func:`thesislib.qd.core.showcase.showcase`; never written
+to a summary file). :func:`summarise` makes one from a finished
 :class:`~thesislib.qd.core.loop.MapElites` run; :func:`load_run` reads one from a checkpoint folder
 through :func:`thesislib.qd.io.checkpoints.resume` (JSON, ``.npz`` with ``allow_pickle=False``, model
 weights with ``weights_only=True``); :func:`load_runs` reads every run under a folder, which is
@@ -26,6 +29,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..core.showcase import showcase
 from ..methods.config import RunConfig
 from .checkpoints import resume
 
@@ -73,7 +77,7 @@ def summarise(run, scale: str | None = None) -> dict:
             "timing": dict(run.timing), "n_cells": a.descriptor.n_cells, "loops": run.loop, "folder": None,
             "reconstruction": [] if run.retraining is None else [dict(r) for r in run.retraining.history],
             "matching": list(getattr(run.emitter, "factors", [])),
-            "matching_first_order": list(getattr(run.emitter, "first_order", []))}
+            "matching_first_order": list(getattr(run.emitter, "first_order", [])), "showcase": showcase(a)}
 
 
 def run_name(config) -> str:

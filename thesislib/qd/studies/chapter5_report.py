@@ -17,7 +17,8 @@ holds what the notebook does with them:
 * figures (each returns the matplotlib figure): :func:`steps_figure` (Fig. 5.5),
   :func:`coverage_figure` (Fig. 5.3), :func:`reconstruction_figure`, :func:`all_methods_figure`,
   :func:`sweep_figure`, :func:`mixing_figure` (Fig. 5.4), :func:`mixed_figure` (Fig. 5.7),
-  :func:`archives_figure` (Fig. 5.6), :func:`archive_frame`, :func:`quality_figure` (Fig. 5.8),
+  :func:`archives_figure` (Fig. 5.6; maps by :func:`archive_map`), :func:`archive_frame`,
+  :func:`elite_frame` (the gallery of found behaviours), :func:`quality_figure` (Fig. 5.8),
   :func:`precomputed_figure`; :func:`plot_band` draws one curve of them
 * claims: :func:`coverage_rows` (A1, §5.3.3.1, A4), :func:`quality_rows` (Fig. 5.8) and
   :func:`core_rows` (both), for the book's runs and for precomputed ones
@@ -30,12 +31,15 @@ from __future__ import annotations
 import numpy as np
 
 from ... import claims
+from ...evaluation.pictures import draw_strip
 from ...plotting import color, failed_cmap, figure, linestyle
+from ..methods.registry import display_name
 from .stats import curve, mann_whitney, quartiles
 
 __all__ = ["PCT", "Chapter5Runs", "plan_evaluations", "final_coverage", "median", "quartile_text", "median_per_loop",
            "plot_band", "steps_figure", "coverage_figure", "reconstruction_by_loop", "reconstruction_figure",
            "all_methods_figure", "sweep_figure", "mixing_figure", "mixed_figure", "archives_figure", "archive_frame",
+           "archive_map", "archives_text", "elite_frame",
            "qd_logs", "qd_score_curve", "quality_figure", "split_precomputed", "precomputed_summary",
            "precomputed_figure", "fitness_trend", "coverage_rows", "quality_rows", "core_rows",
            "THESIS_LATENT_VS_ISO_P", "LATENT_METHODS", "STRIKERS", "SIMILAR", "THESIS_EVALUATIONS"]
@@ -313,53 +317,178 @@ def mixed_figure(mixed_runs, normal_runs: dict, envs):
     return fig
 
 
-def archives_figure(shown: dict, grid):
-    """Fig. 5.6: final archives coloured by fitness on one scale, empty cells white, cut above the highest
-    filled row.
+def _map_axes(grid, x: int | None, y: int | None) -> tuple[int, int]:
+    """The descriptor dimensions a map draws across and up: by default the last continuous one across,
+    the one before it up."""
+    cont = [i for i, lo in enumerate(grid.lows) if lo is not None]
+    if len(cont) < 2 and (x is None or y is None):
+        raise ValueError(f"a map needs two continuous descriptor dimensions; {grid.names} has {len(cont)}")
+    return (cont[-1] if x is None else x), (cont[-2] if y is None else y)
+
+
+def archive_map(grid, cells, fitness, x: int | None = None, y: int | None = None):
+    """A final archive as a picture over two descriptor dimensions, in the descriptors' units.
 
     Args:
-        shown: ``{method: run}``, each run with its archive's ``cells`` and ``fitness``.
-        grid: the task's :class:`~thesislib.envs.descriptors.GridDescriptor` (2-D).
+        grid: the task's :class:`~thesislib.envs.descriptors.GridDescriptor`.
+        cells: ``(n,)`` the elites' flat cells; fitness: ``(n,)`` their fitness.
+        x, y: the dimensions drawn across and up (default: :func:`_map_axes`).
+
+    Returns:
+        ``(image (bins[y], bins[x]), extent [x_lo, x_hi, y_lo, y_hi], what)``: on a 2-D grid each
+        pixel is its elite's fitness (NaN: empty), ``what`` = ``"fitness"``; on a larger grid each pixel
+        counts the filled cells over the other dimensions (NaN: none), ``what`` names them.
     """
-    fig, axes = figure(1, len(shown), height=3.0, sharey=True)
-    f_all = np.concatenate([r["fitness"] for r in shown.values()])
-    top_row = max(int(np.unravel_index(r["cells"], grid.shape)[0].max()) for r in shown.values()) + 2
-    for ax, (m, r) in zip(axes[0], shown.items()):
-        img = np.full(grid.n_cells, np.nan)
-        img[r["cells"]] = r["fitness"]
-        im = ax.imshow(img.reshape(grid.shape)[: max(top_row, 5)], origin="lower", aspect="auto",
-                       cmap=failed_cmap("viridis", "white"), interpolation="nearest",
-                       vmin=float(f_all.min()), vmax=float(f_all.max()))
-        ax.set_title(f"{m}: {len(r['cells'])} cells")
-        ax.set_xlabel("final ball x bin")
-        ax.grid(False)
-    axes[0, 0].set_ylabel("max ball height bin")
-    fig.colorbar(im, ax=axes[0].tolist(), label="fitness (energy; empty: white)")
+    x, y = _map_axes(grid, x, y)
+    coords = np.unravel_index(np.asarray(cells, dtype=np.int64), grid.shape)
+    img = np.full((grid.bins[y], grid.bins[x]), np.nan)
+    if len(grid.bins) == 2:
+        img[coords[y], coords[x]] = np.asarray(fitness, dtype=np.float64)
+        what = "fitness"
+    else:
+        counts = np.zeros_like(img)
+        np.add.at(counts, (coords[y], coords[x]), 1.0)
+        img = np.where(counts > 0, counts, np.nan)
+        what = "cells filled over " + ", ".join(n for i, n in enumerate(grid.names) if i not in (x, y))
+    extent = [grid.lows[x], grid.highs[x], grid.lows[y], grid.highs[y]]
+    return img, extent, what
+
+
+def _top(grid, cells, y: int) -> float:
+    """The upper edge, in ``grid.names[y]``'s units, of the highest filled row of ``cells`` plus two rows
+    (a map is cut there: the Kicker's ball rarely flies higher than a third of its range)."""
+    rows = np.unravel_index(np.asarray(cells, dtype=np.int64), grid.shape)[y]
+    top = min(int(rows.max()) + 2, grid.bins[y]) if rows.size else grid.bins[y]
+    top = max(top, min(5, grid.bins[y]))
+    return grid.lows[y] + (grid.highs[y] - grid.lows[y]) * top / grid.bins[y]
+
+
+def _draw_map(ax, grid, run, vmin, vmax, y_top=None, cmap=None):
+    img, extent, what = archive_map(grid, run["cells"], run["fitness"])
+    im = ax.imshow(img, origin="lower", aspect="auto", extent=extent, interpolation="nearest",
+                   cmap=cmap or failed_cmap("viridis", "white"), vmin=vmin, vmax=vmax)
+    x, y = _map_axes(grid, None, None)
+    ax.set_xlabel(grid.names[x])
+    ax.set_ylabel(grid.names[y])
+    if y_top is not None:
+        ax.set_ylim(extent[2], y_top)
+    ax.grid(False)
+    return im, what
+
+
+def archives_figure(shown: dict, grids: dict, title: str = ""):
+    """Fig. 5.6: final archives side by side, one row per task and one column per method, in the
+    descriptors' units, empty cells white, each row on one colour scale (fitness on a 2-D grid, the
+    count of filled cells over the other dimensions on a larger one: :func:`archive_map`).
+
+    Args:
+        shown: ``{(env, method): run}``, each run with its archive's ``cells`` and ``fitness``.
+        grids: ``{env: GridDescriptor}``.
+        title: the figure's title (e.g. "kicker-5x, 100,500 evaluations").
+    """
+    envs = list(dict.fromkeys(e for e, _ in shown))
+    methods = list(dict.fromkeys(m for _, m in shown))
+    fig, axes = figure(len(envs), len(methods), width=11, height=2.6 * len(envs) + 0.6, sharey="row")
+    for row, env in enumerate(envs):
+        grid = grids[env]
+        runs = [shown[(env, m)] for m in methods if (env, m) in shown]
+        imgs = [archive_map(grid, r["cells"], r["fitness"])[0] for r in runs]
+        vmin = float(np.nanmin([np.nanmin(i) for i in imgs if np.isfinite(i).any()] or [0.0]))
+        vmax = float(np.nanmax([np.nanmax(i) for i in imgs if np.isfinite(i).any()] or [1.0]))
+        _, y = _map_axes(grid, None, None)
+        y_top = max(_top(grid, r["cells"], y) for r in runs)
+        im, what = None, ""
+        for col, m in enumerate(methods):
+            ax = axes[row, col]
+            if (env, m) not in shown:
+                ax.set_axis_off()
+                continue
+            r = shown[(env, m)]
+            im, what = _draw_map(ax, grid, r, vmin, vmax, y_top)
+            ax.set_title(f"{m}\n{len(r['cells']):,} cells")
+            ax.set_ylabel(f"{env}\n{grid.names[y]}" if not col else "")
+        if im is not None:
+            fig.colorbar(im, ax=axes[row].tolist(), label=what + "\n(empty: white)")
+    if title:
+        fig.suptitle(title)
     return fig
+
+
+def archives_text(shown: dict, grids: dict) -> str:
+    """What :func:`archives_figure`'s maps show, in a sentence per task: each method's cells and how far
+    its elites reach along the two mapped dimensions (the largest value of each, in its units), the
+    method that reaches furthest named.
+
+    Args:
+        shown: ``{(env, method): run}`` with ``cells`` and ``values`` ``(n, D)``.
+        grids: ``{env: GridDescriptor}``.
+    """
+    out = []
+    for env in dict.fromkeys(e for e, _ in shown):
+        grid = grids[env]
+        x, y = _map_axes(grid, None, None)
+        runs = {m: r for (e, m), r in shown.items() if e == env}
+        reach = {m: (np.max(np.asarray(r["values"])[:, x]), np.max(np.asarray(r["values"])[:, y]))
+                 for m, r in runs.items() if len(r["cells"])}
+        if not reach:
+            continue
+        far_x = max(reach, key=lambda m: reach[m][0])
+        far_y = max(reach, key=lambda m: reach[m][1])
+        parts = ", ".join(f"{display_name(m)} {len(r['cells']):,} cells ({grid.names[x]} up to {reach[m][0]:.3g}, "
+                          f"{grid.names[y]} up to {reach[m][1]:.3g})" for m, r in runs.items() if m in reach)
+        out.append(f"On {env}, seed 0's archives hold {parts}: {display_name(far_x)} reaches furthest in "
+                   f"{grid.names[x]} and {display_name(far_y)} in {grid.names[y]}.")
+    return " ".join(out)
 
 
 def archive_frame(loop: int, *, snapshots, grid):
     """One frame of the archive-growth slider: the archive after ``loop`` on the final archive's colour
-    scale and rows.
+    scale and rows, in the descriptors' units.
 
     Args:
         snapshots: ``[(evaluations, cells (n,), fitness (n,)), ...]`` after the initial policies and each loop.
         grid: the task's :class:`~thesislib.envs.descriptors.GridDescriptor` (2-D).
     """
     _, cells_end, fit_end = snapshots[-1]
-    rows_end = int(np.unravel_index(cells_end, grid.shape)[0].max()) + 2
+    _, y = _map_axes(grid, None, None)
     evals, cells, fit = snapshots[loop]
-    img = np.full(grid.n_cells, np.nan)
-    img[cells] = fit
     fig, axes = figure(1, 1, height=2.8)
-    im = axes[0, 0].imshow(img.reshape(grid.shape)[: max(rows_end, 5)], origin="lower", aspect="auto",
-                           cmap=failed_cmap("viridis", "white"), interpolation="nearest",
-                           vmin=float(fit_end.min()), vmax=float(fit_end.max()))
+    im, what = _draw_map(axes[0, 0], grid, {"cells": cells, "fitness": fit}, float(fit_end.min()),
+                         float(fit_end.max()), _top(grid, cells_end, y))
     axes[0, 0].set_title(f"PoMS on the Kicker, loop {loop}: {len(cells)} cells after {evals:,} evaluations")
-    axes[0, 0].set_xlabel("final ball x bin")
-    axes[0, 0].set_ylabel("max ball height bin")
-    axes[0, 0].grid(False)
-    fig.colorbar(im, ax=axes[0, 0], label="fitness (empty: white)")
+    fig.colorbar(im, ax=axes[0, 0], label=what + "\n(empty: white)")
+    return fig
+
+
+def elite_frame(env: str, method: str, pick: int, *, runs: dict, grids: dict, replays: dict):
+    """One frame of the gallery of found behaviours: elite ``pick`` (1: the fittest) of ``method``'s
+    showcase on ``env`` as a film strip of its episode, and where it lies in the final archive.
+
+    Args:
+        runs: ``{(env, method): run}`` with the run's ``showcase`` (:func:`thesislib.qd.core.showcase.showcase`).
+        grids: ``{env: GridDescriptor}``.
+        replays: ``{(env, method, pick): (frames, evaluation)}`` from
+            :func:`thesislib.evaluation.pictures.rollout_frames` of the showcase's parameters.
+    """
+    run, grid = runs[(env, method)], grids[env]
+    frames, ev = replays[(env, method, pick)]
+    shown = run["showcase"]
+    fig, axes = figure(1, 2, width=10, height=2.6, gridspec_kw={"width_ratios": [3, 1]})
+    ax_strip, ax_map = axes[0]
+    cell = int(shown["cells"][pick - 1])
+    draw_strip(ax_strip, frames, f"{env}, {method}: elite {pick} of {len(shown['cells'])} shown, fitness "
+                                 f"{float(shown['fitness'][pick - 1]):.3g}, {ev.length} steps")
+    img = archive_map(grid, run["cells"], run["fitness"])[0]
+    x, y = _map_axes(grid, None, None)
+    _draw_map(ax_map, grid, run, float(np.nanmin(img)), float(np.nanmax(img)), _top(grid, run["cells"], y))
+    c = np.unravel_index(cell, grid.shape)
+    centre = [grid.lows[d] + (c[d] + 0.5) * (grid.highs[d] - grid.lows[d]) / grid.bins[d] for d in (x, y)]
+    others = [np.unravel_index(int(k), grid.shape) for k in shown["cells"]]
+    ax_map.plot([grid.lows[x] + (o[x] + 0.5) * (grid.highs[x] - grid.lows[x]) / grid.bins[x] for o in others],
+                [grid.lows[y] + (o[y] + 0.5) * (grid.highs[y] - grid.lows[y]) / grid.bins[y] for o in others],
+                "o", mfc="none", mec="black", ms=5, lw=0)
+    ax_map.plot(*centre, "o", color="red", ms=7)
+    ax_map.set_title("red: this elite", fontsize="medium")
     return fig
 
 
@@ -379,6 +508,8 @@ def quality_figure(runs: Chapter5Runs, qd_curves: dict, envs, methods):
             axes[1, col].fill_between(grid, lo, hi, color=color(m), alpha=0.15, lw=0)
         axes[0, col].set_title(f"{env}: average fitness")
         axes[1, col].set_title(f"{env}: QD score")
+        axes[0, col].set_ylabel("fitness (energy penalty)")
+        axes[1, col].set_ylabel("sum of shifted fitness")
         axes[1, col].set_xlabel("evaluations")
     fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncols=4)
     return fig
