@@ -204,8 +204,8 @@ def _findings_html(tables: list[dict], link) -> str:
 
     out = ['<div class="claims-findings">']
     for data in tables:
-        out.append(f'<h3 id="{html.escape(_section_id(data["chapter"]))}-found">{html.escape(_title(data["chapter"]))}'
-                   f' <small>({html.escape(data["scale"])} scale)</small></h3>')
+        out.append(f'<h4 id="{html.escape(_section_id(data["chapter"]))}-found">{html.escape(_title(data["chapter"]))}'
+                   f' <small>({html.escape(data["scale"])} scale)</small></h4>')
         out.append(findings_html(data, lambda anchor, c=data["chapter"]: link(c, anchor) or "#"))
     out.append("</div>")
     return "".join(out)

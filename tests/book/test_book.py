@@ -392,7 +392,7 @@ def test_reproduction_page_sums_up_and_links_every_row(server, browser, scale_of
         # issue 43: findings first, the counts after them, the precomputed rows' verdicts in a matrix of their
         # own, the build and the machine's settings last
         found = page.locator("div.claims-findings")
-        assert found.count() == 1 and found.locator("h3").count() == len(CHAPTERS)
+        assert found.count() == 1 and found.locator("h4").count() == len(CHAPTERS)
         assert found.bounding_box()["y"] < matrix.bounding_box()["y"], "the findings do not come first"
         pre_lines = page.locator("ul.claims-list li.precomputed:not(.self-check)").count()
         pre_matrix = page.locator("table.claims-matrix-precomputed")

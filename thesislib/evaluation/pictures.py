@@ -108,8 +108,13 @@ def episode_frames(name: str, params, n_frames: int = 5, width: int = 200, heigh
     return rollout_frames(name, params, every=every, max_frames=n_frames, width=width, height=height)
 
 
-def draw_strip(ax, frames, title: str = "") -> None:
-    """Show ``frames`` side by side on one axis."""
-    ax.imshow(np.concatenate(list(frames), axis=1))
+def draw_strip(ax, frames, title: str = "", vertical: bool = False) -> None:
+    """Show ``frames`` side by side on one axis (``vertical``: one above the other, for wide frames such
+    as the Kicker's), with a white line between two frames."""
+    frames = list(frames)
+    axis = 0 if vertical else 1
+    gap = np.full((2, *frames[0].shape[1:]) if vertical else (frames[0].shape[0], 2, frames[0].shape[2]), 255,
+                  dtype=frames[0].dtype)
+    ax.imshow(np.concatenate([x for f in frames for x in (f, gap)][:-1], axis=axis))
     ax.set_title(title)
     ax.axis("off")

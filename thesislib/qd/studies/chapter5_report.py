@@ -473,11 +473,13 @@ def elite_frame(env: str, method: str, pick: int, *, runs: dict, grids: dict, re
     run, grid = runs[(env, method)], grids[env]
     frames, ev = replays[(env, method, pick)]
     shown = run["showcase"]
-    fig, axes = figure(1, 2, width=10, height=2.6, gridspec_kw={"width_ratios": [3, 1]})
+    fig, axes = figure(1, 2, width=10, height=3.4, gridspec_kw={"width_ratios": [3, 2]})
     ax_strip, ax_map = axes[0]
     cell = int(shown["cells"][pick - 1])
-    draw_strip(ax_strip, frames, f"{env}, {method}: elite {pick} of {len(shown['cells'])} shown, fitness "
-                                 f"{float(shown['fitness'][pick - 1]):.3g}, {ev.length} steps")
+    height, width = frames[0].shape[:2]
+    draw_strip(ax_strip, frames, f"{env}, {method}: elite {pick} of {len(shown['cells'])} shown\nfitness "
+                                 f"{float(shown['fitness'][pick - 1]):.3g}, {ev.length} steps",
+               vertical=width > 2 * height)
     img = archive_map(grid, run["cells"], run["fitness"])[0]
     x, y = _map_axes(grid, None, None)
     _draw_map(ax_map, grid, run, float(np.nanmin(img)), float(np.nanmax(img)), _top(grid, run["cells"], y))
