@@ -62,3 +62,16 @@ def test_archives_text_names_the_method_that_reaches_furthest():
              ("kicker", "mape-iso"): {"cells": np.array([0, 1]), "values": np.array([[6.5, 12.0], [4.1, 11.0]])}}
     text = archives_text(shown, {"kicker": grid})
     assert "PoMS reaches furthest in x" in text and "MAPE-Iso in height" in text and "2 cells" in text
+
+
+def test_episode_frames_spread_over_the_episode_and_show_a_given_view():
+    from thesislib.envs.registry import env_info
+    from thesislib.evaluation.pictures import episode_frames
+
+    params = np.random.default_rng(5).uniform(-1, 1, env_info("kicker").policy.n_params)
+    frames, ev = episode_frames("kicker", params, n_frames=3, width=80, height=40)
+    assert ev.length >= 2 and len(frames) == 3 and all(f.shape == (40, 80, 3) for f in frames)
+    wide, _ = episode_frames("kicker", params, n_frames=3, width=80, height=40, view=((30.0, 70.0), (0.0, 10.0)))
+    assert not np.array_equal(wide[0], frames[0])  # another part of the world
+    with pytest.raises(ValueError, match="n_frames"):
+        episode_frames("kicker", params, n_frames=1)

@@ -213,12 +213,6 @@ class KickerTask(BipedTask):
     #: normalisation limits of the hull's and the ball's absolute x, y (``normalise=True``)
     position_limits = ((0.0, TERRAIN_END), (0.0, 10.0), (0.0, TERRAIN_END), (0.0, 10.0))
 
-    def view_limits(self) -> tuple[tuple[float, float], tuple[float, float]]:
-        """What a picture shows: from 3 m behind the walker's start to the largest final ball x the
-        descriptor bins, from below the ground to 1 m above the highest ball y it bins."""
-        (_, highest_y), (_, furthest_x) = zip(self.descriptor.lows, self.descriptor.highs)
-        return (self.start_x - 3.0, furthest_x), (2.8, highest_y + 1.0)
-
     def add_bodies(self, world, walker) -> None:
         """The ball (:attr:`ball`), and collision filters that let the walker touch it.
 

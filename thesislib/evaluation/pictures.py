@@ -28,7 +28,9 @@ from .rollout import rollout
 __all__ = ["render_frame", "rollout_frames", "episode_frames", "draw_strip"]
 
 
-def _box2d_axes_limits(env):
+def _box2d_axes_limits(env, view=None):
+    if view is not None:
+        return view
     if hasattr(env, "view_limits"):
         return env.view_limits()
     points = np.array([body.position for body in env.world.bodies]).reshape(-1, 2)
@@ -36,10 +38,10 @@ def _box2d_axes_limits(env):
     return (lo[0], hi[0]), (lo[1], hi[1])
 
 
-def _draw_box2d(ax, env) -> None:
+def _draw_box2d(ax, env, view=None) -> None:
     from matplotlib.patches import Circle, Polygon
 
-    (x0, x1), (y0, y1) = _box2d_axes_limits(env)
+    (x0, x1), (y0, y1) = _box2d_axes_limits(env, view)
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal")
@@ -62,17 +64,19 @@ def _draw_box2d(ax, env) -> None:
                 ax.fill([a[0], b[0], b[0], a[0]], [a[1], b[1], -10, -10], color=palette["ground"], lw=0, zorder=1)
 
 
-def render_frame(env, width: int = 320, height: int = 240) -> np.ndarray:
-    """The environment's current state as an ``(height, width, 3)`` uint8 image (see the module docstring)."""
+def render_frame(env, width: int = 320, height: int = 240, view=None) -> np.ndarray:
+    """The environment's current state as an ``(height, width, 3)`` uint8 image (see the module docstring);
+    ``view``: ``((x0, x1), (y0, y1))`` of a Box2D world to show instead of its ``view_limits()``."""
     if callable(getattr(env, "render_rgb", None)):
         return env.render_rgb(width, height)
     if getattr(env, "world", None) is None:
         raise TypeError(f"{type(env).__name__} cannot be drawn: give it a render_rgb(width, height) method "
                         "returning an (height, width, 3) uint8 image, or a Box2D world")
-    return draw_to_array(lambda ax: _draw_box2d(ax, env), width, height)
+    return draw_to_array(lambda ax: _draw_box2d(ax, env, view), width, height)
 
 
-def rollout_frames(name: str, params, every: int = 20, max_frames: int = 8, width: int = 320, height: int = 240):
+def rollout_frames(name: str, params, every: int = 20, max_frames: int = 8, width: int = 320, height: int = 240,
+                   view=None):
     """Run the policy ``params`` on environment ``name``; return ``(frames, evaluation)``.
 
     A frame is kept at the start and every ``every`` steps, at most ``max_frames``.
@@ -86,17 +90,17 @@ def rollout_frames(name: str, params, every: int = 20, max_frames: int = 8, widt
         out = original_step(action)
         inside_reset = getattr(env, "resetting", False) or env.steps <= 0
         if not inside_reset and env.steps % every == 0 and len(frames) < max_frames:
-            frames.append(render_frame(env, width, height))
+            frames.append(render_frame(env, width, height, view))
         return out
 
     env.step = step
     env.reset()
-    frames.append(render_frame(env, width, height))
+    frames.append(render_frame(env, width, height, view))
     evaluation = rollout(env, info, info.policy.check(params))
     return frames, evaluation
 
 
-def episode_frames(name: str, params, n_frames: int = 5, width: int = 200, height: int = 130):
+def episode_frames(name: str, params, n_frames: int = 5, width: int = 200, height: int = 130, view=None):
     """Run the policy ``params`` on ``name`` twice: once for its episode's length, then keeping ``n_frames``
     frames spread over that episode (the first at the start); returns ``(frames, evaluation)``.
     Episodes are deterministic, so both runs are the same episode."""
@@ -105,7 +109,7 @@ def episode_frames(name: str, params, n_frames: int = 5, width: int = 200, heigh
     info = env_info(name)
     length = rollout(make_env(name), info, info.policy.check(params)).length
     every = max(1, int(length) // (n_frames - 1))
-    return rollout_frames(name, params, every=every, max_frames=n_frames, width=width, height=height)
+    return rollout_frames(name, params, every=every, max_frames=n_frames, width=width, height=height, view=view)
 
 
 def draw_strip(ax, frames, title: str = "", vertical: bool = False) -> None:
