@@ -37,17 +37,24 @@ def example_truth(x):
     return np.sin(2 * np.pi * 1.3 * x) + 0.5 * x
 
 
+#: the most points a side a covariance matrix is drawn with (about a panel's width in pixels at the column's size)
+SHOWN_POINTS = 250
+
+
 def covariance_figure(matrices: dict):
     """Fig. 2.5: one heat map per kernel matrix over evenly spaced points on [0, 1], colours 0..1.
 
     Args:
-        matrices: ``{title: (m, m) kernel matrix}``, drawn left to right.
+        matrices: ``{title: (m, m) kernel matrix}``, drawn left to right; a matrix of more than
+            :data:`SHOWN_POINTS` points a side is drawn at every k-th point (a panel has fewer pixels than
+            the thesis' 1000 points, and the full matrix made the picture a 600 kB file).
     """
     cols = 2  # two per row: four titles side by side would run into each other at the column's width
     rows = -(-len(matrices) // cols)
     fig, axes = figure(rows, cols, height=2.7 * rows + 0.3)
     for ax, (name, K) in zip(axes.flat, matrices.items()):
-        im = ax.imshow(K, extent=(0, 1, 1, 0), vmin=0, vmax=1, interpolation="nearest")
+        step = -(-len(K) // SHOWN_POINTS)
+        im = ax.imshow(np.asarray(K)[::step, ::step], extent=(0, 1, 1, 0), vmin=0, vmax=1, interpolation="nearest")
         ax.set_title(name)
         ax.set_xlabel("x'")
         ax.set_ylabel("x")
