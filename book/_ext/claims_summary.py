@@ -281,9 +281,10 @@ def landing_html(tables: list[dict], link, chapter_url) -> str:
         url = chapter_url(data["chapter"])
         name = html.escape(_title(data["chapter"]))
         head = f'<a href="{html.escape(url)}">{name}</a>' if url else name
-        counts = f"{len(built)} claims at {html.escape(data['scale'])} scale: {tally(built)}"
+        plural = "s" if len(built) != 1 else ""
+        counts = f"{len(built)} claim{plural} at {html.escape(data['scale'])} scale: {tally(built)}"
         if pre:
-            counts += f"; {len(pre)} rows on precomputed runs: {tally(pre)}"
+            counts += f"; {len(pre)} row{'s' if len(pre) != 1 else ''} on precomputed runs: {tally(pre)}"
         items = []
         for r in decided[:LANDING_FINDINGS]:
             target = link(data["chapter"], r.get("anchor") or "")

@@ -457,7 +457,7 @@ def test_landing_page_sums_up_the_results_in_one_screen(width, server, browser):
         said = {}
         for i in range(lines.count()):
             text = lines.nth(i).inner_text()
-            said[text.split(" ")[0]] = int(re.search(r"(\d+) claims at \w+ scale", text).group(1))
+            said[text.split(" ")[0]] = int(re.search(r"(\d+) claims? at \w+ scale", text).group(1))
         hrefs = box.locator("a").evaluate_all("els => els.map(e => e.getAttribute('href'))")
     finally:
         visit.close()

@@ -149,3 +149,6 @@ def test_the_landing_summary_names_the_findings_of_each_chapter_with_links_and_c
     assert len(re.findall(r"#claim-ch9-x", ch5)) == summary.LANDING_FINDINGS
     assert f"{4 - summary.LANDING_FINDINGS} more on the chapter" in ch5
     assert summary._short("PoMS covers more (precomputed, 100,500 evaluations (5 seeds))") == "PoMS covers more"
+    one = summary.landing_html([{"chapter": "tutorial_x", "scale": "smoke", "claims": [_row("undecidable", "a")]}],
+                               lambda c, a: None, lambda c: None)
+    assert "1 claim at smoke scale: 1 undecidable." in one
