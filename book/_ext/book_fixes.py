@@ -220,9 +220,10 @@ def _exec_table(app, doctree, docname):
     the chapters' cost lines: a chapter ran now if its cells last ran after this build began), the status
     in words (its emoji is a box where no emoji font is installed), a total row, and a caption that sets
     the total against the 45-minute bound."""
+    from chapter_frame import ran_now
     from myst_nb.sphinx_ import NbMetadataCollector
 
-    started = getattr(app, "_book_fixes_started", 0.0)
+    started = getattr(app, "_chapter_frame_started", 0.0)  # set when the builder starts (chapter_frame)
     for table in list(doctree.findall(nodes.table)):
         thead = next(iter(table.findall(nodes.thead)), None)
         if thead is None or [e.astext() for e in thead.findall(nodes.entry)] != _EXEC_HEADER:
@@ -242,10 +243,9 @@ def _exec_table(app, doctree, docname):
                 if text.astext() in ("\u2705", "\u274c"):
                     text.parent.replace(text, nodes.Text("succeeded" if text.astext() == "\u2705" else "failed"))
             data = NbMetadataCollector.get_exec_data(app.env, entries[0].astext().strip()) or {}
-            ran_now = data.get("method") != "cache" or float(data.get("mtime") or 0) >= started
-            fresh += ran_now
+            fresh += ran_now(data, started)
             for text in list(entries[2].findall(nodes.Text)):
-                text.parent.replace(text, nodes.Text("ran it" if ran_now else "from the cache"))
+                text.parent.replace(text, nodes.Text("ran it" if ran_now(data, started) else "from the cache"))
             try:
                 total += float(entries[3].astext())
             except ValueError:
@@ -265,14 +265,7 @@ def _exec_table(app, doctree, docname):
             f"How long each chapter's cells ran when they last ran: {total / 60:.1f} min in all{against}")))
 
 
-def _started(app):
-    import time
-
-    app._book_fixes_started = time.time()
-
-
 def setup(app):
-    app.connect("builder-inited", _started)
     app.connect("config-inited", _scale_substitution)
     app.connect("doctree-resolved", _exec_table)
     app.connect("doctree-read", _drop_noise)

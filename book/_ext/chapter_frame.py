@@ -72,6 +72,12 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 60:.1f} minutes"
 
 
+def ran_now(exec_data: dict, build_started: float) -> bool:
+    """Whether this build ran a page's cells (not a cache hit): myst-nb's cache mode records both as
+    method "cache", with the time the cells ran, so a run of this build is one after ``build_started``."""
+    return exec_data.get("method") != "cache" or float(exec_data.get("mtime") or 0) >= build_started
+
+
 def cost_text(exec_data: dict | None, scale: str, build_started: float) -> str:
     """The sentence for ``chapter-cost`` from myst-nb's ``exec_data`` of the page (None: not executed);
     ``build_started``: when this build began (a time stamp), to tell a run of this build from a cache hit
@@ -80,7 +86,7 @@ def cost_text(exec_data: dict | None, scale: str, build_started: float) -> str:
         return (f"This build did not execute this page's cells ({scale} scale), so it has no run time for "
                 "them; see the execution statistics page.")
     when = datetime.fromtimestamp(exec_data["mtime"]).strftime("%Y-%m-%d %H:%M") if exec_data.get("mtime") else ""
-    fresh = exec_data.get("method") != "cache" or float(exec_data.get("mtime") or 0) >= build_started
+    fresh = ran_now(exec_data, build_started)
     how = "ran them" if fresh else "took their outputs from its cache (their code has not changed since)"
     state = "" if exec_data.get("succeeded", True) else " and they failed"
     return (f"At {scale} scale its cells took {_duration(float(exec_data['runtime']))} when they last ran"

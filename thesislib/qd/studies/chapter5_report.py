@@ -468,14 +468,13 @@ def elite_frame(env: str, method: str, pick: int, *, runs: dict, grids: dict, re
         runs: ``{(env, method): run}`` with the run's ``showcase`` (:func:`thesislib.qd.core.showcase.showcase`).
         grids: ``{env: GridDescriptor}``.
         replays: ``{(env, method, pick): (frames, evaluation)}`` from
-            :func:`thesislib.evaluation.pictures.rollout_frames` of the showcase's parameters.
+            :func:`thesislib.evaluation.pictures.episode_frames` of the showcase's parameters.
     """
     run, grid = runs[(env, method)], grids[env]
     frames, ev = replays[(env, method, pick)]
     shown = run["showcase"]
     fig, axes = figure(1, 2, width=10, height=3.4, gridspec_kw={"width_ratios": [3, 2]})
     ax_strip, ax_map = axes[0]
-    cell = int(shown["cells"][pick - 1])
     height, width = frames[0].shape[:2]
     draw_strip(ax_strip, frames, f"{env}, {method}: elite {pick} of {len(shown['cells'])} shown\nfitness "
                                  f"{float(shown['fitness'][pick - 1]):.3g}, {ev.length} steps",
@@ -483,13 +482,10 @@ def elite_frame(env: str, method: str, pick: int, *, runs: dict, grids: dict, re
     img = archive_map(grid, run["cells"], run["fitness"])[0]
     x, y = _map_axes(grid, None, None)
     _draw_map(ax_map, grid, run, float(np.nanmin(img)), float(np.nanmax(img)), _top(grid, run["cells"], y))
-    c = np.unravel_index(cell, grid.shape)
-    centre = [grid.lows[d] + (c[d] + 0.5) * (grid.highs[d] - grid.lows[d]) / grid.bins[d] for d in (x, y)]
-    others = [np.unravel_index(int(k), grid.shape) for k in shown["cells"]]
-    ax_map.plot([grid.lows[x] + (o[x] + 0.5) * (grid.highs[x] - grid.lows[x]) / grid.bins[x] for o in others],
-                [grid.lows[y] + (o[y] + 0.5) * (grid.highs[y] - grid.lows[y]) / grid.bins[y] for o in others],
-                "o", mfc="none", mec="black", ms=5, lw=0)
-    ax_map.plot(*centre, "o", color="red", ms=7)
+    coords = np.unravel_index(np.asarray(shown["cells"], dtype=np.int64), grid.shape)
+    centres = [grid.lows[d] + (coords[d] + 0.5) * (grid.highs[d] - grid.lows[d]) / grid.bins[d] for d in (x, y)]
+    ax_map.plot(*centres, "o", mfc="none", mec="black", ms=5, lw=0)
+    ax_map.plot(centres[0][pick - 1], centres[1][pick - 1], "o", color="red", ms=7)
     ax_map.set_title("red: this elite", fontsize="medium")
     return fig
 
