@@ -228,6 +228,39 @@ def test_a_collection_committed_by_two_studies_has_the_same_log_where_both_ran()
             assert longer[:len(log)] == log, f"{name} and {longer_name} differ on {folder}"
 
 
+def test_a_chapter5_run_committed_by_two_files_has_the_same_log_where_both_logged():
+    """Two studies may plan the same run but for its label (``thesis-kicker``'s MAPE-Iso is ``diagnose-shape``'s,
+    issue 41): where two files hold such a run, its archive's size, fitness sum and coverage agree at every
+    evaluation count both logged (a file at loop resolution logs the ends of the loops only). The files
+    were made on different days, commits and runs folders, so this checks that a run is its configuration."""
+    from dataclasses import replace
+
+    #: files whose runs with a model were made by an earlier build of its training, which the later files rerun
+    made_apart = {"kicker-5x.json": "trained with the unfused Adam of before issue 38 (other rounding; "
+                                    "diagnose-control reruns its PoMS)"}
+    logs = {}
+    for path in COMMITTED:
+        jobs = planned_jobs(read(path)[1], file_studies(path))
+        if jobs is None:
+            continue
+        by_name = {run_name(c): replace(c, label="") for c, _ in jobs}
+        for r in read(path)[0]:
+            config = by_name[f"{r['env']}/{r['method']}{'-' + r['variant'] if r['variant'] else ''}/seed-{r['seed']}"]
+            if path.name in made_apart and config.uses_model:
+                continue
+            logs.setdefault(config, []).append((path.name, {e["evaluations"]: (e["size"], e["fitness_sum"],
+                                                                                     e["coverage"]) for e in r["log"]}))
+    pairs = {k: v for k, v in logs.items() if len(v) > 1}
+    if not pairs:
+        pytest.skip("no chapter-5 run is committed by two files")
+    for config, found in pairs.items():
+        for (name, a), (other, b) in zip(found, found[1:]):
+            common = sorted(set(a) & set(b))
+            assert len(common) >= 2, f"{name} and {other} share no logged count on {config.method} seed {config.seed}"
+            assert [a[k] for k in common] == [b[k] for k in common], (
+                f"{name} and {other} differ on {config.env}/{config.method} seed {config.seed}")
+
+
 def test_the_wall_time_of_calls_that_overlap_counts_their_overlap_once():
     from thesislib.qd.io.provenance import wall_seconds
 

@@ -2,14 +2,16 @@
 
 A *summary* is a plain dict that the chapter's figures and claims are computed from::
 
-    {"method", "env", "seed", "mixing", "variant", "sigma", "scaling", "train", "scale", "log", "cells", "values",
-     "fitness", "timing", "n_cells", "loops", "folder", "reconstruction", "matching", "matching_first_order",
-     "showcase"}
+    {"method", "env", "seed", "mixing", "variant", "sigma", "scaling", "train", "initial_add", "scale", "log",
+     "cells", "values", "fitness", "timing", "n_cells", "loops", "folder", "reconstruction", "matching",
+     "matching_first_order", "showcase"}
 
 ``log`` is the run's :class:`~thesislib.qd.core.loop.LogEntry` list as dicts (evaluations,
 coverage, mixing ratio, what each kind of child did, ...); ``train`` the model's training settings
 (:class:`~thesislib.manifold.TrainConfig` as a dict; ``None`` without a model, absent from files
-written before issue 39); ``cells`` / ``values`` / ``fitness`` are the final elites, shapes
+written before issue 39); ``initial_add`` the add condition that kept the initial batch's elites (the
+authors' bookkeeping keeps each cell's first policy; absent from files written before issue 41);
+``cells`` / ``values`` / ``fitness`` are the final elites, shapes
 ``(n,)``, ``(n, D)``, ``(n,)``; ``reconstruction`` the model's per-loop relative reconstruction errors
 (:attr:`~thesislib.qd.core.retraining.Retraining.history`, empty without a model); ``matching`` the
 per-loop matching factors of ``pinv-matched`` (measured on the decoded steps), ``matching_first_order``
@@ -72,6 +74,7 @@ def summarise(run, scale: str | None = None) -> dict:
     a, cfg = run.archive, run.config
     return {"method": cfg.method, "env": cfg.env, "seed": cfg.seed, "mixing": cfg.mixing, "variant": variant(cfg),
             "sigma": cfg.sigma, "scaling": cfg.scaling, "train": dict(vars(cfg.train)) if cfg.uses_model else None,
+            "initial_add": run.initial_add_condition or cfg.add_condition,
             "scale": scale if scale is not None else run.meta.get("scale"), "log": [e.to_dict() for e in run.log],
             "cells": a.cells.copy(), "values": a.values.copy(), "fitness": a.fitness.copy(),
             "timing": dict(run.timing), "n_cells": a.descriptor.n_cells, "loops": run.loop, "folder": None,
