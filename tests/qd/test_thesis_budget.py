@@ -66,6 +66,8 @@ def test_budget_status_names_what_is_missing_and_how_far_the_runs_are():
     status = budget_status(by, ["mape-iso", "dde", "poms"], 5, 1_002_000)
     assert status["missing"] == ["dde", "poms"] and not status["complete"]
     assert status["evaluations"] == 302_000 and status["share"] == pytest.approx(302_000 / 1_002_000)
+    assert status["text"] == ("interim: every run at 302,000 of 1,002,000 evaluations (30%); not yet in the file: "
+                              "DDE (3 of 5 seeds), PoMS (none)")
     full = {m: [_run(m, s, [0.0] * 51) for s in range(5)] for m in ("mape-iso", "dde", "poms")}
     assert budget_status(full, ["mape-iso", "dde", "poms"], 5, 1_002_000)["complete"]
 

@@ -81,12 +81,19 @@ def marks_rows(sources: dict, marks=MARKS) -> list[tuple]:
 def budget_status(by_method: dict, methods, seeds: int, target: int) -> dict:
     """What the file holds against the study's plan: ``{"evaluations": the fewest any run reached,
     "complete": every method has ``seeds`` runs at ``target``, "missing": [methods with fewer runs or
-    none], "share": evaluations / target}``."""
+    none], "held": {method: runs held}, "share": evaluations / target, "text": that in a phrase}``."""
     reached = [r["log"][-1]["evaluations"] for rs in by_method.values() for r in rs]
-    missing = [m for m in methods if len(by_method.get(m, [])) < seeds]
+    held = {m: len(by_method.get(m, [])) for m in methods}
+    missing = [m for m in methods if held[m] < seeds]
     least = min(reached) if reached else 0
-    return {"evaluations": least, "complete": not missing and least >= target, "missing": missing,
-            "share": least / target}
+    complete = not missing and least >= target
+    lacking = ", ".join(f"{display_name(m)} ({held[m]} of {seeds} seeds)" if held[m] else f"{display_name(m)} (none)"
+                        for m in missing)
+    text = ("complete: every run at the thesis' budget" if complete else
+            f"interim: every run at {least:,} of {target:,} evaluations ({least / target:.0%})"
+            + (f"; not yet in the file: {lacking}" if missing else ""))
+    return {"evaluations": least, "complete": complete, "missing": missing, "held": held, "share": least / target,
+            "text": text}
 
 
 def reading_text(by_method: dict, marks=MARKS) -> str:
