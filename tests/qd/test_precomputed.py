@@ -56,7 +56,7 @@ def test_a_run_records_its_provenance_and_summaries_round_trip(tmp_path, capsys)
     (first,), _ = read(old)
     for key in ("cells", "values", "fitness"):
         np.testing.assert_array_equal(first[key], got[0][key])
-    assert first["log"] == got[0]["log"] and json.loads(out.read_text())["format"] == 2
+    assert first["log"] == got[0]["log"] and json.loads(out.read_text())["format"] == 3
     (config, loops), = chapter5_jobs(select(chapter5_plan("smoke"), ["param-noise"], 2))
     assert got[0]["log"][-1]["evaluations"] == config.n_init + config.batch_size * config.iterations_per_loop * loops
 
@@ -174,16 +174,18 @@ def test_committed_chapter4_studies_match_their_provenance(path):
 
 @pytest.mark.slow
 def test_runs_whose_behaviour_values_are_not_float32s_round_trip_exactly(tmp_path):
-    """The Walker's descriptor (means of float32 positions) and the Panda's are doubles: format 2 stores
-    them as they are, and every field of every run reads back as load_runs gives it."""
+    """The Walker's descriptor (means of float32 positions) and the Panda's are doubles: format 3 stores
+    them as float64 bytes (the Box2D tasks' as float32 bytes), and every field of every run reads back as
+    load_runs gives it."""
     import math
 
     runs = tmp_path / "runs"
     assert main(["chapter5", "--scale", "smoke", "--study", "pairs", "--out", str(runs), "--run"]) == 0
     out = tmp_path / "pairs.json"
     assert main(["summarise", "--runs", str(runs), "--out", str(out)]) == 0
-    stored = {(r["env"], r["method"]): "values_float32" in r for r in json.loads(out.read_text())["runs"]}
-    assert stored[("walker", "mape-iso")] is False  # the Walker's values are doubles, stored as such
+    stored = {(r["env"], r["method"]): r["encoded"] for r in json.loads(out.read_text())["runs"]}
+    assert stored[("walker", "mape-iso")]["values"][0] == "<f8"  # the Walker's values are doubles, stored as such
+    assert stored[("panda", "mape-iso")]["fitness"][0] == "<f8"
     got, _ = read(out)
     direct = {(r["env"], r["method"]): r for r in load_runs(runs)}
 
@@ -202,6 +204,35 @@ def test_runs_whose_behaviour_values_are_not_float32s_round_trip_exactly(tmp_pat
             assert r[key].dtype == np.asarray(d[key]).dtype and r[key].shape == np.shape(d[key]), (r["env"], key)
             np.testing.assert_array_equal(r[key], d[key])
         assert same(r["log"], d["log"]), r["env"]
+
+
+def test_format_3_stores_the_final_elites_as_their_bytes_and_refuses_other_dtypes(tmp_path):
+    """The final archive's fitness and values as base64 of their bytes: the same arrays back, about half the
+    size of format 2's decimals; an encoded field that names another dtype, or whose bytes do not fit its
+    shape, is refused by name."""
+    from thesislib.qd.io import precomputed
+
+    rng = np.random.default_rng(3)
+    fitness = -rng.uniform(1e4, 4e4, 5000)  # the Kicker's energies: 17 significant digits as decimals
+    values = rng.uniform(0, 60, (5000, 2)).astype(np.float32).astype(np.float64)
+    summary = {"env": "kicker", "method": "mape-iso", "seed": 0, "cells": np.arange(5000), "values": values,
+               "fitness": fitness, "log": [{"evaluations": 1, "coverage": 0.5}]}
+    stored = precomputed._jsonable(summary)
+    assert stored["encoded"] == {"values": ["<f4", [5000, 2]], "fitness": ["<f8", [5000]]}
+    decimals = len(json.dumps([float(str(x)) for x in values.astype(np.float32).ravel()])) + len(json.dumps(
+        fitness.tolist()))
+    assert len(stored["values"]) + len(stored["fitness"]) < 0.6 * decimals
+    back = precomputed._expanded(json.loads(json.dumps(stored)), 3)
+    np.testing.assert_array_equal(back["fitness"], fitness)
+    np.testing.assert_array_equal(back["values"], values)
+    bad = json.loads(json.dumps(stored))
+    bad["encoded"]["fitness"] = ["|O", [5000]]
+    with pytest.raises(ValueError, match="dtype must be one of <f8, <f4; got '|O'"):
+        precomputed._expanded(bad, 3)
+    short = json.loads(json.dumps(stored))
+    short["encoded"]["fitness"] = ["<f8", [5001]]
+    with pytest.raises(ValueError, match=r"shape \[5001\] and dtype <f8 holds 40000 bytes"):
+        precomputed._expanded(short, 3)
 
 
 def test_a_collection_committed_by_two_studies_has_the_same_log_where_both_ran():

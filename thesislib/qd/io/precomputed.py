@@ -13,6 +13,7 @@ provenance; the book shows such files labelled as precomputed.
 
 from __future__ import annotations
 
+import base64
 import datetime as _dt
 import json
 from pathlib import Path
@@ -28,11 +29,17 @@ __all__ = ["SUMMARY_FORMAT", "RESOLUTIONS", "write", "read", "missing_runs", "fi
 
 #: chapter-5 summary files: 2 stores each run's log by column and, where every behaviour value is a
 #: float32 (the Box2D tasks' positions), those values as the shortest decimals of their float32s (exact;
-#: flagged per run), a quarter smaller than format 1; :func:`read` reads both. Either may carry
-#: ``"missing"`` (a study made in parts) and ``"studies"`` (some studies of its folder's plan); files
-#: since issue 41 say their logs' ``"resolution"`` (``iteration``, or ``loop``: a row per loop)
-SUMMARY_FORMAT = 2
-_SUMMARY_READS = (FORMAT, SUMMARY_FORMAT)
+#: flagged per run), a quarter smaller than format 1. 3 (issue 41: 15 runs of 10^6 evaluations, whose
+#: final archives are most of a file) stores the final elites' ``fitness`` and ``values`` as the
+#: base64 of their little-endian bytes (float64; the values as float32 where every one is a float32),
+#: named with dtype and shape under ``"encoded"`` per run: the same numbers, exactly, at about half the
+#: size of their decimals. :func:`read` reads all three. Any may carry ``"missing"`` (a study made in
+#: parts) and ``"studies"`` (some studies of its folder's plan); files since issue 41 say their logs'
+#: ``"resolution"`` (``iteration``, or ``loop``: a row per loop)
+SUMMARY_FORMAT = 3
+_SUMMARY_READS = (FORMAT, 2, SUMMARY_FORMAT)
+#: the dtypes format 3 may name for an encoded array (little-endian; nothing else is ever decoded)
+_ENCODED_DTYPES = ("<f8", "<f4")
 
 
 def _float32_exact(values: np.ndarray) -> bool:
@@ -41,16 +48,34 @@ def _float32_exact(values: np.ndarray) -> bool:
     return bool(np.array_equal(v.astype(np.float32).astype(np.float64), v, equal_nan=True))
 
 
+def _encode(values, dtype: str) -> tuple[str, list]:
+    """``(base64 of the little-endian bytes, [dtype, shape])`` of an array (exact: the bytes themselves)."""
+    array = np.ascontiguousarray(np.asarray(values, dtype=np.float64).astype(dtype, copy=False))
+    return base64.b64encode(array.tobytes()).decode("ascii"), [dtype, list(array.shape)]
+
+
+def _decode(text: str, spec) -> np.ndarray:
+    """:func:`_encode`'s array back, as float64 (a float32 widened exactly); a dtype other than
+    :data:`_ENCODED_DTYPES` or a size that does not fit the shape is a ``ValueError``."""
+    dtype, shape = spec
+    if dtype not in _ENCODED_DTYPES:
+        raise ValueError(f"an encoded array's dtype must be one of {', '.join(_ENCODED_DTYPES)}; got {dtype!r}")
+    raw = base64.b64decode(text.encode("ascii"), validate=True)
+    count = int(np.prod(shape, dtype=np.int64))
+    if len(raw) != count * np.dtype(dtype).itemsize:
+        raise ValueError(f"an encoded array of shape {shape} and dtype {dtype} holds {len(raw)} bytes")
+    return np.frombuffer(raw, dtype=dtype).astype(np.float64).reshape(shape)
+
+
 def _jsonable(summary: dict) -> dict:
-    """One run's summary as format 2 stores it (see :data:`SUMMARY_FORMAT`)."""
-    out = {}
+    """One run's summary as format 3 stores it (see :data:`SUMMARY_FORMAT`)."""
+    out, encoded = {}, {}
     where = f"run {summary.get('env')}/{summary.get('method')}/seed-{summary.get('seed')}"
     for k, v in summary.items():
         if k in ("params", "folder", "showcase"):  # no parameters in a committed file
             continue
-        if k == "values" and _float32_exact(v):  # the shortest decimals that give back the same float32s
-            out[k] = [float(str(x)) for x in np.asarray(v, dtype=np.float32).ravel()]
-            out["values_float32"] = list(np.shape(v))  # the shape, and that they are float32s
+        if k in ("values", "fitness"):  # the bytes, not their decimals
+            out[k], encoded[k] = _encode(v, "<f4" if k == "values" and _float32_exact(v) else "<f8")
         elif k == "log":  # by column: the field names once, not once per iteration
             keys = list(v[0]) if v else []
             if any(list(e) != keys for e in v):
@@ -59,6 +84,8 @@ def _jsonable(summary: dict) -> dict:
                                                 else [e[key] for e in v] for key in keys]}
         else:
             out[k] = v.tolist() if isinstance(v, np.ndarray) else v
+    if encoded:
+        out["encoded"] = encoded
     return out
 
 
@@ -89,8 +116,10 @@ def _expanded(run: dict, fmt: int) -> dict:
         if len({len(column) for column in log["data"]}) > 1 or len(log["data"]) != len(log["columns"]):
             raise ValueError(f"its log has columns {log['columns']} of unequal lengths")
         run["log"] = [dict(zip(log["columns"], row)) for row in zip(*log["data"])]
+    encoded = run.pop("encoded", {}) if fmt >= 3 else {}
     for key in ("cells", "values", "fitness"):
-        run[key] = np.asarray(run[key], dtype=np.int64 if key == "cells" else np.float64)
+        run[key] = (_decode(run[key], encoded[key]) if key in encoded else
+                    np.asarray(run[key], dtype=np.int64 if key == "cells" else np.float64))
     shape = run.pop("values_float32", None)
     if shape is not None:  # shortest decimals of float32s: back to the same float32s, then the doubles they were
         run["values"] = run["values"].astype(np.float32).astype(np.float64).reshape(shape)
