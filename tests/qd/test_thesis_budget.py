@@ -7,6 +7,7 @@ import pytest
 import thesislib  # noqa: F401  (the numeric pins before numpy's first use)
 from thesislib.plotting import apply_style, title_overlaps
 from thesislib.qd.studies.thesis_budget import (
+    at_common_budget,
     budget_status,
     coverage_at,
     marks_rows,
@@ -87,3 +88,11 @@ def test_the_figure_draws_every_source_without_overlapping_labels():
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert labels == ["PoMS", "DDE", "MAPE-Iso", "thesis-kicker (3 seeds)", "kicker-5x (2 seeds)"]
     plt.close(fig)
+
+
+def test_rows_compare_runs_at_the_evaluations_all_of_them_reached():
+    by = {"poms": [_run("poms", 0, [0.0, 0.1, 0.2, 0.3])], "mape-iso": [_run("mape-iso", 0, [0.0, 0.1, 0.15])]}
+    cut, least = at_common_budget(by)
+    assert least == 42_000
+    assert [len(r["log"]) for rs in cut.values() for r in rs] == [3, 3]
+    assert len(by["poms"][0]["log"]) == 4  # the runs given are left as they are

@@ -18,8 +18,8 @@ from ...plotting import color, figure
 from ..methods.registry import display_name
 from .stats import curve, quartiles
 
-__all__ = ["THESIS_FILE", "MARKS", "paired_by_seed", "coverage_at", "marks_rows", "budget_status", "reading_text",
-           "thesis_budget_figure"]
+__all__ = ["THESIS_FILE", "MARKS", "paired_by_seed", "coverage_at", "at_common_budget", "marks_rows", "budget_status",
+           "reading_text", "thesis_budget_figure"]
 
 #: the stem of the study's committed file in ``book/precomputed/``
 THESIS_FILE = "thesis-kicker"
@@ -57,6 +57,15 @@ def coverage_at(runs, evaluations: int) -> tuple[list[float], int | None]:
         values.append(100 * entry["coverage"])
         reached.append(entry["evaluations"])
     return values, (max(reached) if reached else None)
+
+
+def at_common_budget(by_method: dict) -> tuple[dict, int]:
+    """``({method: runs}, evaluations)``: every run's log cut at the fewest evaluations any run reached,
+    so that rows judged on final values compare the runs at one budget (a file written with
+    ``summarise --loops N`` may hold runs that went further). The final archives are left as they are."""
+    least = min((r["log"][-1]["evaluations"] for rs in by_method.values() for r in rs), default=0)
+    return ({m: [dict(r, log=[e for e in r["log"] if e["evaluations"] <= least]) for r in rs]
+             for m, rs in by_method.items()}, least)
 
 
 def marks_rows(sources: dict, marks=MARKS) -> list[tuple]:
