@@ -446,3 +446,20 @@ def test_a_shown_command_hides_the_folders_of_the_machine_that_ran_it():
         "python -m thesislib chapter5 --out RUNS --run"
     assert shown_command({"command": "python -m thesislib summarise --runs=/x/k5 --out book/precomputed/k.json"}) == \
         "python -m thesislib summarise --runs RUNS --out book/precomputed/k.json"
+
+
+def test_a_files_calls_are_shown_without_the_machines_folders():
+    from thesislib.qd.io.provenance import CALLS_COLUMNS, calls_rows
+
+    calls = [{"command": "python -m thesislib chapter5 --study thesis-kicker --out /work/runs/tk --run",
+              "commit": "268f6188d571e75076f674b4558041e54fe03949", "started": "2026-12-25T01:51:31+00:00",
+              "wall_seconds": 11004.1, "machine": {"host": "vm", "cpus": 2}},
+             {"command": "python -m thesislib summarise --runs /work/runs/tk --out book/precomputed/x.json",
+              "commit": "b409c07", "started": "2026-12-25T05:00:00+00:00", "wall_seconds": 90.0,
+              "machine": {"host": "vm", "cpus": 2}}]
+    rows = calls_rows(calls)
+    assert len(CALLS_COLUMNS) == len(rows[0]) == 6
+    assert rows[0] == (0, "python -m thesislib chapter5 --study thesis-kicker --out RUNS --run", "268f6188d571",
+                       "2026-12-25T01:51:31+00:00", "3.1 h", "vm, 2 CPUs")
+    assert rows[1][1] == "python -m thesislib summarise --runs RUNS --out book/precomputed/x.json"
+    assert rows[1][4] == "0.03 h"  # two decimals below an hour

@@ -35,7 +35,7 @@ from ...paths import REPO_ROOT
 
 __all__ = ["PROVENANCE", "FORMAT", "PrecomputedError", "machine", "settings_differ", "commit", "Call", "CALL_STATES",
            "HEARTBEAT_SECONDS", "heartbeat_seconds", "record_call", "wall_seconds", "check_provenance",
-           "load_checked", "shown_command", "folder_provenance", "union_of_calls"]
+           "load_checked", "shown_command", "CALLS_COLUMNS", "calls_rows", "folder_provenance", "union_of_calls"]
 
 
 PROVENANCE = "provenance.json"
@@ -271,6 +271,19 @@ def shown_command(call: dict) -> str:
     (``--out`` of a run, ``--runs``) become ``RUNS``, so a page never prints another machine's paths
     (``--out`` naming the summary file, ``*.json``, stays)."""
     return re.sub(r"(--(?:out|runs))[ =](?!\S+\.json\b)\S+", r"\1 RUNS", call["command"])
+
+
+#: the columns of :func:`calls_rows`
+CALLS_COLUMNS = ("call", "command", "commit", "started", "wall time", "machine")
+
+
+def calls_rows(calls) -> list[tuple]:
+    """A file's recorded calls as the rows of a table of :data:`CALLS_COLUMNS`: the command as a reader is
+    shown it (:func:`shown_command`), the commit's first 12 digits, the start, the wall time in hours (two
+    decimals below an hour) and the machine's host and CPUs, in the order given."""
+    return [(i, shown_command(c), c["commit"][:12], c["started"],
+             f"{c['wall_seconds'] / 3600:.{2 if c['wall_seconds'] < 3600 else 1}f} h",
+             f"{c['machine']['host']}, {c['machine']['cpus']} CPUs") for i, c in enumerate(calls)]
 
 
 
