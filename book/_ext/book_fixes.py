@@ -27,6 +27,7 @@ from sphinx.util.docutils import SphinxDirective
 from thesislib import scale as _scale
 from thesislib.informed.experiment import budget as ch3_budget
 from thesislib.paths import REPO_ROOT as REPO
+from thesislib.qd.io.precomputed import missing_runs
 from thesislib.qd.io.precomputed import read as read_precomputed
 from thesislib.qd.studies.chapter4 import collection_budget
 from thesislib.qd.studies.chapter4_files import read_partial as read_ch4
@@ -194,7 +195,9 @@ def caption_substitutions(scale: str | None = None, runs: str = "") -> dict[str,
     for f in files:
         runs_f, prov = read_precomputed(f)
         evals = sorted({r["log"][-1]["evaluations"] for r in runs_f})
-        pre.append(f"{f.name}: {_seeds(prov['seeds'])}, {' / '.join(map(_n, evals))} evaluations per run")
+        missing = missing_runs(f)  # a study made in parts: how much of it the file holds
+        held = f" ({len(runs_f)} of its plan's {len(runs_f) + len(missing)} runs)" if missing else ""
+        pre.append(f"{f.name}: {_seeds(prov['seeds'])}, {' / '.join(map(_n, evals))} evaluations per run{held}")
     subs["ch5_precomputed"] = ("; ".join(pre) + f" ({thesis5})") if pre else "none committed"
     if runs:
         subs["ch5_core"] = subs["ch5_small"] = "runs read from THESISLIB_RUNS (their budgets and seeds: see the tables)"
