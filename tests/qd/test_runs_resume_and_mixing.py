@@ -35,6 +35,40 @@ def test_a_killed_and_resumed_run_equals_an_uninterrupted_one(tmp_path, method):
     assert not any("loop-0001" in p.name for p in tmp_path.iterdir())
 
 
+@pytest.mark.parametrize("bookkeeping", ["book", "authors"])
+def test_a_run_killed_in_the_middle_of_a_fit_resumes_it_to_the_same_run(tmp_path, monkeypatch, bookkeeping):
+    """Issue 41: a fit saves its state into the run's folder as it goes (here after every epoch); a run
+    killed in loop 2's fit resumes from loop 1's checkpoint, makes loop 2's children again, finds its fit's
+    state and goes on with it: the run an uninterrupted one is, and the fit's file is gone at the end."""
+    from thesislib.manifold import FitCheckpoint
+    from thesislib.qd.io import checkpoints
+
+    train = TrainConfig(lr=1e-3, max_epochs=12, min_epochs=10, window=3)
+    cfg = RunConfig(**{**TINY, "train": train}, **MODEL, method="poms", seed=4, bookkeeping=bookkeeping)
+    whole = make_run(cfg).run_loops(2)
+    monkeypatch.setattr(checkpoints, "FIT_SAVE_SECONDS", 0.0)
+    original, saved = FitCheckpoint.save, []
+
+    def save(self, state):  # the fits of loops 0 and 1 save 12 states each; stop in loop 2's, after its 5th
+        original(self, state)
+        saved.append(state["epoch"])
+        if len(saved) == 12 + 12 + 5:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(FitCheckpoint, "save", save)
+    with pytest.raises(KeyboardInterrupt):
+        run_loops(make_run(cfg), 2, tmp_path)
+    assert (tmp_path / "fit.pt").exists() and resume(tmp_path).loop == 1
+    resumed_from = len(saved)
+    resumed = run_loops(resume(tmp_path, expect=cfg), 2, tmp_path)
+    assert saved[resumed_from] == 6  # loop 2's fit went on from its 5th epoch
+    _same(whole, resumed)
+    for a, b in zip(whole.retraining.model.state_dict().values(), resumed.retraining.model.state_dict().values()):
+        assert a.equal(b)
+    assert whole.retraining.history == resumed.retraining.history
+    assert not (tmp_path / "fit.pt").exists()
+
+
 def test_a_run_chooses_its_engine_and_may_resume_on_another(tmp_path):
     """RunConfig.engine (issue 42): the engines give the same bits, so a run checkpointed on one resumes
     on another to the archive of an uninterrupted run; the checkpoint records the engine last used."""

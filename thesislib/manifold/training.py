@@ -21,6 +21,7 @@ import numpy as np
 import torch
 
 from ..seeding import seeded_torch, torch_generator
+from .fit_checkpoint import FitCheckpoint
 
 __all__ = ["TrainConfig", "TrainHistory", "train"]
 
@@ -80,12 +81,16 @@ def _split(n: int, fraction: float) -> tuple[np.ndarray, np.ndarray]:
     return np.arange(n_test, n), np.arange(n_test)
 
 
-def train(model: torch.nn.Module, X, config: TrainConfig = TrainConfig(), order=None) -> TrainHistory:
+def train(model: torch.nn.Module, X, config: TrainConfig = TrainConfig(), order=None,
+          checkpoint: FitCheckpoint | None = None) -> TrainHistory:
     """Fit ``model`` on the collection ``X`` (N, P); returns the loss history.
 
     Args:
         order: optional ``(N,)`` keys to sort ``X`` by (e.g. archive ``ids``); the first
             ``test_fraction`` in that order are held out (without ``order``: the first rows of ``X``).
+        checkpoint: optional :class:`~thesislib.manifold.fit_checkpoint.FitCheckpoint`: the fit saves
+            its state there as it goes and, started again on the same data, configuration and
+            starting weights, goes on from it (the same result as without the interruption).
     """
     X = np.asarray(X, dtype=np.float32)
     if order is not None:
@@ -97,15 +102,31 @@ def train(model: torch.nn.Module, X, config: TrainConfig = TrainConfig(), order=
     noise_seed = int(torch.randint(0, 2**31 - 1, (1,), generator=gen))  # the VAE's sampling noise
     opt = torch.optim.Adam(model.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8, fused=True)
     hist = TrainHistory()
+    key = FitCheckpoint.key(model, X, config) if checkpoint is not None else ""
+    saved = checkpoint.load(key) if checkpoint is not None else None
+    if saved is not None:  # the same fit, interrupted: its state at the end of epoch saved["epoch"] - 1
+        model.load_state_dict(saved["model"])
+        opt.load_state_dict(saved["optimizer"])
+        gen.set_state(saved["generator"])
+        hist.train, hist.test = list(saved["train"]), list(saved["test"])
     with seeded_torch(noise_seed):  # torch's global generator, restored after (randn_like has no generator)
-        _epochs(model, Xtr, Xte, config, gen, opt, hist)
+        if saved is not None:
+            torch.set_rng_state(saved["torch_rng"])
+        _epochs(model, Xtr, Xte, config, gen, opt, hist, 0 if saved is None else int(saved["epoch"]),
+                None if checkpoint is None else (checkpoint, key))
+    if checkpoint is not None:
+        checkpoint.clear()
     model.eval()
     return hist
 
 
-def _epochs(model, Xtr, Xte, config: TrainConfig, gen, opt, hist: TrainHistory) -> None:
-    """The epochs of :func:`train` with the stopping rule, appending to ``hist``."""
-    for epoch in range(config.max_epochs):
+def _epochs(model, Xtr, Xte, config: TrainConfig, gen, opt, hist: TrainHistory, start: int = 0,
+            saving: tuple[FitCheckpoint, str] | None = None) -> None:
+    """The epochs ``start``, ``start + 1``, ... of :func:`train` with the stopping rule, appending to ``hist``;
+    with ``saving`` ``(checkpoint, key)``, the state after an epoch whenever the checkpoint is due."""
+    if saving is not None:
+        saving[0].start()
+    for epoch in range(start, config.max_epochs):
         model.train()
         perm = torch.randperm(Xtr.shape[0], generator=gen)
         total, count = 0.0, 0
@@ -126,3 +147,7 @@ def _epochs(model, Xtr, Xte, config: TrainConfig, gen, opt, hist: TrainHistory) 
                 if _slope(hist.test[-config.window :]) > config.slope_tol:
                     hist.stopped_early = True
                     break
+        if saving is not None and saving[0].due():
+            saving[0].save({"key": saving[1], "epoch": epoch + 1, "model": model.state_dict(),
+                            "optimizer": opt.state_dict(), "generator": gen.get_state(),
+                            "torch_rng": torch.get_rng_state(), "train": list(hist.train), "test": list(hist.test)})

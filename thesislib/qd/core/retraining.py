@@ -47,7 +47,7 @@ from dataclasses import replace
 import numpy as np
 import torch
 
-from ...manifold import TrainConfig, train
+from ...manifold import FitCheckpoint, TrainConfig, train
 from ...seeding import seed_sequence
 from .archive import AddStatus
 
@@ -86,6 +86,9 @@ class Retraining:
         #: ``authors`` bookkeeping: ``(N, P)`` the training dataset (see the module docstring)
         self.dataset: np.ndarray | None = None
         self.history: list[dict] = []  # one row per fit (see the module docstring)
+        #: where a fit saves its state as it goes (a run's checkpoint folder sets it: a fit of hours that
+        #: outlasts its process goes on from there; :class:`~thesislib.manifold.FitCheckpoint`), or ``None``
+        self.fit_checkpoint: FitCheckpoint | None = None
         self.dtype = next(itertools.chain(model.parameters(), model.buffers())).dtype  # float32 AE, float64 PCA
 
     def _tensor(self, X) -> torch.Tensor:
@@ -115,7 +118,8 @@ class Retraining:
         if hasattr(self.model, "fit"):
             self.model.fit(data, allow_fewer=True)  # early collections may hold fewer policies than M
         else:
-            epochs = train(self.model, data, self.loop_train_config(loop), order=order).epochs
+            epochs = train(self.model, data, self.loop_train_config(loop), order=order,
+                           checkpoint=self.fit_checkpoint).epochs
         errors = self.reconstruction_errors(X)
         if self.bookkeeping == "book" or not self.history:
             self.errors = errors

@@ -13,7 +13,9 @@ interrupt), ``state.json`` names a complete set of files. SIGINT and SIGTERM
 that arrive while a checkpoint is written wait until it is complete
 (:func:`thesislib.interrupts.deferred_interrupts`). :func:`resume` continues the run; the result
 equals an uninterrupted run with the same seed; :func:`run_loops` runs a run's
-loops with a checkpoint after each. Every file goes through the library's one
+loops with a checkpoint after each, and lets its model's fits save their state into
+the folder as they go (``fit.pt``, :class:`thesislib.manifold.FitCheckpoint`), so
+that a run killed in the middle of a fit of hours goes on with it. Every file goes through the library's one
 atomic writer, :func:`thesislib.files.atomic_write`.
 """
 
@@ -29,12 +31,14 @@ import torch
 
 from ...files import atomic_write, atomic_write_text, fsync_folder, one_line
 from ...interrupts import deferred_interrupts
+from ...manifold import FitCheckpoint
 from ..core.archive import ArchiveError, GridArchive
 from ..core.loop import LogEntry, MapElites
 from ..methods.build import Run, make_run
 from ..methods.config import RunConfig
 
-__all__ = ["CheckpointError", "CHECKPOINT_VERSION", "save", "resume", "run_loops", "read_state", "damaged"]
+__all__ = ["CheckpointError", "CHECKPOINT_VERSION", "FIT_SAVE_SECONDS", "save", "resume", "run_loops", "read_state",
+           "damaged"]
 
 #: the layout of ``state.json`` this thesislib writes and reads (1: the separate PoMS loop, before issue 11)
 CHECKPOINT_VERSION = 2
@@ -207,8 +211,17 @@ def _restore(folder: Path, path: Path, state: dict, executor, expect, engine: st
     return run
 
 
+#: how often a run's model fit saves its state into the run's folder (seconds of wall time): a fit that
+#: outlasts its process (the thesis' training on thousands of elites can take hours) resumes from there
+FIT_SAVE_SECONDS = 600.0
+
+
 def run_loops(run: MapElites, loops: int, folder=None, progress: bool = False) -> MapElites:
     """Run ``run`` until ``loops`` loops are done (:meth:`MapElites.run_loops`), writing a checkpoint
-    into ``folder`` after the initial batch and after every loop (none if ``folder`` is ``None``)."""
+    into ``folder`` after the initial batch and after every loop (none if ``folder`` is ``None``); a
+    model's fit saves its state there every :data:`FIT_SAVE_SECONDS` as it goes (``fit.pt``, gone when the
+    fit ends), so that a run resumed in the middle of a long fit goes on with it."""
     after = None if folder is None else (lambda r: save(r, folder))
+    if folder is not None and run.retraining is not None:
+        run.retraining.fit_checkpoint = FitCheckpoint(Path(folder), every_seconds=FIT_SAVE_SECONDS)
     return run.run_loops(loops, after_each=after, progress=progress)
