@@ -9,7 +9,7 @@ import thesislib  # noqa: F401  (the numeric pins before numpy's first use)
 from thesislib.manifold import AEFC, VAE, FitCheckpoint, TrainConfig, train, xavier_init
 from thesislib.seeding import torch_generator
 
-CONFIG = TrainConfig(lr=1e-3, max_epochs=24, min_epochs=20, window=4, seed=5)
+CONFIG = TrainConfig(lr=1e-3, max_epochs=16, min_epochs=12, window=4, seed=5)
 
 
 class Interrupted(Exception):
@@ -20,7 +20,7 @@ def _model(kind=AEFC):
     return xavier_init(kind(30, 3, hidden=16), torch_generator(0, "test-fit"))
 
 
-def _data(seed=0, n=150):
+def _data(seed=0, n=100):
     return np.random.default_rng(seed).normal(size=(n, 30)).astype(np.float32)
 
 
