@@ -246,9 +246,10 @@ def _exec_table(app, doctree, docname):
                 if text.astext() in ("\u2705", "\u274c"):
                     text.parent.replace(text, nodes.Text("succeeded" if text.astext() == "\u2705" else "failed"))
             data = NbMetadataCollector.get_exec_data(app.env, entries[0].astext().strip()) or {}
-            fresh += ran_now(data, started)
+            this_build = ran_now(data, started)
+            fresh += this_build
             for text in list(entries[2].findall(nodes.Text)):
-                text.parent.replace(text, nodes.Text("ran it" if ran_now(data, started) else "from the cache"))
+                text.parent.replace(text, nodes.Text("ran it" if this_build else "from the cache"))
             try:
                 total += float(entries[3].astext())
             except ValueError:

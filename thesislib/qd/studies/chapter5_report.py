@@ -436,14 +436,11 @@ def archives_text(shown: dict, grids: dict) -> str:
         far_y = max(reach, key=lambda m: reach[m][1])
         parts = ", ".join(f"{display_name(m)} {len(r['cells']):,} cells ({grid.names[x]} up to {reach[m][0]:.3g}, "
                           f"{grid.names[y]} up to {reach[m][1]:.3g})" for m, r in runs.items() if m in reach)
-        if len(reach) == 1:
-            out.append(f"On {env}, seed 0's archive holds {parts}.")
-        elif far_x == far_y:
-            out.append(f"On {env}, seed 0's archives hold {parts}: {display_name(far_x)} reaches furthest in "
-                       f"both {grid.names[x]} and {grid.names[y]}.")
-        else:
-            out.append(f"On {env}, seed 0's archives hold {parts}: {display_name(far_x)} reaches furthest in "
-                       f"{grid.names[x]} and {display_name(far_y)} in {grid.names[y]}.")
+        furthest = ("" if len(reach) == 1 else
+                    f": {display_name(far_x)} reaches furthest in both {grid.names[x]} and {grid.names[y]}"
+                    if far_x == far_y else f": {display_name(far_x)} reaches furthest in {grid.names[x]} and "
+                                           f"{display_name(far_y)} in {grid.names[y]}")
+        out.append(f"On {env}, seed 0's archive{'s hold' if len(reach) > 1 else ' holds'} {parts}{furthest}.")
     return " ".join(out)
 
 

@@ -16,6 +16,7 @@ from matplotlib.ticker import EngFormatter
 
 from ...plotting import color, figure
 from ..methods.registry import display_name
+from .chapter5_report import plot_band, qd_score_curve
 from .stats import curve, quartiles
 
 __all__ = ["THESIS_FILE", "MARKS", "paired_by_seed", "coverage_at", "at_common_budget", "marks_rows", "budget_status",
@@ -153,14 +154,11 @@ def thesis_budget_figure(sources: dict, target: int):
     for m, rs in main.items():
         if not rs:
             continue
-        grid, mean = curve([r["log"] for r in rs], key="fitness_mean")
-        _, fsum = curve([r["log"] for r in rs], key="fitness_sum")
-        _, size = curve([r["log"] for r in rs], key="size")
-        for ax, vals in ((axes[1, 0], mean), (axes[1, 1], fsum - size * offset)):
-            med, lo, hi = quartiles(vals)
-            ax.plot(grid, med, color=color(m), lw=1.5)
-            if len(rs) > 1:
-                ax.fill_between(grid, lo, hi, color=color(m), alpha=0.15, lw=0)
+        plot_band(axes[1, 0], rs, m, key="fitness_mean", factor=1.0)
+        grid, med, lo, hi = qd_score_curve(rs, offset)
+        axes[1, 1].plot(grid, med, color=color(m), lw=1.5)
+        if len(rs) > 1:
+            axes[1, 1].fill_between(grid, lo, hi, color=color(m), alpha=0.15, lw=0)
     axes[1, 0].set_title(f"average fitness ({names[0]})")
     axes[1, 1].set_title(f"QD score ({names[0]})")
     axes[1, 0].set_ylabel("fitness (energy penalty)")
