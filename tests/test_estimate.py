@@ -256,3 +256,40 @@ def test_a_latent_methods_children_cost_their_mutation_at_the_counted_share(monk
     assert estimate5._latent_share("kicker", "poms", "authors-bookkeeping") == 1.0  # none counted: the bound
     assert estimate5._latent_share("striker2d", "poms") == 1.0
     assert estimate5._variant_of("kicker", "poms", {"bookkeeping": "authors"}) == "authors-bookkeeping"
+
+
+def test_chapter5_estimate_prices_a_stage_what_is_left_and_the_runs_made(monkeypatch):
+    """``--loops`` prices every run stopped at that loop; with runs of the plan made so far (``--out``) the
+    estimate also prices what is left (the plan less each made run's loops, capped at the stage) and sets
+    each method's recorded time beside its price of the same loops; runs outside the plan are not counted."""
+    _fake_rates(monkeypatch)
+    from thesislib.qd.studies.chapter5 import chapter5_plan, select
+
+    monkeypatch.setattr(estimate5, "_committed_runs5", lambda: ())
+    plan = select(chapter5_plan("book", seeds=2), ["thesis-kicker"])
+    st = plan.studies[0]
+    per_loop = st.budget.batch_size * st.budget.iterations_per_loop
+    whole, stage = estimate.estimate_chapter5(plan, 1), estimate.estimate_chapter5(plan, 1, loops=15)
+    assert whole.left is None and not whole.check and "left to do" not in whole.text()
+    assert whole.rows[0]["evaluations"] == st.runs * st.budget.evaluations
+    assert stage.rows[0]["evaluations"] == st.runs * (st.budget.n_init + 15 * per_loop)
+    assert stage.rows[0]["trainings"] == 2 * st.seeds * 16  # DDE and PoMS: after the initial batch and 15 loops
+    assert "every run to loop 15" in stage.text()
+
+    def made_run(seed, loops):
+        return {"env": "kicker", "method": "mape-iso", "variant": "thesis-budget", "seed": seed, "loops": loops,
+                "scale": "book", "train": estimate5._training_key(None, "book"), "epochs": [],
+                "latent_share": None, "log": [(2000, 500)], "timing": {"rollouts": 2000.0, "other": 1000.0}}
+
+    made = (made_run(0, 20), made_run(1, 10), made_run(7, 15))  # seed 0 past the stage; seed 7 not in the plan
+    monkeypatch.setattr(estimate5, "_runs_made", lambda folder: made)
+    est = estimate.estimate_chapter5(plan, 1, runs_folder="made", loops=15)
+    done = ((st.budget.n_init + 15 * per_loop) + (st.budget.n_init + 10 * per_loop)) / 100.0  # at 100 per second
+    assert est.left[0] == pytest.approx(est.rows[0]["evaluation_seconds"] - done)
+    assert est.left[1] == pytest.approx(est.rows[0]["training_seconds"])  # MAPE-Iso trains no model
+    made_time = ((st.budget.n_init + 20 * per_loop) + (st.budget.n_init + 10 * per_loop)) / 100.0  # all 20 loops
+    assert est.check == [f"mape-iso (thesis-budget): 2 runs made, at loops 10 to 20: recorded 100 min, priced "
+                         f"{estimate.report.hours(made_time)} on one core (x{6000 / made_time:.2f}); rollouts at "
+                         f"{(st.budget.n_init + 10 * per_loop) / 2000:.0f} to "
+                         f"{(st.budget.n_init + 20 * per_loop) / 2000:.0f} evaluations per second (calibrated: 100)"]
+    assert "left to do: about" in est.text() and est.check[0] in est.text()

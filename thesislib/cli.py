@@ -195,7 +195,8 @@ def cmd_chapter5(args) -> int:
         jobs = [(dataclasses.replace(config, engine=args.engine), loops) for config, loops in jobs]
     root = Path(args.out)
     if args.estimate:
-        print(estimate_chapter5(plan, args.workers, dask=bool(args.scheduler), runs_folder=root).text())
+        print(estimate_chapter5(plan, args.workers, dask=bool(args.scheduler), runs_folder=root,
+                                loops=args.loops).text())
         return 0
     if not args.run:
         for config, loops in jobs:

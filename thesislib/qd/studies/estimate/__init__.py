@@ -46,6 +46,11 @@ pilot's, which count as committed ones); without any such run, the cap. Chapter 
 cap, an upper bound. A latent method's children cost the calibrated mutation each,
 at the share of latent children the committed (or made) runs of the method counted
 (issue 39's accounting), else all of them (a bound).
+With ``--out`` holding runs of the plan made so far, chapter 5's estimate also prints what is left (the
+plan less the loops each made run has done; with ``--loops``, of that stage) and, per method, the made
+runs' recorded time beside its own price of the same loops. Their time is wall time and counts whatever
+ran beside them: the line gives their rollouts' evaluations per second against the calibrated rate, so
+a slow share of the machine shows as such and not as an error of the cost model.
 A chapter-4 study with a stop size costs each collection the mean of the evaluations
 its committed logs take to reach that size (past their end, extrapolated; see
 :func:`_to_size`), each committed collection counted once.

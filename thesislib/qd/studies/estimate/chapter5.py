@@ -17,21 +17,26 @@ from ...methods.config import RunConfig
 from ...methods.registry import METHODS, table_latent
 from ..chapter5 import search_budget
 from .calibrate import calibration, mutation_seconds_per_child, speedup
-from .report import Estimate, where
+from .report import Estimate, hours, where
 
 __all__ = ["estimate_chapter5"]
 
 
-def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=None) -> Estimate:
+def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=None,
+                      loops: int | None = None) -> Estimate:
     """The cost of a :class:`~thesislib.qd.studies.chapter5.Chapter5Plan` on ``workers`` workers (the runs
     one after another, each batch spread over the workers, the retrainings in the main process).
-    ``runs_folder``: runs of the plan made so far (a pilot), read as committed runs are."""
+    ``runs_folder``: runs of the plan made so far (a pilot), read as committed runs are; the estimate then
+    also prices what is left of the plan and sets the runs' recorded time beside its own price of the same
+    loops (:attr:`Estimate.check`). ``loops``: every run stopped at that loop (``--loops``: a stage)."""
     made = _runs_made(runs_folder)
-
-    est = Estimate(f"chapter 5 at {plan.scale} scale, studies {', '.join(s.name for s in plan.studies)}",
-                   max(1, int(workers)), where(dask))
+    title = f"chapter 5 at {plan.scale} scale, studies {', '.join(s.name for s in plan.studies)}"
+    est = Estimate(title + (f", every run to loop {loops}" if loops is not None else ""), max(1, int(workers)),
+                   where(dask))
     by_env: dict[str, dict] = {}
+    left = [0.0, 0.0]  # evaluation and training seconds of what the made runs have not done yet
     for st in plan.studies:
+        target = st.budget.loops if loops is None else min(int(loops), st.budget.loops)
         for env in st.envs:
             base = env.replace("-mixed", "")
             cal = calibration(env, dask, "ae-fc", table_latent(base) if st.budget.latent is None else st.budget.latent)
@@ -39,42 +44,101 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
             row = by_env.setdefault(env, {"env": env, "evaluations": 0, "runs": 0,
                                           "rate": cal["evaluations_per_core_second"],
                                           "speedup": speed, "evaluation_seconds": 0.0, "training_seconds": 0.0,
-                                          "trainings": 0, "epochs": st.budget.epochs})
-            n_cells = env_class(env).descriptor.n_cells
-            per_loop = st.budget.batch_size * st.budget.iterations_per_loop
+                                          "trainings": 0, "epochs": st.budget.epochs, "mutation_seconds": 0.0})
             spent = [0.0, 0.0, 0.0]  # evaluations, training, latent mutation
             for method in st.methods:
-                for variant in (st.overrides(method, v) for v in st.variants):
+                for overrides in (st.overrides(method, v) for v in st.variants):
+                    cost = _RunCost(env, st, method, overrides, plan.scale, cal, made)
+                    ev, tr, mu = cost.seconds(target)
                     runs = st.seeds
                     row["runs"] += runs
-                    row["evaluations"] += runs * st.budget.evaluations
-                    spent[0] += runs * st.budget.evaluations / (row["rate"] * speed)
-                    if METHODS[method].latent and METHODS[method].model != "pca" and \
-                            METHODS[method].scalings[0] != "none":  # PoMS-no-jacobian: no Jacobian to compute
-                        share = _latent_share(env, method, _variant_of(env, method, variant), made)
-                        latent = table_latent(base) if st.budget.latent is None else st.budget.latent
-                        children = runs * st.budget.loops * per_loop * share
-                        spent[2] += children * mutation_seconds_per_child(env, latent)
-                    if not (METHODS[method].uses_model and METHODS[method].model != "pca"):
-                        continue
-                    train = _training_key(variant.get("train"), plan.scale)
-                    row["epochs"] = max(row["epochs"], train[1])  # the largest cap of the row's trainings
-                    for loop in range(st.budget.loops + 1):  # after the initial batch and after each loop
-                        size = _size5(env, st.budget.n_init + loop * per_loop, n_cells, made)
-                        epochs = _epochs5(env, method, loop, plan.scale, train, made)
-                        spent[1] += runs * epochs * 0.7 * size * cal["seconds_per_epoch_row"]
-                        row["trainings"] += runs
+                    row["evaluations"] += runs * cost.evaluations(target)
+                    row["trainings"] += runs * cost.trainings(target)
+                    row["epochs"] = max(row["epochs"], cost.train[1]) if cost.trains else row["epochs"]
+                    spent[0] += runs * ev / speed
+                    spent[1] += runs * tr
+                    spent[2] += runs * mu
+                    seeds = range(st.first_seed, st.first_seed + st.seeds)
+                    reached = {r["seed"]: r for r in made if (r["env"], r["method"], r["variant"]) ==
+                               (env, method, cost.variant) and r["seed"] in seeds}
+                    for seed in seeds:
+                        so_far = cost.seconds(min(reached[seed]["loops"], target)) if seed in reached else (0, 0, 0)
+                        left[0] += (ev - so_far[0]) / speed
+                        left[1] += (tr + mu) - (so_far[1] + so_far[2])
+                    if reached:
+                        est.check.append(_check_line(method, cost, list(reached.values())))
             row["evaluation_seconds"] += spent[0]
             row["training_seconds"] += spent[1] + spent[2]
-            row["mutation_seconds"] = row.get("mutation_seconds", 0.0) + spent[2]
+            row["mutation_seconds"] += spent[2]
             est.studies.append((st.name, spent[0], spent[1] + spent[2]))
     est.rows = list(by_env.values())
+    if made:
+        est.left = (max(left[0], 0.0), max(left[1], 0.0))
     est.notes.append("archive sizes at each retraining from the committed runs' logs where they reach that far, "
                      "else the evaluations so far (an upper bound); epochs per retraining as many as the committed "
                      "runs of the same scale, method, task and training stopped at, their mean (the slope rule; past "
                      "the last retraining they record, the mean of their retrainings), else the epoch cap"
                      + (f"; the runs made so far in {runs_folder} count as committed" if made else ""))
     return est
+
+
+class _RunCost:
+    """What one run of ``method`` (``overrides`` of a study ``st``) on ``env`` costs on one core, stopped at
+    any loop: evaluations at the calibrated rate, a retraining after the initial batch and after each loop
+    (``0.7 x archive size`` training rows x epochs x the calibrated seconds per epoch-row), and its latent
+    children's mutation (eq. 5.7's Jacobian, at the counted share of latent children)."""
+
+    def __init__(self, env, st, method, overrides, scale, cal, made):
+        self.env, self.budget, self.cal, self.made = env, st.budget, cal, made
+        self.method, self.scale = method, scale
+        self.variant = _variant_of(env, method, overrides)
+        self.per_loop = st.budget.batch_size * st.budget.iterations_per_loop
+        self.n_cells = env_class(env).descriptor.n_cells
+        spec = METHODS[method]
+        self.trains = spec.uses_model and spec.model != "pca"
+        self.mutates = spec.latent and spec.model != "pca" and spec.scalings[0] != "none"  # PoMS-no-jacobian:
+        # no Jacobian to compute
+        self.train = _training_key(overrides.get("train"), scale)
+        if self.mutates:
+            base = env.replace("-mixed", "")
+            latent = table_latent(base) if st.budget.latent is None else st.budget.latent
+            self.child_seconds = mutation_seconds_per_child(env, latent) * _latent_share(env, method, self.variant,
+                                                                                        made)
+
+    def evaluations(self, loops: int) -> int:
+        return self.budget.n_init + loops * self.per_loop
+
+    def trainings(self, loops: int) -> int:
+        return loops + 1 if self.trains else 0
+
+    @functools.cache
+    def seconds(self, loops: int) -> tuple[float, float, float]:
+        """``(evaluation, training, latent mutation)`` seconds on one core for the run stopped at ``loops``."""
+        evaluation = self.evaluations(loops) / self.cal["evaluations_per_core_second"]
+        mutation = loops * self.per_loop * self.child_seconds if self.mutates else 0.0
+        training = 0.0
+        for loop in range(self.trainings(loops)):
+            size = _size5(self.env, self.budget.n_init + loop * self.per_loop, self.n_cells, self.made)
+            epochs = _epochs5(self.env, self.method, loop, self.scale, self.train, self.made)
+            training += epochs * 0.7 * size * self.cal["seconds_per_epoch_row"]
+        return evaluation, training, mutation
+
+
+def _check_line(method: str, cost: _RunCost, runs: list[dict]) -> str:
+    """The runs of one method made so far: their recorded core time beside this estimate's price of the
+    same loops on one core (the rates are this machine's calibration; the epochs and sizes partly the
+    runs' own)."""
+    recorded = sum(sum(r["timing"].values()) for r in runs)
+    priced = sum(sum(cost.seconds(r["loops"])) for r in runs)  # the loops their time covers
+    loops = sorted({r["loops"] for r in runs})
+    reach = f"loop {loops[0]}" if len(loops) == 1 else f"loops {loops[0]} to {loops[-1]}"
+    label = method + (f" ({cost.variant})" if cost.variant else "")
+    ratio = f" (x{recorded / priced:.2f})" if priced > 0 else ""
+    rates = [cost.evaluations(r["loops"]) / r["timing"]["rollouts"] for r in runs if r["timing"].get("rollouts")]
+    pace = (f"; rollouts at {min(rates):.0f} to {max(rates):.0f} evaluations per second (calibrated: "
+            f"{cost.cal['evaluations_per_core_second']:.0f})" if rates else "")
+    return (f"{label}: {len(runs)} run{'s' if len(runs) > 1 else ''} made, at {reach}: recorded {hours(recorded)}, "
+            f"priced {hours(priced)} on one core{ratio}{pace}")
 
 
 def _training_key(train, scale: str) -> tuple[float, int]:
@@ -137,6 +201,7 @@ def _size5(env: str, evaluations: int, n_cells: int, made=()) -> int:
 
 def _what_estimates_read(r: dict) -> dict:
     return {"env": r["env"], "method": r["method"], "scale": r["scale"], "variant": r.get("variant", ""),
+            "seed": r.get("seed"), "loops": r.get("loops"), "timing": dict(r.get("timing") or {}),
             "train": _training_key(r.get("train"), r["scale"]),
             "log": [(e["evaluations"], e["size"]) for e in r["log"]],
             "epochs": [int(t["epochs"]) for t in r.get("reconstruction") or []],

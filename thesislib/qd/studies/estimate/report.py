@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["Estimate", "where"]
+__all__ = ["Estimate", "hours", "where"]
 
 
-def _hours(seconds: float) -> str:
+def hours(seconds: float) -> str:
     if seconds < 120:
         return f"{seconds:.0f} s"
     if seconds < 7200:
@@ -28,6 +28,10 @@ class Estimate:
     notes: list[str] = field(default_factory=list)
     #: ``[(study, evaluation seconds, training seconds), ...]`` (chapter 5)
     studies: list[tuple[str, float, float]] = field(default_factory=list)
+    #: the runs made so far, one line per method: their recorded core time beside the estimate's (chapter 5)
+    check: list[str] = field(default_factory=list)
+    #: ``(evaluation, training seconds)`` of what the runs made so far have still to do, if any were made
+    left: tuple[float, float] | None = None
 
     @property
     def wall_seconds(self) -> float:
@@ -38,18 +42,26 @@ class Estimate:
         for r in self.rows:
             lines.append(f"  {r['env']}: {r['evaluations']:,} evaluations in {r['runs']} runs; "
                          f"{r['rate']:.0f} evaluations per core-second here, x{r['speedup']:.2f} on {self.workers} -> "
-                         f"{_hours(r['evaluation_seconds'])}; training {_hours(r['training_seconds'])} "
+                         f"{hours(r['evaluation_seconds'])}; training {hours(r['training_seconds'])} "
                          f"({r['trainings']} trainings, epoch cap {r['epochs']}"
-                         + (f"; of it {_hours(r['mutation_seconds'])} of latent mutation"
+                         + (f"; of it {hours(r['mutation_seconds'])} of latent mutation"
                             if r.get("mutation_seconds") else "") + ")")
         evals = sum(r["evaluation_seconds"] for r in self.rows)
         trains = sum(r["training_seconds"] for r in self.rows)
-        lines.append(f"  wall time: about {_hours(evals)} of evaluations, plus at most {_hours(trains)} of training "
-                     f"and latent mutation (epochs and archive sizes as noted): {_hours(evals)} to "
-                     f"{_hours(evals + trains)}")
+        lines.append(f"  wall time: about {hours(evals)} of evaluations, plus at most {hours(trains)} of training "
+                     f"and latent mutation (epochs and archive sizes as noted): {hours(evals)} to "
+                     f"{hours(evals + trains)}")
         if len(self.studies) > 1:
-            lines += [f"    study {name}: {_hours(e)} of evaluations + {_hours(t)} of training and mutation = "
-                      f"{_hours(e + t)}" for name, e, t in self.studies]
+            lines += [f"    study {name}: {hours(e)} of evaluations + {hours(t)} of training and mutation = "
+                      f"{hours(e + t)}" for name, e, t in self.studies]
+        if self.left is not None:
+            lines.append(f"  left to do: about {hours(self.left[0])} of evaluations, plus at most "
+                         f"{hours(self.left[1])} of training and latent mutation: {hours(self.left[0])} to "
+                         f"{hours(sum(self.left))}")
+        if self.check:
+            lines.append("  the runs made so far against this estimate (their recorded time is wall time, "
+                         "shared with whatever else the machine ran then):")
+            lines += [f"    {c}" for c in self.check]
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
