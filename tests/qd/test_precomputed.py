@@ -448,18 +448,27 @@ def test_a_shown_command_hides_the_folders_of_the_machine_that_ran_it():
         "python -m thesislib summarise --runs RUNS --out book/precomputed/k.json"
 
 
-def test_a_files_calls_are_shown_without_the_machines_folders():
+def test_a_files_calls_are_shown_without_the_machines_folders_one_row_per_stretch_of_one_command():
     from thesislib.qd.io.provenance import CALLS_COLUMNS, calls_rows
 
-    calls = [{"command": "python -m thesislib chapter5 --study thesis-kicker --out /work/runs/tk --run",
-              "commit": "268f6188d571e75076f674b4558041e54fe03949", "started": "2026-12-25T01:51:31+00:00",
-              "wall_seconds": 11004.1, "machine": {"host": "vm", "cpus": 2}},
-             {"command": "python -m thesislib summarise --runs /work/runs/tk --out book/precomputed/x.json",
-              "commit": "b409c07", "started": "2026-12-25T05:00:00+00:00", "wall_seconds": 90.0,
-              "machine": {"host": "vm", "cpus": 2}}]
+    def call(command, commit, started, finished, wall, host="vm"):
+        return {"command": command, "commit": commit, "started": started, "finished": finished,
+                "wall_seconds": wall, "machine": {"host": host, "cpus": 2}}
+
+    run = "python -m thesislib chapter5 --study thesis-kicker --out /work/runs/tk --run"
+    commit = "268f6188d571e75076f674b4558041e54fe03949"
+    calls = [call(run, commit, "2026-12-25T01:51:31+00:00", "2026-12-25T04:55:00+00:00", 11004.1),
+             call(run, commit, "2026-12-25T01:51:51+00:00", "2026-12-25T05:00:00+00:00", 11289.0),  # side by side
+             call("python -m thesislib summarise --runs /work/runs/tk --out book/precomputed/x.json", "b409c07",
+                  "2026-12-25T05:00:00+00:00", "2026-12-25T05:01:30+00:00", 90.0),
+             call(run, commit, "2026-12-25T06:00:00+00:00", "2026-12-25T07:00:00+00:00", 3600.0),  # again, after
+             # another command: a row of its own
+             call(run, commit, "2026-12-25T07:00:00+00:00", "2026-12-25T07:30:00+00:00", 1800.0, host="other")]
     rows = calls_rows(calls)
-    assert len(CALLS_COLUMNS) == len(rows[0]) == 6
-    assert rows[0] == (0, "python -m thesislib chapter5 --study thesis-kicker --out RUNS --run", "268f6188d571",
-                       "2026-12-25T01:51:31+00:00", "3.1 h", "vm, 2 CPUs")
-    assert rows[1][1] == "python -m thesislib summarise --runs RUNS --out book/precomputed/x.json"
-    assert rows[1][4] == "0.03 h"  # two decimals below an hour
+    assert len(CALLS_COLUMNS) == len(rows[0]) == 7
+    assert rows[0] == ("0\u20131", "python -m thesislib chapter5 --study thesis-kicker --out RUNS --run",
+                       "268f6188d571", "2026-12-25 01:51", "2026-12-25 05:00", "3.1 h", "vm, 2 CPUs")
+    assert rows[1][:2] == ("2", "python -m thesislib summarise --runs RUNS --out book/precomputed/x.json")
+    assert rows[1][5] == "0.03 h"  # two decimals below an hour
+    assert [r[0] for r in rows] == ["0\u20131", "2", "3", "4"]  # another machine: a row of its own
+    assert rows[3][6] == "other, 2 CPUs"

@@ -51,11 +51,12 @@ def test_coverage_is_read_at_the_first_logged_count_at_or_past_a_mark():
 def test_marks_rows_and_the_reading_say_where_runs_stop():
     sources = {"thesis": {"poms": [_run("poms", s, [0.0, 0.2, 0.4]) for s in range(2)],
                           "mape-iso": [_run("mape-iso", s, [0.0, 0.3, 0.35]) for s in range(2)]},
-               "small": {"poms": [_run("poms", 0, [0.0, 0.1], start=500, step=10_000)], "dde": []}}
+               "small": {"poms": [_run("poms", 0, [0.0, 0.1], start=500, step=20_000)], "dde": [],
+                         "mape-iso": [_run("mape-iso", 0, [0.0, 0.1], start=500, step=5_000)]}}  # to 5,500: no row
     rows = marks_rows(sources, marks=(20_000, 40_000))
     assert [r[:3] for r in rows] == [("thesis", "PoMS", 2), ("thesis", "MAPE-Iso", 2), ("small", "PoMS", 1)]
     assert rows[0][3].startswith("20.0 %") and rows[0][3].endswith("at 22,000")
-    assert rows[2][4] == "—"  # the small run stops at 10,500
+    assert rows[2][4] == "—"  # the small run stops at 20,500
     text = reading_text(sources["thesis"], marks=(20_000, 40_000))
     assert text == ("at 22,000 evaluations MAPE-Iso 30.0 %, PoMS 20.0 %; "
                     "at 42,000 evaluations PoMS 40.0 %, MAPE-Iso 35.0 %")

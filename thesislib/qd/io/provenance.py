@@ -274,17 +274,43 @@ def shown_command(call: dict) -> str:
 
 
 #: the columns of :func:`calls_rows`
-CALLS_COLUMNS = ("call", "command", "commit", "started", "wall time", "machine")
+CALLS_COLUMNS = ("calls", "command", "commit", "started (UTC)", "finished (UTC)", "wall time", "machine")
 
 
 def calls_rows(calls) -> list[tuple]:
-    """A file's recorded calls as the rows of a table of :data:`CALLS_COLUMNS`: the command as a reader is
-    shown it (:func:`shown_command`), the commit's first 12 digits, the start, the wall time in hours (two
-    decimals below an hour) and the machine's host and CPUs, in the order given."""
-    return [(i, shown_command(c), c["commit"][:12], c["started"],
-             f"{c['wall_seconds'] / 3600:.{2 if c['wall_seconds'] < 3600 else 1}f} h",
-             f"{c['machine']['host']}, {c['machine']['cpus']} CPUs") for i, c in enumerate(calls)]
+    """A file's recorded calls as the rows of a table of :data:`CALLS_COLUMNS`, in the order given: one
+    row per stretch of consecutive calls that share their command, commit and machine (the two callers of
+    a study side by side, a study resumed with the same command), their numbers as ``"0"`` or ``"0–3"``.
+    Each row shows the command as a reader is shown it (:func:`shown_command`), the commit's first 12
+    digits, the first start and the last finish to the minute, the wall time in hours (the calls side by
+    side counted once, :func:`wall_seconds`; two decimals below an hour) and the machine's host and CPUs.
+    A study of many sessions keeps a table of a few rows."""
+    rows, group = [], []
 
+    def close():
+        if not group:
+            return
+        first = group[0][1]
+        number = f"{group[0][0]}" if len(group) == 1 else f"{group[0][0]}\u2013{group[-1][0]}"
+        wall = first["wall_seconds"] if len(group) == 1 else wall_seconds([c for _, c in group])
+        rows.append((number, shown_command(first), first["commit"][:12], _minute(first["started"]),
+                     _minute(max(c.get("finished", c["started"]) for _, c in group)),
+                     f"{wall / 3600:.{2 if wall < 3600 else 1}f} h",
+                     f"{first['machine']['host']}, {first['machine']['cpus']} CPUs"))
+        group.clear()
+
+    key = lambda c: (shown_command(c), c["commit"], c["machine"]["host"], c["machine"]["cpus"])  # noqa: E731
+    for i, c in enumerate(calls):
+        if group and key(group[-1][1]) != key(c):
+            close()
+        group.append((i, c))
+    close()
+    return rows
+
+
+def _minute(stamp: str) -> str:
+    """An ISO time stamp in UTC to the minute, ``2026-12-25 01:51``."""
+    return _dt.datetime.fromisoformat(stamp).astimezone(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M")
 
 
 def folder_provenance(runs_folder, command: str) -> dict:

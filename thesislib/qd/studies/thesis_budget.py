@@ -72,7 +72,8 @@ def at_common_budget(by_method: dict) -> tuple[dict, int]:
 def marks_rows(sources: dict, marks=MARKS) -> list[tuple]:
     """Rows ``(source, method, seeds, cell per mark ...)`` of a table: each source's (``{name: {method:
     runs}}``) median coverage and quartiles at each of ``marks``, with the count it was read at; "—"
-    where the runs stop before a mark."""
+    where the runs stop before a mark. A method whose runs stop before the first mark has no row (the
+    figure draws it)."""
     rows = []
     for name, by_method in sources.items():
         for m, rs in by_method.items():
@@ -84,7 +85,8 @@ def marks_rows(sources: dict, marks=MARKS) -> list[tuple]:
                 cells.append("—" if at is None else
                              f"{np.median(vals):.1f} % ({np.percentile(vals, 25):.1f}–{np.percentile(vals, 75):.1f}) "
                              f"at {at:,}")
-            rows.append((name, display_name(m), len(rs), *cells))
+            if any(c != "—" for c in cells):
+                rows.append((name, display_name(m), len(rs), *cells))
     return rows
 
 
