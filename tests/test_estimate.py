@@ -293,3 +293,21 @@ def test_chapter5_estimate_prices_a_stage_what_is_left_and_the_runs_made(monkeyp
                          f"{(st.budget.n_init + 10 * per_loop) / 2000:.0f} to "
                          f"{(st.budget.n_init + 20 * per_loop) / 2000:.0f} evaluations per second (calibrated: 100)"]
     assert "left to do: about" in est.text() and est.check[0] in est.text()
+
+
+def test_chapter5_estimate_prices_a_study_run_as_callers_of_one_core(monkeypatch):
+    """On N local cores the estimate also prices the study as N callers of ``--workers 1`` side by side: the
+    runs' one-core seconds (evaluations, training, mutation) shared out over N, and what is left of them."""
+    _fake_rates(monkeypatch)
+    from thesislib.qd.studies.chapter5 import chapter5_plan, select
+
+    monkeypatch.setattr(estimate5, "_committed_runs5", lambda: ())
+    plan = select(chapter5_plan("book", seeds=2), ["thesis-kicker"])
+    one, two = estimate.estimate_chapter5(plan, 1, loops=3), estimate.estimate_chapter5(plan, 2, loops=3)
+    assert one.core_seconds == two.core_seconds and one.core_seconds[1] is None
+    serial = sum(r["evaluation_seconds"] + r["training_seconds"] for r in one.rows)  # one worker: one core's time
+    assert one.core_seconds[0] == pytest.approx(serial)
+    assert "callers" not in one.text()
+    assert f"or as 2 callers of --workers 1 side by side (a run each, its model fits on its own core): at least " \
+           f"{estimate.report.hours(serial / 2)} (" in two.text()
+    assert two.wall_seconds > serial / 2  # the process pool's way: evaluations spread, training serial

@@ -35,6 +35,7 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
                    where(dask))
     by_env: dict[str, dict] = {}
     left = [0.0, 0.0]  # evaluation and training seconds of what the made runs have not done yet
+    core = [0.0, 0.0]  # one core's seconds of the whole plan and of what is left (every run on one core)
     for st in plan.studies:
         target = st.budget.loops if loops is None else min(int(loops), st.budget.loops)
         for env in st.envs:
@@ -58,6 +59,7 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
                     spent[0] += runs * ev / speed
                     spent[1] += runs * tr
                     spent[2] += runs * mu
+                    core[0] += runs * (ev + tr + mu)
                     seeds = range(st.first_seed, st.first_seed + st.seeds)
                     reached = {r["seed"]: r for r in made if (r["env"], r["method"], r["variant"]) ==
                                (env, method, cost.variant) and r["seed"] in seeds}
@@ -65,6 +67,7 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
                         so_far = cost.seconds(min(reached[seed]["loops"], target)) if seed in reached else (0, 0, 0)
                         left[0] += (ev - so_far[0]) / speed
                         left[1] += (tr + mu) - (so_far[1] + so_far[2])
+                        core[1] += (ev + tr + mu) - sum(so_far)
                     if reached:
                         est.check.append(_check_line(method, cost, list(reached.values())))
             row["evaluation_seconds"] += spent[0]
@@ -74,6 +77,7 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
     est.rows = list(by_env.values())
     if made:
         est.left = (max(left[0], 0.0), max(left[1], 0.0))
+    est.core_seconds = (core[0], max(core[1], 0.0) if made else None)
     est.notes.append("archive sizes at each retraining from the committed runs' logs where they reach that far, "
                      "else the evaluations so far (an upper bound); epochs per retraining as many as the committed "
                      "runs of the same scale, method, task and training stopped at, their mean (the slope rule; past "

@@ -32,6 +32,9 @@ class Estimate:
     check: list[str] = field(default_factory=list)
     #: ``(evaluation, training seconds)`` of what the runs made so far have still to do, if any were made
     left: tuple[float, float] | None = None
+    #: ``(the plan, what is left or None)`` in one core's seconds, every run on one core (chapter 5: the
+    #: study run as ``workers`` callers of ``--workers 1`` side by side)
+    core_seconds: tuple[float, float | None] | None = None
 
     @property
     def wall_seconds(self) -> float:
@@ -58,6 +61,12 @@ class Estimate:
             lines.append(f"  left to do: about {hours(self.left[0])} of evaluations, plus at most "
                          f"{hours(self.left[1])} of training and latent mutation: {hours(self.left[0])} to "
                          f"{hours(sum(self.left))}")
+        if self.core_seconds is not None and self.workers > 1 and self.where.startswith("local"):
+            whole, rest = self.core_seconds
+            lines.append(f"  or as {self.workers} callers of --workers 1 side by side (a run each, its model fits on "
+                         f"its own core): at least {hours(whole / self.workers)}"
+                         + (f", {hours(rest / self.workers)} of it left" if rest is not None else "")
+                         + " (the runs' one-core times shared out; the last runs may leave a core idle)")
         if self.check:
             lines.append("  the runs made so far against this estimate (their recorded time is wall time, "
                          "shared with whatever else the machine ran then):")
