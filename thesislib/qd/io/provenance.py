@@ -294,7 +294,7 @@ def calls_rows(calls) -> list[tuple]:
         number = f"{group[0][0]}" if len(group) == 1 else f"{group[0][0]}\u2013{group[-1][0]}"
         wall = first["wall_seconds"] if len(group) == 1 else wall_seconds([c for _, c in group])
         rows.append((number, shown_command(first), first["commit"][:12], _minute(first["started"]),
-                     _minute(max(c.get("finished", c["started"]) for _, c in group)),
+                     _minute(max(c["finished"] for _, c in group)),
                      f"{wall / 3600:.{2 if wall < 3600 else 1}f} h",
                      f"{first['machine']['host']}, {first['machine']['cpus']} CPUs"))
         group.clear()

@@ -40,7 +40,8 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
         target = st.budget.loops if loops is None else min(int(loops), st.budget.loops)
         for env in st.envs:
             base = env.replace("-mixed", "")
-            cal = calibration(env, dask, "ae-fc", table_latent(base) if st.budget.latent is None else st.budget.latent)
+            latent = table_latent(base) if st.budget.latent is None else st.budget.latent
+            cal = calibration(env, dask, "ae-fc", latent)
             speed = speedup(est.workers, cal["scaling_2"])
             row = by_env.setdefault(env, {"env": env, "evaluations": 0, "runs": 0,
                                           "rate": cal["evaluations_per_core_second"],
@@ -49,13 +50,14 @@ def estimate_chapter5(plan, workers: int = 1, dask: bool = False, runs_folder=No
             spent = [0.0, 0.0, 0.0]  # evaluations, training, latent mutation
             for method in st.methods:
                 for overrides in (st.overrides(method, v) for v in st.variants):
-                    cost = _RunCost(env, st, method, overrides, plan.scale, cal, made)
+                    cost = _RunCost(env, st, method, overrides, plan.scale, cal, latent, made)
                     ev, tr, mu = cost.seconds(target)
                     runs = st.seeds
                     row["runs"] += runs
                     row["evaluations"] += runs * cost.evaluations(target)
                     row["trainings"] += runs * cost.trainings(target)
-                    row["epochs"] = max(row["epochs"], cost.train[1]) if cost.trains else row["epochs"]
+                    if cost.trains:
+                        row["epochs"] = max(row["epochs"], cost.train[1])  # the largest cap of the row's trainings
                     spent[0] += runs * ev / speed
                     spent[1] += runs * tr
                     spent[2] += runs * mu
@@ -92,7 +94,7 @@ class _RunCost:
     (``0.7 x archive size`` training rows x epochs x the calibrated seconds per epoch-row), and its latent
     children's mutation (eq. 5.7's Jacobian, at the counted share of latent children)."""
 
-    def __init__(self, env, st, method, overrides, scale, cal, made):
+    def __init__(self, env, st, method, overrides, scale, cal, latent, made):
         self.env, self.budget, self.cal, self.made = env, st.budget, cal, made
         self.method, self.scale = method, scale
         self.variant = _variant_of(env, method, overrides)
@@ -104,8 +106,6 @@ class _RunCost:
         # no Jacobian to compute
         self.train = _training_key(overrides.get("train"), scale)
         if self.mutates:
-            base = env.replace("-mixed", "")
-            latent = table_latent(base) if st.budget.latent is None else st.budget.latent
             self.child_seconds = mutation_seconds_per_child(env, latent) * _latent_share(env, method, self.variant,
                                                                                         made)
 
