@@ -109,6 +109,19 @@ def test_committed_summaries_say_whether_their_numeric_settings_are_these(path):
     assert note is None or "Rerunning it here gives other numbers" in note
 
 
+#: the most a committed results file may weigh (issue 41: curves at loop resolution, final archives as bytes)
+MAX_COMMITTED_BYTES = 5_000_000
+
+
+@pytest.mark.parametrize("path", COMMITTED + COMMITTED4, ids=[p.relative_to(REPO / "book" / "precomputed").as_posix()
+                                                           for p in COMMITTED + COMMITTED4])
+def test_every_committed_results_file_stays_under_5_mb(path):
+    """A results file is a summary a reader's clone carries, not a run folder: at most 5 MB each."""
+    assert path.stat().st_size <= MAX_COMMITTED_BYTES, (
+        f"{path.name} weighs {path.stat().st_size / 1e6:.2f} MB, above the {MAX_COMMITTED_BYTES / 1e6:g} MB a "
+        "committed file may have: write it with summarise --resolution loop")
+
+
 def test_a_provenance_from_other_settings_is_named():
     old = {"calls": [{"commit": "ad580e5", "machine": {"host": "h", "cpus": 2}}]}
     assert "recorded no numeric settings" in settings_differ(old)
