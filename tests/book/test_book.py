@@ -252,11 +252,12 @@ def test_page_loads_cleanly_in_chromium(entry, server, browser, scale_of_build):
             assert captions and all(f"{scale_of_build} scale" in c for c in captions), (
                 f"{entry}: a caption does not name the scale: {[c for c in captions if 'scale' not in c][:3]}"
             )
-            main = "table.claims-table:not(.claims-table-self-checks)"  # the thesis' claims; self-checks apart
+            # the thesis' claims; self-checks apart; a section's excerpt of rows (claims-excerpt) repeats some
+            main = "table.claims-table:not(.claims-table-self-checks):not(.claims-excerpt)"
             assert page.locator(main).count() == 1, f"{entry} has no claims table"
             assert page.locator("table.claims-table-self-checks").count() <= 1
             assert f"{scale_of_build} scale" in page.inner_text(main)
-            rows = page.locator("table.claims-table tbody tr")
+            rows = page.locator("table.claims-table:not(.claims-excerpt) tbody tr")
             assert rows.count() >= 2
             for i in range(rows.count()):
                 row = rows.nth(i)
@@ -264,6 +265,13 @@ def test_page_loads_cleanly_in_chromium(entry, server, browser, scale_of_build):
                 cells = row.locator("td").all_inner_texts()
                 assert cells[-1].split("\n")[0].strip() in VERDICTS, f"{entry} row {i + 1}: {cells[-1]!r}"
                 assert cells[-2].strip(), f"{entry} row {i + 1} does not say its seeds"
+            # a section's excerpt: each row links to the row of the chapter's table it repeats, same verdict
+            for link in page.locator("table.claims-excerpt tbody tr").all():
+                target = link.locator("td a").first.get_attribute("href")
+                row = page.locator(f"{main} tr{target}")
+                assert target.startswith("#claim-") and row.count() == 1, f"{entry}: excerpt links to {target!r}"
+                said = link.locator(".verdict-badge").inner_text()
+                assert row.locator(".verdict-badge").inner_text() == said, f"{entry}: {target} is not {said!r}"
             # the chapter opens with what it shows and what it cost in this build, and ends with what held
             frame = page.locator("div.chapter-frame")
             assert frame.count() == 1, f"{entry} has no opening box"

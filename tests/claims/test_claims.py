@@ -325,3 +325,21 @@ def test_the_decision_is_a_few_symmetric_lines_apart_from_the_wording():
     assert decide("thesis", 0.0625, 0.9375, 0.0625) == decide("none", 0.5, 0.5, 0.0625) == "undecidable"
     assert decide("thesis", 0.01, 0.99, 0.01, beyond=True) == "not at this scale"
     assert significant(0.05 + 1e-13) and not significant(0.0501)
+
+
+def test_an_excerpt_shows_rows_of_its_table_linked_to_them_and_refuses_others():
+    table = ClaimsTable("ch5_x", "smoke")
+    ev = exact(True, "exact check")
+    for name in ("first", "second", "third"):
+        table.add(name, "thesis", ev, design=EXACT)
+    part = table.excerpt(table.claims[1:], caption="rows 2 and 3, judged on a file")
+    page = part._repr_html_()
+    assert 'href="#claim-ch5-2">2<' in page and 'href="#claim-ch5-3">3<' in page and "first" not in page
+    assert "id=" not in page and 'class="claims-table claims-excerpt"' in page  # no anchor twice on a page
+    assert repr(part).splitlines()[1:] == ["#2 holds: second", "#3 holds: third"]
+    other = ClaimsTable("ch5_y", "smoke")
+    other.add("second", "thesis", ev, design=EXACT)
+    with pytest.raises(ValueError, match="rows must be rows of this table"):
+        table.excerpt(other.claims, caption="x")
+    with pytest.raises(ValueError, match="caption is empty"):
+        table.excerpt(table.claims, caption=" ")

@@ -25,7 +25,7 @@ from ..paths import results_dir
 from . import designs as _designs
 from .verdicts import VERDICTS, Evidence
 
-__all__ = ["Claim", "ClaimsTable", "KINDS"]
+__all__ = ["Claim", "ClaimsTable", "Excerpt", "KINDS"]
 
 KINDS = ("thesis", "self-check")
 
@@ -74,6 +74,33 @@ def _budget(budget) -> tuple[str, float] | None:
 
 def _slug(text: str) -> str:
     return "".join(ch if ch.isalnum() else "-" for ch in text.lower()).strip("-")
+
+
+def _badge(c: Claim) -> str:
+    return f'<span class="verdict-badge verdict-{c.verdict.replace(" ", "-")}">{c.verdict}</span>'
+
+
+@dataclass(frozen=True)
+class Excerpt:
+    """Rows of a chapter's table shown inside a section (:meth:`ClaimsTable.excerpt`): ``rows`` are
+    ``(number in the table, Claim)`` pairs; rendered as HTML (the table's columns, class ``claims-excerpt``,
+    each number a link to the row, no anchor of its own) and as plain text."""
+
+    rows: tuple
+    caption: str
+
+    def _repr_html_(self) -> str:
+        head = "".join(f"<th>{h}</th>" for h in ("#", "Thesis claim", "Thesis", "Measured", "Seeds", "Verdict"))
+        body = "".join(
+            f'<tr><td><a href="#{html.escape(c.anchor)}">{i}</a></td>'
+            + "".join(f"<td>{html.escape(x)}</td>" for x in (c.claim, c.thesis, c.measured, c.seeds))
+            + f'<td class="verdict verdict-{c.verdict.replace(" ", "-")}">{_badge(c)}<br><small>'
+            f"{html.escape(c.rule)}</small></td></tr>" for i, c in self.rows)
+        return (f'<div class="claims-wrap"><table class="claims-table claims-excerpt"><caption>'
+                f"{html.escape(self.caption)}</caption><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>")
+
+    def __repr__(self) -> str:
+        return "\n".join([self.caption] + [f"#{i} {c.verdict}: {c.claim}" for i, c in self.rows])
 
 
 class ClaimsTable:
@@ -166,8 +193,7 @@ class ClaimsTable:
         for c in rows:
             i = self.claims.index(c) + 1
             cells = "".join(f"<td>{html.escape(x)}</td>" for x in (c.claim, c.thesis, c.measured, c.seeds))
-            badge = (f'<span class="verdict-badge verdict-{c.verdict.replace(" ", "-")}">{c.verdict}</span>'
-                     f'<br><small>{html.escape(c.rule)}</small>')
+            badge = f"{_badge(c)}<br><small>{html.escape(c.rule)}</small>"
             if c.design:
                 floor = ("" if c.p_min is None else "; exact" if c.p_min == 0 else
                          f"; smallest reachable p {c.p_min:.2g}")
@@ -175,6 +201,19 @@ class ClaimsTable:
             out.append(f'<tr id="{c.anchor}"><td>{i}</td>{cells}'
                        f'<td class="verdict verdict-{c.verdict.replace(" ", "-")}">{badge}</td></tr>')
         return "".join(out)
+
+    def excerpt(self, rows, caption: str) -> "Excerpt":
+        """Some of this table's ``rows`` (:class:`Claim` objects it holds, e.g. ``table.claims[n:]`` after a
+        section added them) shown where a section judges them: each row's number links to its row in the
+        chapter's table, beside its claim, its measured numbers and its verdict; ``caption`` says what they are
+        judged on. The rows stay in the table (and its tallies) once: the excerpt repeats no anchor."""
+        rows = list(rows)
+        foreign = [c.claim for c in rows if not any(c is held for held in self.claims)]
+        if foreign:
+            raise ValueError(f"rows must be rows of this table (from its .claims); {foreign[0]!r} is not")
+        if not str(caption).strip():
+            raise ValueError("caption is empty: say what the rows are judged on")
+        return Excerpt(tuple((self.claims.index(c) + 1, c) for c in rows), str(caption))
 
     def _repr_html_(self) -> str:
         head = "".join(f"<th>{h}</th>" for h in ("#", "Thesis claim", "Thesis", f"Measured ({self.scale} scale)",
