@@ -347,27 +347,28 @@ def cmd_summarise(args) -> int:
         prov = Path(args.runs) / "provenance.json"
         kind = json.loads(prov.read_text(encoding="utf-8")).get("kind") if prov.exists() else None
         if args.merge and kind not in ("chapter4", None):  # None: no provenance, which write names
-            raise PrecomputedError(f"--merge adds the collections of a chapter-4 study made in parts; {args.runs} "
-                                   "is not a chapter-4 runs folder")
+            raise PrecomputedError(f"--merge adds the collections or runs of a study made in parts; {args.runs} "
+                                   f"is of kind {kind!r}, not a chapter-4 or chapter-5 runs folder")
+        chapter4 = kind == "chapter4" or (args.merge and not prov.exists())
         if ((args.study or args.resolution != "iteration" or args.loops is not None)
-                and (kind == "chapter4" or args.merge or not prov.exists())):
+                and (chapter4 or not prov.exists())):
             raise PrecomputedError(f"--study, --resolution and --loops write the runs of a chapter-5 runs folder; "
                                    f"{args.runs} is not one with a recorded plan")
         if args.loops is not None and args.loops < 1:
             raise PrecomputedError(f"--loops must be a positive integer; got {args.loops}")
-        out = (ch4_files.write(args.runs, args.out, merge=args.merge) if kind == "chapter4" or args.merge
+        out = (ch4_files.write(args.runs, args.out, merge=args.merge) if chapter4
                else write(args.runs, args.out, jobs=_planned_jobs5(prov),
                           keep=_planned_jobs5(prov, args.study) if args.study else None, studies=args.study,
-                          resolution=args.resolution, loops=args.loops))
+                          resolution=args.resolution, loops=args.loops, merge=args.merge))
     except (PrecomputedError, RunsError, ValueError) as err:
         print(f"thesislib: {err}", file=sys.stderr)
         return 2
     print(f"summaries of the runs in {args.runs} with their provenance: {out} ({out.stat().st_size / 1e6:.2f} MB)")
-    if not args.merge and kind is None:
+    if not chapter4:
         missing = missing_runs5(out)
         print(f"{out} lacks {len(missing)} runs of its plan (unfinished or not started): {', '.join(missing)}"
               if missing else f"{out} holds every run of its plan")
-    if args.merge:
+    else:
         held, _, missing = ch4_files.read_partial(out)
         print(f"{out} holds {len(held)} of {len(held) + len(missing)} collections"
               + (f"; still missing: {', '.join(missing)}" if missing else ": the study is complete"))
@@ -458,8 +459,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--runs", required=True, help="a folder made by `chapter5 --run` or `chapter4 --run`")
     s.add_argument("--out", required=True, help="the JSON file to write (e.g. book/precomputed/<name>.json)")
     s.add_argument("--merge", action="store_true",
-                   help="chapter 4, a study run to a stop size: add this folder's finished collections to those "
-                   "--out holds (a study made in parts, on several machines or sessions)")
+                   help="a study made in parts (on several machines or sessions, or whose runs folder was lost "
+                   "after a part was committed): add this folder's finished collections (chapter 4, a study run "
+                   "to a stop size) or runs (chapter 5) to those --out holds")
     s.add_argument("--resolution", choices=RESOLUTIONS, default="iteration",
                    help="chapter 5: the logs' rows, one per iteration (default) or one per loop (events summed "
                    "over the loop, the archive at its end: runs of 10^6 evaluations in a file under 5 MB)")

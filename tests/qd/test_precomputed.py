@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -12,11 +13,18 @@ from thesislib.paths import REPO_ROOT
 from thesislib.qd.core.accounting import loop_rates
 from thesislib.qd.io.precomputed import file_loops, file_studies, missing_runs, read
 from thesislib.qd.io.provenance import PrecomputedError, settings_differ
-from thesislib.qd.io.runs import load_runs, run_name
+from thesislib.qd.io.runs import load_runs, run_name, summary_name
 from thesislib.qd.studies.chapter5 import chapter5_jobs, chapter5_plan, planned_jobs, select
 
 REPO = REPO_ROOT
-COMMITTED = sorted((REPO / "book" / "precomputed").glob("*.json"))
+#: chapter 5's committed studies, and the parts of one made in parts (``parts/``: its finished runs)
+COMMITTED = sorted((REPO / "book" / "precomputed").glob("*.json")) + sorted(
+    (REPO / "book" / "precomputed" / "parts").glob("*.json"))
+
+
+def _shown(path) -> str:
+    """A committed file's test id: its path under book/precomputed/."""
+    return path.relative_to(REPO / "book" / "precomputed").as_posix()
 #: chapter 4's committed studies (thesislib.qd.studies.chapter4_files)
 COMMITTED4 = sorted((REPO / "book" / "precomputed" / "chapter4").glob("*.json"))
 
@@ -74,7 +82,7 @@ def test_summaries_need_their_provenance(tmp_path, capsys):
     assert "--budget-factor must be a positive integer" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("path", COMMITTED or [None], ids=[p.name for p in COMMITTED] or ["none-committed"])
+@pytest.mark.parametrize("path", COMMITTED or [None], ids=[_shown(p) for p in COMMITTED] or ["none-committed"])
 def test_committed_summaries_match_their_provenance(path):
     """Every file under book/precomputed/ reads back, and its runs are exactly the plan its provenance names."""
     if path is None:
@@ -94,7 +102,7 @@ def test_committed_summaries_match_their_provenance(path):
         assert r["log"][-1]["size"] == len(r["cells"])
 
 
-@pytest.mark.parametrize("path", COMMITTED or [None], ids=[p.name for p in COMMITTED] or ["none-committed"])
+@pytest.mark.parametrize("path", COMMITTED or [None], ids=[_shown(p) for p in COMMITTED] or ["none-committed"])
 def test_committed_summaries_say_whether_their_numeric_settings_are_these(path):
     """A committed file made under other numeric settings (before the pins, other pins, other library
     versions) is reported plainly: its numbers are then not what a rerun here would give."""
@@ -113,8 +121,7 @@ def test_committed_summaries_say_whether_their_numeric_settings_are_these(path):
 MAX_COMMITTED_BYTES = 5_000_000
 
 
-@pytest.mark.parametrize("path", COMMITTED + COMMITTED4, ids=[p.relative_to(REPO / "book" / "precomputed").as_posix()
-                                                           for p in COMMITTED + COMMITTED4])
+@pytest.mark.parametrize("path", COMMITTED + COMMITTED4, ids=[_shown(p) for p in COMMITTED + COMMITTED4])
 def test_every_committed_results_file_stays_under_5_mb(path):
     """A results file is a summary a reader's clone carries, not a run folder: at most 5 MB each."""
     assert path.stat().st_size <= MAX_COMMITTED_BYTES, (
@@ -485,3 +492,59 @@ def test_a_files_calls_are_shown_without_the_machines_folders_one_row_per_stretc
     assert rows[1][5] == "0.03 h"  # two decimals below an hour
     assert [r[0] for r in rows] == ["0\u20131", "2", "3", "4"]  # another machine: a row of its own
     assert rows[3][6] == "other, 2 CPUs"
+
+
+@pytest.mark.long  # seconds: out of make test-fast
+def test_a_chapter5_study_merged_from_two_folders_equals_it_made_in_one(tmp_path, capsys):
+    """``summarise --merge`` for chapter 5 (issue 41): a part committed from one runs folder, which is then
+    lost, and the rest made in a fresh folder give the file of the study made in one; a run in both must
+    hold the same results, and a part written otherwise or of another plan is refused, naming why."""
+    def make(folder, drop=None):
+        assert main(["chapter5", "--scale", "smoke", "--study", "thesis-kicker", "--seeds", "1", "--out",
+                     str(folder), "--run"]) == 0
+        if drop:  # a run that had not finished when the part was written
+            shutil.rmtree(folder / drop)
+    make(tmp_path / "a", drop="kicker/poms-authors-bookkeeping-thesis-budget/seed-0")
+    part = tmp_path / "part.json"
+    merge = ["summarise", "--merge", "--resolution", "loop", "--out", str(part), "--runs"]
+    assert main(merge + [str(tmp_path / "a")]) == 0
+    assert "lacks 1 runs of its plan" in capsys.readouterr().out
+    assert missing_runs(part) == ["kicker/poms-authors-bookkeeping-thesis-budget/seed-0"]
+    make(tmp_path / "b")  # the folder of part a lost: the study made again in a fresh one
+    whole = tmp_path / "whole.json"
+    assert main(["summarise", "--resolution", "loop", "--runs", str(tmp_path / "b"), "--out", str(whole)]) == 0
+    # a part written otherwise than the file is refused before anything is written
+    assert main(["summarise", "--merge", "--out", str(part), "--runs", str(tmp_path / "b")]) == 2
+    assert "resolution 'loop' there, 'iteration' here" in capsys.readouterr().err
+    before = part.read_bytes()
+    assert main(merge + [str(tmp_path / "b")]) == 0
+    assert "holds every run of its plan" in capsys.readouterr().out and missing_runs(part) == []
+    got, prov = read(part)
+    want, want_prov = read(whole)
+    assert [summary_name(r) for r in got] == [summary_name(r) for r in want]  # the plan's order
+    for a, b in zip(got, want):
+        for key in ("cells", "values", "fitness"):
+            np.testing.assert_array_equal(a[key], b[key])
+        assert a["log"] == b["log"]
+    a_calls = json.loads((tmp_path / "a" / "provenance.json").read_text())["calls"]
+    assert [c["id"] for c in prov["calls"]] == [c["id"] for c in [*a_calls, *want_prov["calls"]]]
+    # merged again: nothing new, the same runs and calls
+    assert main(merge + [str(tmp_path / "b")]) == 0
+    assert read(part)[1]["calls"] == prov["calls"] and len(read(part)[0]) == 3
+    # a run whose results differ from the file's is named, and the file is left as it was
+    data = json.loads(before)
+    data["runs"][0]["log"]["data"][data["runs"][0]["log"]["columns"].index("coverage")][-1] += 0.01
+    part.write_text(json.dumps(data))
+    assert main(merge + [str(tmp_path / "b")]) == 2
+    assert "run kicker/mape-iso-thesis-budget/seed-0 differs between" in capsys.readouterr().err
+    # parts run under other numeric settings, or of another plan, are not merged
+    data = json.loads(before)
+    data["provenance"]["calls"][0]["machine"]["versions"]["torch"] = "0.0"
+    part.write_text(json.dumps(data))
+    assert main(merge + [str(tmp_path / "b")]) == 2
+    assert "other numeric settings" in capsys.readouterr().err
+    data = json.loads(before)
+    data["provenance"]["seeds"] = 2
+    part.write_text(json.dumps(data))
+    assert main(merge + [str(tmp_path / "b")]) == 2
+    assert "holds runs of another plan" in capsys.readouterr().err

@@ -22,7 +22,7 @@ import numpy as np
 
 from ...files import atomic_write_text
 from ..core.accounting import per_loop
-from .provenance import FORMAT, PrecomputedError, folder_provenance, load_checked
+from .provenance import FORMAT, PrecomputedError, folder_provenance, load_checked, numeric_settings, union_of_calls
 from .runs import load_runs, run_name, summary_name
 
 __all__ = ["SUMMARY_FORMAT", "RESOLUTIONS", "write", "read", "missing_runs", "file_studies"]
@@ -132,7 +132,7 @@ RESOLUTIONS = ("iteration", "loop")
 
 
 def write(runs_folder, out, jobs=None, keep=None, studies=None, resolution: str = "iteration",
-          loops: int | None = None) -> Path:
+          loops: int | None = None, merge: bool = False) -> Path:
     """Summarise every run under ``runs_folder`` with its provenance into the JSON file ``out``.
 
     ``jobs``: the plan's ``[(RunConfig, loops), ...]`` (the command line rebuilds them from the
@@ -148,7 +148,11 @@ def write(runs_folder, out, jobs=None, keep=None, studies=None, resolution: str 
     ``loops``: the runs that have reached this many loops of their plan's count as finished, recorded
     in the file as ``"loops"`` (a study run at the largest budget that fits, or an interim file of a long
     one: runs stopped by ``chapter5 --run --loops N``, some perhaps further; each run keeps its own
-    ``"loops"``, and a reader compares them at the evaluations all of them reached)."""
+    ``"loops"``, and a reader compares them at the evaluations all of them reached).
+    ``merge`` (with ``jobs``): ``out`` may already hold finished runs of the same plan, written from
+    another runs folder (a study made in parts on several machines, or whose folder was lost after its
+    finished runs were committed): the file's runs and this folder's finished ones are written together,
+    in the plan's order, with the calls of both (:func:`_merged`)."""
     if resolution not in RESOLUTIONS:
         raise ValueError(f"resolution must be one of {', '.join(RESOLUTIONS)}; got {resolution!r}")
     if loops is not None and (isinstance(loops, bool) or not isinstance(loops, int) or loops < 1 or jobs is None):
@@ -156,7 +160,9 @@ def write(runs_folder, out, jobs=None, keep=None, studies=None, resolution: str 
     if (keep is None) != (studies is None) or (keep is not None and jobs is None):
         raise ValueError("write: keep (the jobs of some studies of the plan) goes with their names, studies, "
                          "and with the plan's jobs")
-    runs_folder = Path(runs_folder)
+    if merge and jobs is None:
+        raise ValueError("write: merge adds runs to a file of the same plan, so it needs the plan's jobs")
+    runs_folder, out = Path(runs_folder), Path(out)
     provenance = folder_provenance(runs_folder, "chapter5")
     runs = load_runs(runs_folder)
     missing: list[str] = []
@@ -171,20 +177,75 @@ def write(runs_folder, out, jobs=None, keep=None, studies=None, resolution: str 
         if loops is not None:
             planned = {name: min(n, loops) for name, n in planned.items()}
         runs = [r for r in runs if r["loops"] >= planned[summary_name(r)]]
-        missing = sorted(set(planned) - {summary_name(r) for r in runs})
-        if not runs:
+    entries = [_jsonable(dict(r, log=per_loop(r["log"])) if resolution == "loop" else r) for r in runs]
+    settings = {"resolution": resolution, "studies": list(studies) if studies is not None else None,
+                "loops": loops}
+    if merge and out.exists():
+        entries, provenance = _merged(out, entries, provenance, settings)
+    if jobs is not None:
+        order = list(planned)
+        entries.sort(key=lambda e: order.index(summary_name(e)))
+        missing = [name for name in order if name not in {summary_name(e) for e in entries}]
+        if not entries:
             raise PrecomputedError(f"{runs_folder}: none of its runs has finished the loops of its plan yet "
                                    f"({len(missing)} to go)")
     data = {"format": SUMMARY_FORMAT, "provenance": provenance,
             "written": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-            "runs": [_jsonable(dict(r, log=per_loop(r["log"])) if resolution == "loop" else r) for r in runs],
-            "resolution": resolution, **({"missing": missing} if missing else {}),
+            "runs": entries, "resolution": resolution, **({"missing": missing} if missing else {}),
             **({"studies": list(studies)} if studies is not None else {}),
             **({"loops": loops} if loops is not None else {})}
-    out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out, json.dumps(data, separators=(",", ":")))
     return out
+
+
+#: what a run's summary holds that depends on where or when it ran, not on its results
+_WHEN = ("timing",)
+#: the provenance's record of the plan (``chapter5 --run``'s), which two merged parts must share
+_PLAN_KEYS = ("scale", "studies", "budget_factor", "budget_factor_multiplies", "seeds", "engine")
+
+
+def _results(entry: dict) -> str:
+    """A written run without what depends on where or when it ran, as JSON text (a NaN equals a NaN)."""
+    return json.dumps({k: v for k, v in entry.items() if k not in _WHEN}, sort_keys=True)
+
+
+def _merged(out: Path, new: list[dict], provenance: dict, settings: dict) -> tuple[list[dict], dict]:
+    """``(runs, provenance)`` of the file ``out`` and a new part (its written runs ``new``, its folder's
+    ``provenance``) together: the parts must be of the same plan, written with the same ``settings``
+    (resolution, studies, loops) and run under the same numeric settings, and a run in both must hold the
+    same results (the file's entry is kept); the calls of both, each once, by their start."""
+    data = load_checked(out, _SUMMARY_READS, "chapter5")
+    old_prov = data["provenance"]
+    theirs = {k: old_prov.get(k) for k in _PLAN_KEYS}
+    mine = {k: provenance.get(k) for k in _PLAN_KEYS}
+    if theirs != mine:
+        raise PrecomputedError(f"{out} holds runs of another plan ({theirs}) than this runs folder ({mine}): a "
+                               "study is merged only with its own parts")
+    written = {"resolution": data.get("resolution", "iteration"), "studies": data.get("studies"),
+               "loops": data.get("loops")}
+    if written != settings:
+        differs = ", ".join(f"{k} {written[k]!r} there, {settings[k]!r} here" for k in settings
+                            if written[k] != settings[k])
+        raise PrecomputedError(f"{out} was written otherwise ({differs}): write this part as the file was")
+    if data["format"] != SUMMARY_FORMAT:
+        raise PrecomputedError(f"{out} is of summary format {data['format']}; runs are merged into a file of "
+                               f"format {SUMMARY_FORMAT} (write the first part again)")
+    if numeric_settings(old_prov["calls"]) != numeric_settings(provenance["calls"]):
+        raise PrecomputedError(f"this runs folder's calls ran other numeric settings than {out}'s: their runs "
+                               "could differ in the last bits, so they are not merged into one study; make the "
+                               "part again under the file's settings (thesislib.dispatch)")
+    by_name = {summary_name(e): e for e in data["runs"]}
+    for e in new:
+        name = summary_name(e)
+        if name in by_name and _results(by_name[name]) != _results(e):
+            raise PrecomputedError(f"run {name} differs between {out} and this runs folder: the same run must "
+                                   "give the same results; see `python -m thesislib dispatch --status` on both "
+                                   "machines")
+        by_name.setdefault(name, e)
+    calls = union_of_calls(old_prov["calls"], provenance["calls"])
+    return list(by_name.values()), {**old_prov, **{k: v for k, v in provenance.items() if k != "calls"},
+                                    "calls": calls}
 
 
 def file_studies(path) -> list[str] | None:

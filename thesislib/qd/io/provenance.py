@@ -35,7 +35,8 @@ from ...paths import REPO_ROOT
 
 __all__ = ["PROVENANCE", "FORMAT", "PrecomputedError", "machine", "settings_differ", "commit", "Call", "CALL_STATES",
            "HEARTBEAT_SECONDS", "heartbeat_seconds", "record_call", "wall_seconds", "check_provenance",
-           "load_checked", "shown_command", "CALLS_COLUMNS", "calls_rows", "folder_provenance", "union_of_calls"]
+           "load_checked", "shown_command", "CALLS_COLUMNS", "calls_rows", "folder_provenance", "union_of_calls",
+           "numeric_settings"]
 
 
 PROVENANCE = "provenance.json"
@@ -85,6 +86,18 @@ def settings_differ(provenance: dict) -> str | None:
     if here_problems:
         notes.append(f"this process does not run the pinned code ({'; '.join(here_problems)})")
     return None if not notes else "; ".join(notes) + ". Rerunning it here gives other numbers."
+
+
+def numeric_settings(calls: list[dict]) -> set[str]:
+    """What decides the bits in each of ``calls`` (the numeric pins, what they could not hold, the library
+    versions; :func:`machine`), one JSON text per distinct setting: two parts of a study made in parts are
+    merged only where these are the same."""
+    out = set()
+    for c in calls:
+        m = c.get("machine", {})
+        out.add(json.dumps({"pins": m.get("dispatch", {}).get("pins"), "problems": m.get("problems"),
+                            "versions": m.get("versions")}, sort_keys=True))
+    return out
 
 
 def commit(repo: Path | None = None) -> str:

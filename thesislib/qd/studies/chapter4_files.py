@@ -32,7 +32,7 @@ from pathlib import Path
 
 from ...files import atomic_write_text
 from ..io.checkpoints import CheckpointError, resume
-from ..io.provenance import PrecomputedError, folder_provenance, load_checked, union_of_calls
+from ..io.provenance import PrecomputedError, folder_provenance, load_checked, numeric_settings, union_of_calls
 from .chapter4 import chapter4_plan, collection_config, collection_finished, select4, study_folder, study_jobs
 from .chapter4_models import collection_diagnostics
 
@@ -143,17 +143,6 @@ def _results(entry: dict) -> dict:
     return {k: json.dumps(v, sort_keys=True) for k, v in fields.items()}
 
 
-def _settings(calls: list[dict]) -> set[str]:
-    """What decides the bits in each of ``calls`` (the numeric pins, what they could not hold, the library
-    versions; :func:`thesislib.qd.io.provenance.machine`), one JSON text per distinct setting."""
-    out = set()
-    for c in calls:
-        m = c.get("machine", {})
-        out.add(json.dumps({"pins": m.get("dispatch", {}).get("pins"), "problems": m.get("problems"),
-                            "versions": m.get("versions")}, sort_keys=True))
-    return out
-
-
 def _merged(out: Path, plan, new: list[dict], provenance: dict):
     """``(collections, missing folders, provenance)`` of the file ``out`` and a new part (its collections
     ``new`` and its ``provenance``) together, in the plan's order, the calls by their start; the parts must
@@ -165,7 +154,7 @@ def _merged(out: Path, plan, new: list[dict], provenance: dict):
                                f"{old_prov.get('studies')}, budget factor {old_prov.get('budget_factor')}) than "
                                f"this runs folder ({provenance.get('scale')}, {provenance.get('studies')}, "
                                f"{provenance.get('budget_factor')}): a study is merged only with its own parts")
-    theirs, mine = _settings(old_prov["calls"]), _settings(provenance["calls"])
+    theirs, mine = numeric_settings(old_prov["calls"]), numeric_settings(provenance["calls"])
     if theirs != mine:
         raise PrecomputedError(f"this runs folder's calls ran other numeric settings than {out}'s ({sorted(mine)} "
                                f"against {sorted(theirs)}): their collections could differ in the last bits, so "
