@@ -283,7 +283,9 @@ def test_a_chapter5_run_committed_by_two_files_has_the_same_log_where_both_logge
     """Two studies may plan the same run but for its label (``thesis-kicker``'s MAPE-Iso is ``diagnose-shape``'s,
     issue 41): where two files hold such a run, its archive's size, fitness sum and coverage agree at every
     evaluation count both logged (a file at loop resolution logs the ends of the loops only). The files
-    were made on different days, commits and runs folders, so this checks that a run is its configuration."""
+    were made on different days, commits and runs folders, so this checks that a run is its configuration
+    (``parts/thesis-kicker.json``'s runs, made again from loop 0 after the interim's folder was lost, against
+    the interim's first 15 loops)."""
     from dataclasses import replace
 
     #: files whose runs with a model were made by an earlier build of its training, which the later files rerun
@@ -297,9 +299,9 @@ def test_a_chapter5_run_committed_by_two_files_has_the_same_log_where_both_logge
         by_name = {run_name(c): replace(c, label="") for c, _ in jobs}
         for r in read(path)[0]:
             config = by_name[f"{r['env']}/{r['method']}{'-' + r['variant'] if r['variant'] else ''}/seed-{r['seed']}"]
-            if path.name in made_apart and config.uses_model:
+            if _shown(path) in made_apart and config.uses_model:
                 continue
-            logs.setdefault(config, []).append((path.name, {e["evaluations"]: (e["size"], e["fitness_sum"],
+            logs.setdefault(config, []).append((_shown(path), {e["evaluations"]: (e["size"], e["fitness_sum"],
                                                                                      e["coverage"]) for e in r["log"]}))
     pairs = {k: v for k, v in logs.items() if len(v) > 1}
     if not pairs:
