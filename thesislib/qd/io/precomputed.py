@@ -184,6 +184,9 @@ def write(runs_folder, out, jobs=None, keep=None, studies=None, resolution: str 
         entries, provenance = _merged(out, entries, provenance, settings)
     if jobs is not None:
         order = list(planned)
+        stray = sorted({summary_name(e) for e in entries} - set(order))
+        if stray:
+            raise PrecomputedError(f"{out} holds runs this folder's plan does not: {', '.join(stray)}")
         entries.sort(key=lambda e: order.index(summary_name(e)))
         missing = [name for name in order if name not in {summary_name(e) for e in entries}]
         if not entries:
