@@ -550,3 +550,8 @@ def test_a_chapter5_study_merged_from_two_folders_equals_it_made_in_one(tmp_path
     part.write_text(json.dumps(data))
     assert main(merge + [str(tmp_path / "b")]) == 2
     assert "holds runs of another plan" in capsys.readouterr().err
+    data = json.loads(before)
+    data["runs"][0]["seed"] = 9  # a run its plan does not hold
+    part.write_text(json.dumps(data))
+    assert main(merge + [str(tmp_path / "b")]) == 2
+    assert "holds runs this folder's plan does not: kicker/mape-iso-thesis-budget/seed-9" in capsys.readouterr().err
