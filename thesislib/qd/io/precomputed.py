@@ -22,7 +22,7 @@ import numpy as np
 
 from ...files import atomic_write_text
 from ..core.accounting import per_loop
-from .provenance import FORMAT, PrecomputedError, folder_provenance, load_checked, numeric_settings, union_of_calls
+from .provenance import FORMAT, PrecomputedError, folder_provenance, load_checked, merged_provenance
 from .runs import load_runs, run_name, summary_name
 
 __all__ = ["SUMMARY_FORMAT", "RESOLUTIONS", "write", "read", "missing_runs", "file_studies"]
@@ -188,7 +188,8 @@ def write(runs_folder, out, jobs=None, keep=None, studies=None, resolution: str 
         if stray:
             raise PrecomputedError(f"{out} holds runs this folder's plan does not: {', '.join(stray)}")
         entries.sort(key=lambda e: order.index(summary_name(e)))
-        missing = [name for name in order if name not in {summary_name(e) for e in entries}]
+        held = {summary_name(e) for e in entries}
+        missing = [name for name in order if name not in held]
         if not entries:
             raise PrecomputedError(f"{runs_folder}: none of its runs has finished the loops of its plan yet "
                                    f"({len(missing)} to go)")
@@ -234,10 +235,7 @@ def _merged(out: Path, new: list[dict], provenance: dict, settings: dict) -> tup
     if data["format"] != SUMMARY_FORMAT:
         raise PrecomputedError(f"{out} is of summary format {data['format']}; runs are merged into a file of "
                                f"format {SUMMARY_FORMAT} (write the first part again)")
-    if numeric_settings(old_prov["calls"]) != numeric_settings(provenance["calls"]):
-        raise PrecomputedError(f"this runs folder's calls ran other numeric settings than {out}'s: their runs "
-                               "could differ in the last bits, so they are not merged into one study; make the "
-                               "part again under the file's settings (thesislib.dispatch)")
+    merged = merged_provenance(old_prov, provenance, out, "runs")
     by_name = {summary_name(e): e for e in data["runs"]}
     for e in new:
         name = summary_name(e)
@@ -246,9 +244,7 @@ def _merged(out: Path, new: list[dict], provenance: dict, settings: dict) -> tup
                                    "give the same results; see `python -m thesislib dispatch --status` on both "
                                    "machines")
         by_name.setdefault(name, e)
-    calls = union_of_calls(old_prov["calls"], provenance["calls"])
-    return list(by_name.values()), {**old_prov, **{k: v for k, v in provenance.items() if k != "calls"},
-                                    "calls": calls}
+    return list(by_name.values()), merged
 
 
 def file_studies(path) -> list[str] | None:

@@ -36,7 +36,7 @@ from ...paths import REPO_ROOT
 __all__ = ["PROVENANCE", "FORMAT", "PrecomputedError", "machine", "settings_differ", "commit", "Call", "CALL_STATES",
            "HEARTBEAT_SECONDS", "heartbeat_seconds", "record_call", "wall_seconds", "check_provenance",
            "load_checked", "shown_command", "CALLS_COLUMNS", "calls_rows", "folder_provenance", "union_of_calls",
-           "numeric_settings"]
+           "numeric_settings", "merged_provenance"]
 
 
 PROVENANCE = "provenance.json"
@@ -90,14 +90,28 @@ def settings_differ(provenance: dict) -> str | None:
 
 def numeric_settings(calls: list[dict]) -> set[str]:
     """What decides the bits in each of ``calls`` (the numeric pins, what they could not hold, the library
-    versions; :func:`machine`), one JSON text per distinct setting: two parts of a study made in parts are
-    merged only where these are the same."""
+    versions; :func:`machine`), one JSON text per distinct setting."""
     out = set()
     for c in calls:
         m = c.get("machine", {})
         out.add(json.dumps({"pins": m.get("dispatch", {}).get("pins"), "problems": m.get("problems"),
                             "versions": m.get("versions")}, sort_keys=True))
     return out
+
+
+def merged_provenance(old: dict, new: dict, where, what: str) -> dict:
+    """The provenance of a study made in parts: the file ``where``'s (``old``) and a new part's (``new``),
+    the plan's record as the new part's, the calls of both (:func:`union_of_calls`). Both parts must have
+    run the same numeric settings (:func:`numeric_settings`), else their ``what`` (collections, runs) could
+    differ in the last bits: a :class:`PrecomputedError` says so."""
+    theirs, mine = numeric_settings(old["calls"]), numeric_settings(new["calls"])
+    if theirs != mine:
+        raise PrecomputedError(f"this runs folder's calls ran other numeric settings than {where}'s ({sorted(mine)} "
+                               f"against {sorted(theirs)}): their {what} could differ in the last bits, so they "
+                               "are not merged into one study; make the part again under the file's settings "
+                               "(thesislib.dispatch)")
+    calls = union_of_calls(old["calls"], new["calls"])
+    return {**old, **{k: v for k, v in new.items() if k != "calls"}, "calls": calls}
 
 
 def commit(repo: Path | None = None) -> str:

@@ -32,7 +32,7 @@ from pathlib import Path
 
 from ...files import atomic_write_text
 from ..io.checkpoints import CheckpointError, resume
-from ..io.provenance import PrecomputedError, folder_provenance, load_checked, numeric_settings, union_of_calls
+from ..io.provenance import PrecomputedError, folder_provenance, load_checked, merged_provenance
 from .chapter4 import chapter4_plan, collection_config, collection_finished, select4, study_folder, study_jobs
 from .chapter4_models import collection_diagnostics
 
@@ -154,12 +154,7 @@ def _merged(out: Path, plan, new: list[dict], provenance: dict):
                                f"{old_prov.get('studies')}, budget factor {old_prov.get('budget_factor')}) than "
                                f"this runs folder ({provenance.get('scale')}, {provenance.get('studies')}, "
                                f"{provenance.get('budget_factor')}): a study is merged only with its own parts")
-    theirs, mine = numeric_settings(old_prov["calls"]), numeric_settings(provenance["calls"])
-    if theirs != mine:
-        raise PrecomputedError(f"this runs folder's calls ran other numeric settings than {out}'s ({sorted(mine)} "
-                               f"against {sorted(theirs)}): their collections could differ in the last bits, so "
-                               "they are not merged into one study; make the part again under the file's settings "
-                               "(thesislib.dispatch)")
+    merged = merged_provenance(old_prov, provenance, out, "collections")
     by_folder = {e["folder"]: e for e in old}
     for e in new:
         mine, theirs = _results(e), _results(by_folder.get(e["folder"], e))
@@ -171,8 +166,6 @@ def _merged(out: Path, plan, new: list[dict], provenance: dict):
         by_folder.setdefault(e["folder"], e)
     order = [study_folder(st, config) for st in plan.studies for config, _ in study_jobs(st)]
     collections = [by_folder[f] for f in order if f in by_folder]
-    calls = union_of_calls(old_prov["calls"], provenance["calls"])
-    merged = {**old_prov, **{k: v for k, v in provenance.items() if k != "calls"}, "calls": calls}
     return collections, [f for f in order if f not in by_folder], merged
 
 
